@@ -1,0 +1,59 @@
+cmake_minimum_required(VERSION 3.16)
+project(bdpm_ref LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow)
+
+find_package(Threads REQUIRED)
+find_package(OpenEXR CONFIG QUIET)
+if(NOT OpenEXR_FOUND)
+  message(FATAL_ERROR "OpenEXR not found: install Debian's package libopenexr-dev (apt-get install -y libopenexr-dev)")
+endif()
+find_package(Catch2 QUIET)
+if(NOT Catch2_FOUND)
+  message(FATAL_ERROR "Catch2 v2 not found: install Debian's package catch2 (apt-get install -y catch2)")
+endif()
+
+# The renderer and the paper's mathematics; ref/ never includes verify/.
+file(GLOB BDPM_REF_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/ref/*/*.cpp)
+list(FILTER BDPM_REF_SOURCES EXCLUDE REGEX "/ref/cli/")
+add_library(bdpm_ref STATIC ${BDPM_REF_SOURCES})
+target_include_directories(bdpm_ref PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(bdpm_ref PUBLIC OpenEXR::OpenEXR Threads::Threads)
+
+# The paper's formulas alone: what the verifier may link.
+file(GLOB BDPM_FORMULA_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_SOURCE_DIR}/ref/optimiser/*.cpp ${CMAKE_SOURCE_DIR}/ref/io/*.cpp)
+add_library(bdpm_formulas STATIC ${BDPM_FORMULA_SOURCES})
+target_include_directories(bdpm_formulas PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(bdpm_formulas PUBLIC OpenEXR::OpenEXR)
+
+file(GLOB BDPM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/ref/cli/*.cpp)
+add_executable(bdpm ${BDPM_CLI_SOURCES})
+target_link_libraries(bdpm PRIVATE bdpm_ref)
+
+file(GLOB BDPM_VERIFY_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/verify/*.cpp)
+if(BDPM_VERIFY_SOURCES)
+  add_executable(bdpm-verify ${BDPM_VERIFY_SOURCES})
+  target_link_libraries(bdpm-verify PRIVATE bdpm_formulas)
+endif()
+
+file(GLOB BDPM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
+add_executable(bdpm_bench ${BDPM_BENCH_SOURCES})
+target_link_libraries(bdpm_bench PRIVATE bdpm_ref)
+
+enable_testing()
+file(GLOB BDPM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
+add_executable(bdpm_tests ${BDPM_TEST_SOURCES})
+target_link_libraries(bdpm_tests PRIVATE bdpm_ref Catch2::Catch2)
+target_compile_definitions(bdpm_tests PRIVATE BDPM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  BDPM_BINARY_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(bdpm_tests bdpm)
+include(Catch)
+catch_discover_tests(bdpm_tests)

@@ -1,0 +1,25 @@
+# Thin wrapper over CMake: `make`, `make test`, `make run`, `make bench`.
+BUILD_DIR ?= build
+JOBS ?= $(shell nproc)
+RUN_DIR ?= runs/cornell
+
+.PHONY: all configure test run bench clean
+
+all: configure
+	cmake --build $(BUILD_DIR) -j $(JOBS)
+
+configure:
+	@test -f $(BUILD_DIR)/CMakeCache.txt || cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release
+
+test: all
+	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+
+run: all
+	$(BUILD_DIR)/bdpm render scenes/cornell_paper.scene --out $(RUN_DIR) --iterations 64 --light-paths 10000 --camera-paths 4 --radius 0.0083 --bdd 1
+	@echo "wrote $(RUN_DIR)/render.exr, $(RUN_DIR)/render.png, $(RUN_DIR)/render.json"
+
+bench: all
+	$(BUILD_DIR)/bdpm_bench $(CURDIR)
+
+clean:
+	rm -rf $(BUILD_DIR)

@@ -1,0 +1,293 @@
+// `bdpm timing` and `bdpm optimize`: the time sums of the paper's section 5, then the optimal rays.
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+
+#include "ref/cli/commands.h"
+#include "ref/cli/run_support.h"
+#include "ref/core/error.h"
+#include "ref/optimiser/optimiser.h"
+#include "ref/optimiser/ray_rounding.h"
+#include "ref/scene/scene_parser.h"
+
+namespace bdpm::cli {
+namespace {
+
+// The coefficient maps that the optimiser uses, with negative estimates clamped to 0.
+struct CoefficientMaps {
+    std::vector<double> A, B, C;
+    double Abar = 0, Bbar = 0;
+};
+
+// A is the paper's A: V by default [METHOD.md section 3, reading], or V - B - C (exact) on request.
+CoefficientMaps readCoefficientMaps(const std::string& path, const std::string& aDefinition, int expectedWidth,
+                                    int expectedHeight) {
+    const ExrImage coeffs = readExr(path);
+    if (expectedWidth > 0 && (coeffs.width != expectedWidth || coeffs.height != expectedHeight))
+        throw InputError(path, 0, "coefficients are " + std::to_string(coeffs.width) + "x" +
+                                      std::to_string(coeffs.height) + " but the scene renders " +
+                                      std::to_string(expectedWidth) + "x" + std::to_string(expectedHeight));
+    if (aDefinition != "paper" && aDefinition != "exact")
+        throw InputError("command line: --a-definition '" + aDefinition + "': expected paper or exact");
+    const std::vector<float>& A = coeffs.channel(aDefinition == "paper" ? "V" : "A_exact", path);
+    const std::vector<float>& B = coeffs.channel("B", path);
+    const std::vector<float>& C = coeffs.channel("C", path);
+    CoefficientMaps maps;
+    for (size_t p = 0; p < A.size(); ++p) {
+        if (!std::isfinite(A[p]) || !std::isfinite(B[p]) || !std::isfinite(C[p]))
+            throw InputError(path, 0, "non-finite coefficient at pixel " + std::to_string(p));
+        maps.A.push_back(A[p]);
+        maps.B.push_back(B[p]);
+        maps.C.push_back(C[p]);
+    }
+    return maps;
+}
+
+double clampedMean(const std::vector<double>& values) {
+    double sum = 0;
+    for (double value : values) sum += std::max(0.0, value);
+    return values.empty() ? 0.0 : sum / static_cast<double>(values.size());
+}
+
+struct TimingRunResult {
+    TimingRun run;
+    RunningStats cameraTimeSum, mergeTimeSum;  // the recovered hat sums per iteration, for their spread
+    std::vector<double> cameraSeconds, mergeSeconds, cameraPaths;
+    double meanCameraRays = 0;
+};
+
+// One auxiliary run of section 7: N_C(p) = k X(p), stochastically rounded, a few iterations.
+TimingRunResult timingRun(const SceneGeometry& geometry, const RenderSettings& base, const std::vector<double>& X,
+                          double meanRays, int iterations, ThreadPool& pool, const std::string& label) {
+    TimingRunResult result;
+    const double Xbar = clampedMean(X);
+    result.run.rayScale = Xbar > 0 ? meanRays / Xbar : 0.0;
+    if (!(result.run.rayScale > 0)) throw InputError(label + ": the coefficient map is zero everywhere");
+    RenderSettings settings = base;
+    settings.rounding = RoundingRule::Stochastic;
+    settings.timePixels = true;
+    settings.cameraRays.resize(X.size());
+    for (size_t p = 0; p < X.size(); ++p) settings.cameraRays[p] = result.run.rayScale * std::max(0.0, X[p]);
+    result.meanCameraRays = meanRays;
+    BdpmRenderer renderer(geometry, settings, pool);
+    const std::vector<IterationRecord> records = runIterations(renderer, 0, iterations, label);
+    if (records.empty()) throw InputError(label + ": interrupted before the first iteration");
+    for (const IterationRecord& record : records) {
+        result.run.cameraTime += record.cameraSeconds;
+        result.run.mergeTime += record.mergeSeconds;
+        result.run.lightTime += record.lightSeconds;
+        result.cameraTimeSum.add(cameraTimeSumFromRun(record.cameraSeconds, result.run.rayScale, 1));
+        result.mergeTimeSum.add(
+            mergeTimeSumFromRun(record.mergeSeconds, result.run.rayScale, settings.lightPathCount, 1));
+    }
+    result.run.lightPathCount = settings.lightPathCount;
+    result.run.iterationCount = static_cast<double>(records.size());
+    const PixelAccumulators& pixels = renderer.accumulators();
+    result.cameraSeconds = pixels.cameraSeconds;
+    result.mergeSeconds = pixels.mergeSeconds;
+    result.cameraPaths.assign(pixels.cameraPathCount.begin(), pixels.cameraPathCount.end());
+    return result;
+}
+
+Json spreadJson(const RunningStats& stats) {
+    Json spread = Json::object();
+    spread["mean"] = stats.mean();
+    spread["stddev"] = std::sqrt(stats.variance());
+    spread["iterations"] = stats.count();
+    return spread;
+}
+
+}  // namespace
+
+int timingCommand(const std::vector<std::string>& argv) {
+    std::vector<OptionSpec> options = bdpmRenderOptions("4", "10000", "");
+    options.push_back({"coeffs", "", "coeffs.exr written by bdpm estimate (required)"});
+    options.push_back({"mean-rays", "10", "mean camera rays per pixel of the auxiliary runs"});
+    options.push_back({"a-definition", "paper", "A of (D'): paper = V, exact = V - B - C"});
+    Arguments args("timing", "bdpm timing SCENE --coeffs FILE --out DIR [--iterations K] [--light-paths N]", options);
+    args.parse(argv);
+    if (args.helpRequested()) {
+        std::cout << args.helpText();
+        return 0;
+    }
+    if (args.positional().size() != 1) throw InputError("command line: bdpm timing needs exactly one SCENE");
+    for (const char* required : {"coeffs", "out"})
+        if (!args.given(required)) throw InputError(std::string("command line: bdpm timing needs --") + required);
+    const Scene scene = parseSceneFile(args.positional()[0]);
+    const CoefficientMaps maps =
+        readCoefficientMaps(args.text("coeffs"), args.text("a-definition"), scene.camera.width, scene.camera.height);
+    RenderSettings base;
+    base.lightPathCount = static_cast<uint32_t>(args.integer("light-paths", 1));
+    base.radiusFraction = args.positiveReal("radius");
+    base.diffuseDepth = static_cast<int>(args.integer("bdd", 0));
+    base.seed = static_cast<uint64_t>(args.integer("seed", 0));
+    const int iterations = static_cast<int>(args.integer("iterations", 1));
+    const double meanRays = args.positiveReal("mean-rays");
+    const int threads = threadCountFrom(args);
+    const std::string outDir = args.text("out");
+    prepareOutputFolder(outDir);
+
+    // The A-run and the B-run of section 7.
+    const SceneGeometry geometry(scene);
+    ThreadPool pool(threads);
+    installInterruptHandler();
+    const TimingRunResult runA = timingRun(geometry, base, maps.A, meanRays, iterations, pool, "timing A-run");
+    const TimingRunResult runB = timingRun(geometry, base, maps.B, meanRays, iterations, pool, "timing B-run");
+    const TimingSums sums = recoverTimingSums(runA.run, runB.run, clampedMean(maps.A), clampedMean(maps.B));
+
+    // The cross-check: per-pixel t_C(p), t_M(p) from both runs pooled, and the sums they give.
+    const int pixelCount = scene.pixelCount();
+    std::vector<double> cameraTime(pixelCount, 0.0), mergeTime(pixelCount, 0.0);
+    double directAtC = 0, directAtM = 0, directBtC = 0, directBtM = 0;
+    for (int p = 0; p < pixelCount; ++p) {
+        const double paths = runA.cameraPaths[p] + runB.cameraPaths[p];
+        if (paths == 0) continue;
+        cameraTime[p] = (runA.cameraSeconds[p] + runB.cameraSeconds[p]) / paths;
+        mergeTime[p] = (runA.mergeSeconds[p] + runB.mergeSeconds[p]) / (paths * base.lightPathCount);
+        directAtC += std::max(0.0, maps.A[p]) * cameraTime[p];
+        directAtM += std::max(0.0, maps.A[p]) * mergeTime[p];
+        directBtC += std::max(0.0, maps.B[p]) * cameraTime[p];
+        directBtM += std::max(0.0, maps.B[p]) * mergeTime[p];
+    }
+    ExrImage image;
+    image.width = scene.camera.width;
+    image.height = scene.camera.height;
+    addChannel(image, "t_C", cameraTime);
+    addChannel(image, "t_M", mergeTime);
+    addChannel(image, "N_C_A", runA.cameraPaths);
+    addChannel(image, "N_C_B", runB.cameraPaths);
+
+    Json summary = Json::object();
+    summary["command"] = "timing";
+    summary["coeffs"] = args.text("coeffs");
+    summary["scene"] = scene.sourcePath;
+    summary["a_definition"] = args.text("a-definition");
+    summary["light_paths"] = static_cast<uint64_t>(base.lightPathCount);
+    summary["iterations_per_run"] = iterations;
+    summary["k_A"] = runA.run.rayScale;
+    summary["k_B"] = runB.run.rayScale;
+    summary["t_L"] = sums.tL;
+    summary["Abar"] = sums.Abar;
+    summary["Bbar"] = sums.Bbar;
+    summary["hat_A_tC"] = sums.hatAtC;
+    summary["hat_A_tM"] = sums.hatAtM;
+    summary["hat_B_tC"] = sums.hatBtC;
+    summary["hat_B_tM"] = sums.hatBtM;
+    summary["spread"]["hat_A_tC"] = spreadJson(runA.cameraTimeSum);
+    summary["spread"]["hat_A_tM"] = spreadJson(runA.mergeTimeSum);
+    summary["spread"]["hat_B_tC"] = spreadJson(runB.cameraTimeSum);
+    summary["spread"]["hat_B_tM"] = spreadJson(runB.mergeTimeSum);
+    summary["direct"]["hat_A_tC"] = directAtC;
+    summary["direct"]["hat_A_tM"] = directAtM;
+    summary["direct"]["hat_B_tC"] = directBtC;
+    summary["direct"]["hat_B_tM"] = directBtM;
+    summary["direct"]["ratio_hat_A_tC"] = directAtC / sums.hatAtC;
+    summary["direct"]["ratio_hat_A_tM"] = directAtM / sums.hatAtM;
+    summary["direct"]["ratio_hat_B_tC"] = directBtC / sums.hatBtC;
+    summary["direct"]["ratio_hat_B_tM"] = directBtM / sums.hatBtM;
+    writeExr(outDir + "/timing.exr", image);
+    writeFileAtomic(outDir + "/timing.json", summary.dump() + "\n");
+    std::fprintf(stderr, "timing: t_L %.3g s, hat(A t_C) %.3g, hat(A t_M) %.3g, hat(B t_C) %.3g, hat(B t_M) %.3g\n",
+                 sums.tL, sums.hatAtC, sums.hatAtM, sums.hatBtC, sums.hatBtM);
+    return 0;
+}
+
+int optimiseCommand(const std::vector<std::string>& argv) {
+    Arguments args("optimize", "bdpm optimize --coeffs FILE --timing FILE --eps E [--nc-min 5 --nc-max 50] --out DIR",
+                   {{"coeffs", "", "coeffs.exr written by bdpm estimate (required)"},
+                    {"timing", "", "timing.json written by bdpm timing (required)"},
+                    {"eps", "0.1", "accepted excess of the noise over its limit sigma_inf: (1 + eps) sigma_inf"},
+                    {"nc-min", "5", "lower bound of the mean camera rays n_C"},
+                    {"nc-max", "50", "upper bound of the mean camera rays n_C"},
+                    {"exact", "", "keep the light term C in (5) (METHOD.md section 5, exact variant)", true},
+                    {"seed", "1", "seed of the fractional allocation shown in N_C_fractional"},
+                    {"out", "", "output folder (required)"}});
+    args.parse(argv);
+    if (args.helpRequested()) {
+        std::cout << args.helpText();
+        return 0;
+    }
+    for (const char* required : {"coeffs", "timing", "out"})
+        if (!args.given(required)) throw InputError(std::string("command line: bdpm optimize needs --") + required);
+    const std::string timingPath = args.text("timing");
+    const Json timing = readJsonFile(timingPath);
+    const CoefficientMaps maps = readCoefficientMaps(args.text("coeffs"), timing.at("a_definition").string(), 0, 0);
+    TimingSums sums;
+    try {
+        sums.tL = timing.at("t_L").number();
+        sums.hatAtC = timing.at("hat_A_tC").number();
+        sums.hatAtM = timing.at("hat_A_tM").number();
+        sums.hatBtC = timing.at("hat_B_tC").number();
+        sums.hatBtM = timing.at("hat_B_tM").number();
+    } catch (const std::runtime_error& error) {
+        throw InputError(timingPath + ": " + error.what());
+    }
+    const double eps = args.real("eps");
+    const double ncMin = args.positiveReal("nc-min"), ncMax = args.positiveReal("nc-max");
+    const std::string outDir = args.text("out");
+    prepareOutputFolder(outDir);
+    const OptimalRays rays = optimise(maps.A, maps.B, maps.C, sums, eps, ncMin, ncMax, args.flag("exact"));
+
+    // The map: real values and the integers of both rounding rules.
+    const ExrImage coeffs = readExr(args.text("coeffs"));
+    const uint64_t seed = static_cast<uint64_t>(args.integer("seed", 0));
+    std::vector<double> paperRays(rays.cameraRayMap.size()), fractionalRays(rays.cameraRayMap.size());
+    for (size_t p = 0; p < rays.cameraRayMap.size(); ++p) {
+        paperRays[p] = paperRound(rays.cameraRayMap[p]);
+        fractionalRays[p] = fractionalAllocation(rays.cameraRayMap[p], seed, 0, p);
+    }
+    ExrImage image;
+    image.width = coeffs.width;
+    image.height = coeffs.height;
+    addChannel(image, "N_C_real", rays.cameraRayMap);
+    addChannel(image, "N_C_paper", paperRays);
+    addChannel(image, "N_C_fractional", fractionalRays);
+    if (coeffs.has("object_id")) image.channels["object_id"] = coeffs.channels.at("object_id");
+    image.attributes = coeffs.attributes;
+
+    Json summary = Json::object();
+    summary["command"] = "optimize";
+    summary["coeffs"] = args.text("coeffs");
+    summary["timing"] = timingPath;
+    summary["eps"] = eps;
+    summary["nc_min"] = ncMin;
+    summary["nc_max"] = ncMax;
+    summary["a_definition"] = timing.at("a_definition");
+    summary["t_L"] = rays.sums.tL;
+    summary["Abar"] = rays.sums.Abar;
+    summary["Bbar"] = rays.sums.Bbar;
+    summary["hat_A_tC"] = rays.sums.hatAtC;
+    summary["hat_A_tM"] = rays.sums.hatAtM;
+    summary["hat_B_tC"] = rays.sums.hatBtC;
+    summary["hat_B_tM"] = rays.sums.hatBtM;
+    summary["sigma_inf"] = rays.sigmaInf;
+    summary["light_paths_inf"] = rays.lightPathsInf;
+    summary["camera_rays_for_tolerance"] = rays.cameraRaysForTolerance;
+    summary["n_C"] = rays.meanCameraRays;
+    summary["n_C_clamped"] = rays.cameraRaysClamped;
+    summary["light_paths_real"] = rays.lightPathsReal;
+    summary["light_paths"] = rays.lightPathCount;
+    summary["light_paths_clamped"] = rays.lightPathsClamped;
+    summary["sigma_predicted"] = rays.sigmaPredicted;
+    summary["tau_predicted"] = rays.iterationTimePredicted;
+    summary["mean_N_C_paper_rounding"] = imageMean(paperRays);
+    summary["negative_pixels"] = static_cast<uint64_t>(rays.negativePixelCount);
+    summary["empty_pixels"] = static_cast<uint64_t>(rays.emptyPixelCount);
+    summary["light_term_kept"] = rays.lightTermKept;
+    if (rays.lightTermKept) {
+        summary["exact_variant"]["noise_level_paper"] = rays.noiseLevelPaper;
+        summary["exact_variant"]["worst_variance_of_paper_map"] = rays.worstVarianceOfPaperMap;
+        summary["exact_variant"]["noise_level_with_light_term"] = rays.noiseLevelWithLightTerm;
+        summary["exact_variant"]["max_relative_ray_change"] = rays.maxRelativeRayChange;
+        summary["exact_variant"]["irreducible_pixels"] = static_cast<uint64_t>(rays.irreduciblePixelCount);
+    }
+    writeExr(outDir + "/optimal.exr", image);
+    writeFileAtomic(outDir + "/optimal.json", summary.dump() + "\n");
+    std::printf("optimal rays: N_L = %llu, n_C = %.3f (mean after paper rounding %.3f); predicted sigma = %.4g, "
+                "tau = %.4g s; sigma_inf = %.4g\n",
+                static_cast<unsigned long long>(rays.lightPathCount), rays.meanCameraRays, imageMean(paperRays),
+                rays.sigmaPredicted, rays.iterationTimePredicted, rays.sigmaInf);
+    return 0;
+}
+
+}  // namespace bdpm::cli

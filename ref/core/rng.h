@@ -1,0 +1,45 @@
+// Counter-based random numbers: every value is a pure function of
+// (seed, iteration, role, path index, dimension), so images do not depend on threads or schedule.
+#pragma once
+
+#include <cstdint>
+
+namespace bdpm {
+
+// The independent uses of random numbers inside one iteration.
+enum class RngRole : uint32_t {
+    LightPath = 1,
+    CameraPath = 2,
+    CameraRayCount = 3,   // fractional / stochastic rounding of N_C(p)
+    ReferencePath = 4,    // the path tracer
+    Test = 5,
+};
+
+// SplitMix64 finaliser: a bijective 64-bit mixer with full avalanche.
+inline uint64_t mix64(uint64_t z) {
+    z += 0x9e3779b97f4a7c15ULL;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+// The stream of one path: next() returns the values for dimensions 0, 1, 2, ...
+class PathRng {
+public:
+    PathRng(uint64_t seed, uint64_t iteration, RngRole role, uint64_t pathIndex)
+        : key_(mix64(mix64(mix64(mix64(seed) ^ iteration) ^ static_cast<uint64_t>(role)) ^ pathIndex)) {}
+
+    // Uniform in [0, 1) with 53 random bits.
+    double uniform() { return static_cast<double>(bits(dimension_++) >> 11) * 0x1.0p-53; }
+    // The value of a given dimension, without advancing the stream.
+    double uniformAt(uint64_t dimension) const { return static_cast<double>(bits(dimension) >> 11) * 0x1.0p-53; }
+    uint64_t dimension() const { return dimension_; }
+
+private:
+    uint64_t bits(uint64_t dimension) const { return mix64(key_ ^ mix64(dimension)); }
+
+    uint64_t key_;
+    uint64_t dimension_ = 0;
+};
+
+}  // namespace bdpm

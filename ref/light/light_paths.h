@@ -1,0 +1,26 @@
+// Light paths (FMCRT, forward) of METHOD.md section 2 step 1: photons at every surface hit.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "ref/photon/photon.h"
+#include "ref/scene/scene_geometry.h"
+
+namespace bdpm {
+
+// Safety net only: with Russian roulette at rho <= 0.9 a path this long has probability < 1e-11.
+constexpr int kMaxLightPathDepth = 256;
+
+struct LightTraceCounters {
+    uint64_t rays = 0;
+    uint64_t photons = 0;
+};
+
+// Traces light paths [firstPath, firstPath + pathCount) of the iteration and appends their photons
+// in path order. Each path starts at the point light with power Phi, leaves a photon at every hit
+// (generation 1 at the first) and survives each bounce with probability rho, power unchanged.
+void traceLightPaths(const SceneGeometry& geometry, uint64_t seed, uint64_t iteration, uint32_t firstPath,
+                     uint32_t pathCount, std::vector<Photon>& photons, LightTraceCounters& counters);
+
+}  // namespace bdpm

@@ -1,0 +1,146 @@
+#include "ref/optimiser/optimiser.h"
+
+#include "ref/core/error.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace bdpm {
+
+namespace {
+
+void requirePositiveFinite(double value, const char* what) {
+    if (!(value > 0.0) || !std::isfinite(value))
+        throw InputError(std::string("optimiser: ") + what + " must be finite and > 0, got " + std::to_string(value));
+}
+
+void requireNonNegativeFinite(double value, const char* what) {
+    if (!(value >= 0.0) || !std::isfinite(value))
+        throw InputError(std::string("optimiser: ") + what + " must be finite and >= 0, got " +
+                         std::to_string(value));
+}
+
+void validateRun(const TimingRun& run, const char* which) {
+    const std::string prefix = std::string(which) + " run ";
+    requireNonNegativeFinite(run.cameraTime, (prefix + "T_C").c_str());
+    requireNonNegativeFinite(run.mergeTime, (prefix + "T_M").c_str());
+    requireNonNegativeFinite(run.lightTime, (prefix + "T_L").c_str());
+    requirePositiveFinite(run.rayScale, (prefix + "k").c_str());
+    requirePositiveFinite(run.lightPathCount, (prefix + "N_L").c_str());
+    requirePositiveFinite(run.iterationCount, (prefix + "iteration count").c_str());
+}
+
+// The integer N_L: (S) is convex in N_L, so the better of floor and ceil of N_L* is the integer optimum.
+uint64_t integerLightPaths(const TimingSums& sums, double lightPathsReal, double meanCameraRays, double nlMax) {
+    const double cap = std::floor(nlMax);
+    if (!(lightPathsReal < cap)) return static_cast<uint64_t>(cap);
+    const double below = std::max(1.0, std::floor(lightPathsReal));
+    const double above = std::min(cap, std::max(1.0, std::ceil(lightPathsReal)));
+    const bool aboveIsBetter = sigmaOfRays(sums, above, meanCameraRays) < sigmaOfRays(sums, below, meanCameraRays);
+    return static_cast<uint64_t>(aboveIsBetter ? above : below);
+}
+
+}  // namespace
+
+double lightPathTimeFromRun(double lightTime, double lightPathCount, double iterationCount) {
+    // [Eq. (2)] tau_L = t_L N_L per iteration.
+    return lightTime / (lightPathCount * iterationCount);
+}
+
+double cameraTimeSumFromRun(double cameraTime, double rayScale, double iterationCount) {
+    // [Eq. (2)] tau_C = sum_p k X(p) t_C(p) = k hat(X t_C) per iteration.
+    return cameraTime / (rayScale * iterationCount);
+}
+
+double mergeTimeSumFromRun(double mergeTime, double rayScale, double lightPathCount, double iterationCount) {
+    // [Eq. (2)] tau_M = N_L sum_p k X(p) t_M(p) = k N_L hat(X t_M) per iteration.
+    return mergeTime / (rayScale * lightPathCount * iterationCount);
+}
+
+TimingSums recoverTimingSums(const TimingRun& runA, const TimingRun& runB, double Abar, double Bbar) {
+    validateRun(runA, "A");
+    validateRun(runB, "B");
+    requireNonNegativeFinite(Abar, "Abar");
+    requireNonNegativeFinite(Bbar, "Bbar");
+    TimingSums sums;
+    sums.tL = lightPathTimeFromRun(runA.lightTime + runB.lightTime, 1.0,
+                                   runA.lightPathCount * runA.iterationCount +
+                                       runB.lightPathCount * runB.iterationCount);
+    sums.Abar = Abar;
+    sums.Bbar = Bbar;
+    sums.hatAtC = cameraTimeSumFromRun(runA.cameraTime, runA.rayScale, runA.iterationCount);
+    sums.hatAtM = mergeTimeSumFromRun(runA.mergeTime, runA.rayScale, runA.lightPathCount, runA.iterationCount);
+    sums.hatBtC = cameraTimeSumFromRun(runB.cameraTime, runB.rayScale, runB.iterationCount);
+    sums.hatBtM = mergeTimeSumFromRun(runB.mergeTime, runB.rayScale, runB.lightPathCount, runB.iterationCount);
+    return sums;
+}
+
+OptimalRays optimise(const std::vector<double>& A, const std::vector<double>& B, const std::vector<double>& C,
+                     const TimingSums& sums, double eps, double ncMin, double ncMax, bool keepLightTerm,
+                     double nlMax) {
+    if (A.empty() || A.size() != B.size() || (keepLightTerm && C.size() != A.size()))
+        throw InputError("optimiser: A, B" + std::string(keepLightTerm ? ", C" : "") +
+                         " must be non-empty maps of one size, got " + std::to_string(A.size()) + ", " +
+                         std::to_string(B.size()) + ", " + std::to_string(C.size()));
+    requireNonNegativeFinite(eps, "eps");
+    requirePositiveFinite(ncMin, "ncMin");
+    requirePositiveFinite(ncMax, "ncMax");
+    if (ncMin > ncMax)
+        throw InputError("optimiser: ncMin " + std::to_string(ncMin) + " > ncMax " + std::to_string(ncMax));
+    if (!(nlMax >= 1.0)) throw InputError("optimiser: nlMax must be >= 1, got " + std::to_string(nlMax));
+    validateTimingSums(sums);
+
+    OptimalRays result;
+    // Abar, Bbar of the clamped maps, so that the mean of (5) is n_C.
+    const CameraRayMap probe = cameraRayMap(A, B, 1.0, 1.0);
+    result.sums = sums;
+    result.sums.Abar = probe.Abar;
+    result.sums.Bbar = probe.Bbar;
+    result.negativePixelCount = probe.negativePixelCount;
+    result.emptyPixelCount = probe.emptyPixelCount;
+
+    // [Eq. (6)] the limit, then [Eqs. (7)-(8)] n_C for (1 + eps), clamped.
+    result.sigmaInf = sigmaInf(result.sums);
+    result.lightPathsInf = lightPathsInf(result.sums);
+    const RaysForTolerance tolerance = raysForTolerance(result.sums, eps);
+    result.cameraRaysForTolerance = tolerance.meanCameraRays;
+    result.meanCameraRays = std::min(ncMax, std::max(ncMin, tolerance.meanCameraRays));
+    result.cameraRaysClamped = result.meanCameraRays != tolerance.meanCameraRays;
+
+    // [Eq. (6)] N_L at the clamped n_C, then the integer N_L.
+    result.lightPathsReal = optimalLightPaths(result.sums, result.meanCameraRays);
+    result.lightPathCount = integerLightPaths(result.sums, result.lightPathsReal, result.meanCameraRays, nlMax);
+    result.lightPathsClamped = !(result.lightPathsReal >= 1.0 && result.lightPathsReal <= std::floor(nlMax));
+    const double lightPaths = static_cast<double>(result.lightPathCount);
+
+    // [Eq. (5)] the map, [Eq. (S)] and [Eq. (9)] its predictions.
+    const CameraRayMap paperMap = cameraRayMap(A, B, lightPaths, result.meanCameraRays);
+    result.sigmaPredicted = sigmaOfRays(result.sums, lightPaths, result.meanCameraRays);
+    result.iterationTimePredicted = iterationTime(result.sums, lightPaths, result.meanCameraRays);
+    result.noiseLevelPaper = (result.sums.Abar / lightPaths + result.sums.Bbar) / result.meanCameraRays;
+    if (!keepLightTerm) {
+        result.cameraRayMap = paperMap.rays;
+        return result;
+    }
+
+    // [Eq. (5), exact variant] and its distance from the paper's map.
+    const ExactCameraRayMap exactMap = cameraRayMapWithLightTerm(A, B, C, lightPaths, result.meanCameraRays);
+    result.lightTermKept = true;
+    result.noiseLevelWithLightTerm = exactMap.noiseLevel;
+    result.negativePixelCount = exactMap.negativePixelCount;
+    result.irreduciblePixelCount = exactMap.irreduciblePixelCount;
+    for (std::size_t p = 0; p < A.size(); ++p) {
+        if (paperMap.rays[p] <= 0.0) continue;
+        // [Eq. (D')] with C under (5).
+        const double variance = variancePaper(std::max(A[p], 0.0), std::max(B[p], 0.0), std::max(C[p], 0.0),
+                                              lightPaths, paperMap.rays[p]);
+        result.worstVarianceOfPaperMap = std::max(result.worstVarianceOfPaperMap, variance);
+        result.maxRelativeRayChange =
+            std::max(result.maxRelativeRayChange, std::abs(exactMap.rays[p] / paperMap.rays[p] - 1.0));
+    }
+    result.cameraRayMap = exactMap.rays;
+    return result;
+}
+
+}  // namespace bdpm

@@ -1,0 +1,160 @@
+#include "ref/render/bdpm_renderer.h"
+
+#include <chrono>
+#include <stdexcept>
+
+namespace bdpm {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double secondsBetween(Clock::time_point start, Clock::time_point end) {
+    return std::chrono::duration<double>(end - start).count();
+}
+
+// Fixed job sizes: the split of work into jobs, unlike their schedule, is part of the result's definition.
+constexpr uint32_t kLightPathsPerJob = 256;
+constexpr int kPixelsPerJob = 32;
+
+struct ThreadTally {
+    double lightSeconds = 0, cameraSeconds = 0;
+    LightTraceCounters light;
+    CameraTraceCounters camera;
+    uint64_t cameraPaths = 0;
+};
+
+}  // namespace
+
+void PixelAccumulators::reset(int pixelCount) {
+    pathLuminanceSum.assign(pixelCount, 0.0);
+    cameraPathCount.assign(pixelCount, 0);
+    iterationEstimate.assign(pixelCount, RunningStats());
+    cameraSeconds.assign(pixelCount, 0.0);
+    mergeSeconds.assign(pixelCount, 0.0);
+}
+
+std::vector<double> PixelAccumulators::meanLuminance() const {
+    std::vector<double> mean(pathLuminanceSum.size(), 0.0);
+    for (size_t p = 0; p < mean.size(); ++p)
+        if (cameraPathCount[p] > 0) mean[p] = pathLuminanceSum[p] / static_cast<double>(cameraPathCount[p]);
+    return mean;
+}
+
+BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& settings, ThreadPool& pool)
+    : geometry_(geometry), settings_(settings), pool_(pool), camera_(geometry.scene().camera) {
+    const int pixelCount = geometry.scene().pixelCount();
+    if (static_cast<int>(settings_.cameraRays.size()) != pixelCount)
+        throw std::invalid_argument("camera ray map has " + std::to_string(settings_.cameraRays.size()) +
+                                    " values for " + std::to_string(pixelCount) + " pixels");
+    if (settings_.lightPathCount == 0) throw std::invalid_argument("zero light paths");
+    merge_.diffuseDepth = settings_.diffuseDepth;
+    merge_.radius = settings_.radiusFraction * geometry.scene().sceneSize();
+    if (!(merge_.radius > 0)) throw std::invalid_argument("merge radius must be positive");
+    accumulators_.reset(pixelCount);
+}
+
+int BdpmRenderer::cameraPathsOfPixel(int pixelIndex, int iteration) const {
+    return static_cast<int>(roundCameraRays(settings_.rounding, settings_.cameraRays[pixelIndex], settings_.seed,
+                                            static_cast<uint64_t>(iteration), static_cast<uint64_t>(pixelIndex)));
+}
+
+IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserver* observer) {
+    const Clock::time_point wallStart = Clock::now();
+    const Scene& scene = geometry_.scene();
+    std::vector<ThreadTally> tallies(pool_.threadCount());
+
+    // Light paths: fixed chunks of paths, photons concatenated in path order.
+    const uint32_t lightPathCount = settings_.lightPathCount;
+    const size_t lightJobs = (lightPathCount + kLightPathsPerJob - 1) / kLightPathsPerJob;
+    photonChunks_.resize(lightJobs);
+    pool_.run(lightJobs, [&](size_t job, int thread) {
+        const Clock::time_point start = Clock::now();
+        const uint32_t first = static_cast<uint32_t>(job) * kLightPathsPerJob;
+        const uint32_t count = std::min(kLightPathsPerJob, lightPathCount - first);
+        photonChunks_[job].clear();
+        traceLightPaths(geometry_, settings_.seed, static_cast<uint64_t>(iteration), first, count,
+                        photonChunks_[job], tallies[thread].light);
+        tallies[thread].lightSeconds += secondsBetween(start, Clock::now());
+    });
+
+    // Photon grid over all photons of the iteration.
+    const Clock::time_point gridStart = Clock::now();
+    photons_.clear();
+    for (size_t job = 0; job < lightJobs; ++job)
+        photons_.insert(photons_.end(), photonChunks_[job].begin(), photonChunks_[job].end());
+    grid_.build(photons_, merge_.radius);
+    const double gridSeconds = secondsBetween(gridStart, Clock::now());
+
+    // Camera paths and merging, pixel by pixel.
+    const int width = scene.camera.width;
+    const int pixelCount = scene.pixelCount();
+    const double inverseLightPaths = 1.0 / static_cast<double>(lightPathCount);
+    const size_t cameraJobs = (pixelCount + kPixelsPerJob - 1) / kPixelsPerJob;
+    pool_.run(cameraJobs, [&](size_t job, int thread) {
+        const Clock::time_point jobStart = Clock::now();
+        ThreadTally& tally = tallies[thread];
+        const double mergeBefore = tally.camera.mergeSeconds;
+        const int firstPixel = static_cast<int>(job) * kPixelsPerJob;
+        const int endPixel = std::min(pixelCount, firstPixel + kPixelsPerJob);
+        for (int pixel = firstPixel; pixel < endPixel; ++pixel) {
+            const Clock::time_point pixelStart = settings_.timePixels ? Clock::now() : Clock::time_point();
+            const double pixelMergeBefore = tally.camera.mergeSeconds;
+            const int pathCount = cameraPathsOfPixel(pixel, iteration);
+            if (observer) observer->beginPixel(thread, pixel, pathCount);
+            double pixelSum = 0.0;
+            for (int path = 0; path < pathCount; ++path) {
+                PathRng rng(settings_.seed, static_cast<uint64_t>(iteration), RngRole::CameraPath,
+                            (static_cast<uint64_t>(pixel) << 32) | static_cast<uint64_t>(path));
+                const double jitterX = rng.uniform(), jitterY = rng.uniform();
+                const Ray primary = camera_.generateRay((pixel % width) + jitterX, (pixel / width) + jitterY);
+                double pathSum;
+                if (observer) {
+                    pathSum = traceCameraPath(geometry_, grid_, merge_, primary, rng, tally.camera,
+                                              [&](uint32_t lightPath, double value) {
+                                                  observer->addContribution(thread, lightPath, value);
+                                              });
+                    observer->endCameraPath(thread);
+                } else {
+                    pathSum = traceCameraPath(geometry_, grid_, merge_, primary, rng, tally.camera,
+                                              [](uint32_t, double) {});
+                }
+                // L(c) = (1/N_L) sum_i F(l_i, c).
+                pixelSum += pathSum * inverseLightPaths;
+            }
+            if (observer) observer->endPixel(thread, pixel);
+            tally.cameraPaths += pathCount;
+            accumulators_.pathLuminanceSum[pixel] += pixelSum;
+            accumulators_.cameraPathCount[pixel] += pathCount;
+            // I(p) = (1/N_C(p)) sum_j L(c_j), recorded where the pixel had camera paths.
+            if (pathCount > 0) accumulators_.iterationEstimate[pixel].add(pixelSum / pathCount);
+            if (settings_.timePixels) {
+                const double pixelMerge = tally.camera.mergeSeconds - pixelMergeBefore;
+                accumulators_.mergeSeconds[pixel] += pixelMerge;
+                accumulators_.cameraSeconds[pixel] += secondsBetween(pixelStart, Clock::now()) - pixelMerge;
+            }
+        }
+        tally.cameraSeconds +=
+            secondsBetween(jobStart, Clock::now()) - (tally.camera.mergeSeconds - mergeBefore);
+    });
+
+    // Sum the per-thread timers and counters.
+    IterationRecord record;
+    record.iteration = iteration;
+    record.lightSeconds = gridSeconds;
+    for (const ThreadTally& tally : tallies) {
+        record.lightSeconds += tally.lightSeconds;
+        record.cameraSeconds += tally.cameraSeconds;
+        record.mergeSeconds += tally.camera.mergeSeconds;
+        record.lightRays += tally.light.rays;
+        record.photons += tally.light.photons;
+        record.cameraPaths += tally.cameraPaths;
+        record.cameraRays += tally.camera.rays;
+        record.queries += tally.camera.queries;
+        record.photonsTested += tally.camera.photonsTested;
+        record.photonsFound += tally.camera.photonsFound;
+    }
+    record.wallSeconds = secondsBetween(wallStart, Clock::now());
+    return record;
+}
+
+}  // namespace bdpm

@@ -1,0 +1,88 @@
+// The BDPM iteration loop: N_L light paths, grid build, N_C(p) camera paths per pixel, merging;
+// per-phase timing and per-pixel accumulation across iterations.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "ref/camera/camera_paths.h"
+#include "ref/camera/pinhole.h"
+#include "ref/light/light_paths.h"
+#include "ref/optimiser/ray_rounding.h"
+#include "ref/photon/photon_grid.h"
+#include "ref/render/thread_pool.h"
+#include "ref/scene/scene_geometry.h"
+#include "ref/statistics/running_stats.h"
+
+namespace bdpm {
+
+struct RenderSettings {
+    uint32_t lightPathCount = 10000;  // N_L
+    double radiusFraction = 0.0083;   // R as a fraction of the scene size
+    int diffuseDepth = 1;             // BDD
+    uint64_t seed = 1;
+    // Real camera rays per pixel N_C(p) (one value per pixel), turned into integers by rounding.
+    std::vector<double> cameraRays;
+    RoundingRule rounding = RoundingRule::Paper;
+    bool timePixels = false;  // per-pixel timers t_C(p), t_M(p) (the section-7 cross-check)
+};
+
+// What one iteration measured. Phase times are per-thread timers summed over threads.
+struct IterationRecord {
+    int iteration = 0;
+    double lightSeconds = 0;   // T_L: tracing light paths and building the grid
+    double cameraSeconds = 0;  // T_C: camera paths without merging
+    double mergeSeconds = 0;   // T_M: grid queries and merging
+    double wallSeconds = 0;
+    uint64_t lightRays = 0, photons = 0;
+    uint64_t cameraPaths = 0, cameraRays = 0, queries = 0, photonsTested = 0, photonsFound = 0;
+};
+
+// Receives the nonzero F(l_i, c_j) of every pixel, for the variance decomposition.
+// Calls for one pixel come from one thread, in camera-path order.
+class ContributionObserver {
+public:
+    virtual ~ContributionObserver() = default;
+    virtual void beginPixel(int threadIndex, int pixelIndex, int cameraPathCount) = 0;
+    virtual void addContribution(int threadIndex, uint32_t lightPathIndex, double value) = 0;
+    virtual void endCameraPath(int threadIndex) = 0;
+    virtual void endPixel(int threadIndex, int pixelIndex) = 0;
+};
+
+// Per-pixel results accumulated over the iterations rendered so far.
+struct PixelAccumulators {
+    std::vector<double> pathLuminanceSum;   // sum of L(c) over all camera paths
+    std::vector<uint64_t> cameraPathCount;  // camera paths traced
+    std::vector<RunningStats> iterationEstimate;  // I_k(p) across iterations (pixels with N_C > 0)
+    std::vector<double> cameraSeconds;      // per-pixel T_C when timed
+    std::vector<double> mergeSeconds;       // per-pixel T_M when timed
+
+    void reset(int pixelCount);
+    // The image: each pixel averaged per camera path [METHOD.md section 8].
+    std::vector<double> meanLuminance() const;
+};
+
+class BdpmRenderer {
+public:
+    BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& settings, ThreadPool& pool);
+
+    // Renders iteration k (its random numbers depend on k only) and adds it to the accumulators.
+    IterationRecord renderIteration(int iteration, ContributionObserver* observer = nullptr);
+
+    const PixelAccumulators& accumulators() const { return accumulators_; }
+    double radius() const { return merge_.radius; }
+    int cameraPathsOfPixel(int pixelIndex, int iteration) const;
+
+private:
+    const SceneGeometry& geometry_;
+    RenderSettings settings_;
+    ThreadPool& pool_;
+    PinholeModel camera_;
+    MergeSettings merge_;
+    PhotonGrid grid_;
+    std::vector<std::vector<Photon>> photonChunks_;
+    std::vector<Photon> photons_;
+    PixelAccumulators accumulators_;
+};
+
+}  // namespace bdpm

@@ -1,0 +1,62 @@
+#include "ref/render/thread_pool.h"
+
+#include <algorithm>
+
+namespace bdpm {
+
+ThreadPool::ThreadPool(int threadCount) : threadCount_(std::max(1, threadCount)) {
+    for (int t = 1; t < threadCount_; ++t) workers_.emplace_back([this, t] { workerLoop(t); });
+}
+
+ThreadPool::~ThreadPool() {
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        stopping_ = true;
+    }
+    wake_.notify_all();
+    for (std::thread& worker : workers_) worker.join();
+}
+
+int ThreadPool::hardwareThreads() { return std::max(1u, std::thread::hardware_concurrency()); }
+
+void ThreadPool::drainJobs(int threadIndex) {
+    for (size_t jobIndex = nextJob_.fetch_add(1); jobIndex < jobCount_; jobIndex = nextJob_.fetch_add(1))
+        (*job_)(jobIndex, threadIndex);
+}
+
+void ThreadPool::run(size_t jobCount, const std::function<void(size_t, int)>& job) {
+    if (jobCount == 0) return;
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        job_ = &job;
+        jobCount_ = jobCount;
+        nextJob_ = 0;
+        busyWorkers_ = static_cast<int>(workers_.size());
+        ++generation_;
+    }
+    wake_.notify_all();
+    drainJobs(0);
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [this] { return busyWorkers_ == 0; });
+    job_ = nullptr;
+}
+
+void ThreadPool::workerLoop(int threadIndex) {
+    uint64_t seenGeneration = 0;
+    for (;;) {
+        {
+            std::unique_lock<std::mutex> lock(mutex_);
+            wake_.wait(lock, [&] { return stopping_ || generation_ != seenGeneration; });
+            if (stopping_) return;
+            seenGeneration = generation_;
+        }
+        drainJobs(threadIndex);
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            --busyWorkers_;
+        }
+        done_.notify_one();
+    }
+}
+
+}  // namespace bdpm

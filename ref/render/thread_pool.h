@@ -1,0 +1,45 @@
+// A fixed set of worker threads that runs numbered jobs; the caller's thread works too.
+// Results never depend on which thread ran which job: jobs write only to their own outputs.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace bdpm {
+
+class ThreadPool {
+public:
+    explicit ThreadPool(int threadCount);
+    ~ThreadPool();
+    ThreadPool(const ThreadPool&) = delete;
+    ThreadPool& operator=(const ThreadPool&) = delete;
+
+    int threadCount() const { return threadCount_; }
+    // Runs job(jobIndex, threadIndex) for jobIndex in [0, jobCount); returns when all are done.
+    // threadIndex is in [0, threadCount) and is for per-thread scratch and timers only.
+    void run(size_t jobCount, const std::function<void(size_t, int)>& job);
+
+    static int hardwareThreads();
+
+private:
+    void workerLoop(int threadIndex);
+    void drainJobs(int threadIndex);
+
+    int threadCount_;
+    std::vector<std::thread> workers_;
+    std::mutex mutex_;
+    std::condition_variable wake_;
+    std::condition_variable done_;
+    const std::function<void(size_t, int)>* job_ = nullptr;
+    size_t jobCount_ = 0;
+    std::atomic<size_t> nextJob_{0};
+    int busyWorkers_ = 0;
+    uint64_t generation_ = 0;
+    bool stopping_ = false;
+};
+
+}  // namespace bdpm

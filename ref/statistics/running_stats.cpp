@@ -1,0 +1,51 @@
+#include "ref/statistics/running_stats.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace bdpm {
+
+RunningStats RunningStats::fromState(int64_t count, double mean, double sumSquaredDeviations) {
+    if (count < 0 || !std::isfinite(mean) || !std::isfinite(sumSquaredDeviations) || sumSquaredDeviations < 0 ||
+        (count == 0 && (mean != 0 || sumSquaredDeviations != 0)))
+        throw std::invalid_argument("RunningStats: impossible state");
+    RunningStats stats;
+    stats.count_ = count;
+    stats.mean_ = mean;
+    stats.m2_ = sumSquaredDeviations;
+    return stats;
+}
+
+void RunningStats::add(double value) {
+    // Welford: the update uses the deviation from the old and the new mean, never x^2.
+    ++count_;
+    const double delta = value - mean_;
+    mean_ += delta / static_cast<double>(count_);
+    m2_ += delta * (value - mean_);
+}
+
+void RunningStats::merge(const RunningStats& other) {
+    if (other.count_ == 0) return;
+    if (count_ == 0) {
+        *this = other;
+        return;
+    }
+    // Chan et al.: M2 = M2_a + M2_b + delta^2 n_a n_b / n.
+    const double countA = static_cast<double>(count_);
+    const double countB = static_cast<double>(other.count_);
+    const double total = countA + countB;
+    const double delta = other.mean_ - mean_;
+    mean_ += delta * (countB / total);
+    m2_ += other.m2_ + delta * delta * (countA * countB / total);
+    count_ += other.count_;
+}
+
+double RunningStats::variance() const {
+    return count_ < 2 ? 0.0 : m2_ / static_cast<double>(count_ - 1);
+}
+
+double RunningStats::standardError() const {
+    return count_ < 2 ? 0.0 : std::sqrt(variance() / static_cast<double>(count_));
+}
+
+}  // namespace bdpm

@@ -1,0 +1,34 @@
+// Count, mean and sum of squared deviations of a stream of numbers (Welford), with the parallel
+// merge of Chan, Golub and LeVeque, so that accumulators of disjoint streams combine to the whole.
+#pragma once
+
+#include <cstdint>
+
+namespace bdpm {
+
+class RunningStats {
+public:
+    RunningStats() = default;
+    // Rebuilds an accumulator from a saved state; throws std::invalid_argument if the state is impossible.
+    static RunningStats fromState(int64_t count, double mean, double sumSquaredDeviations);
+
+    void add(double value);
+    // Afterwards *this describes the union of both streams (order-independent up to rounding).
+    void merge(const RunningStats& other);
+
+    int64_t count() const { return count_; }
+    double mean() const { return mean_; }
+    // M2 = sum of (x - mean)^2.
+    double sumSquaredDeviations() const { return m2_; }
+    // Unbiased sample variance M2 / (n - 1); 0 for fewer than two values.
+    double variance() const;
+    // Standard error of the mean, sqrt(variance / n); 0 for fewer than two values.
+    double standardError() const;
+
+private:
+    int64_t count_ = 0;
+    double mean_ = 0;
+    double m2_ = 0;
+};
+
+}  // namespace bdpm

@@ -1,0 +1,432 @@
+// BVH against the linear scan, watertightness on closed meshes, and leak-free ray spawning far from the origin.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "ref/core/rng.h"
+#include "ref/geometry/bvh.h"
+
+namespace bdpm {
+namespace {
+
+Vec3 uniformSphere(PathRng& rng) {
+    const double z = 1 - 2 * rng.uniform();
+    const double r = std::sqrt(std::max(0.0, 1 - z * z));
+    const double phi = 2 * kPi * rng.uniform();
+    return {r * std::cos(phi), r * std::sin(phi), z};
+}
+
+Vec3 uniformBox(PathRng& rng, const Vec3& lower, const Vec3& upper) {
+    return {lower.x + (upper.x - lower.x) * rng.uniform(), lower.y + (upper.y - lower.y) * rng.uniform(),
+            lower.z + (upper.z - lower.z) * rng.uniform()};
+}
+
+// Random triangles in [-1, 1]^3 of widely varying size, plus exact duplicates (ties must go to the lower index).
+std::vector<Triangle> randomSoup(uint32_t count, uint64_t seed) {
+    std::vector<Triangle> triangles;
+    for (uint32_t i = 0; i < count; ++i) {
+        PathRng rng(seed, 0, RngRole::Test, i);
+        const Vec3 centre = uniformBox(rng, {-1, -1, -1}, {1, 1, 1});
+        const double size = std::pow(10.0, -2.5 * rng.uniform());
+        Triangle t;
+        t.p0 = centre + uniformSphere(rng) * size;
+        t.p1 = centre + uniformSphere(rng) * size;
+        t.p2 = centre + uniformSphere(rng) * size;
+        triangles.push_back(t);
+        if (i % 10 == 3) triangles.push_back(t);
+    }
+    return triangles;
+}
+
+// A closed mesh: vertex positions are computed once and shared, so adjacent triangles have bitwise equal edges.
+std::vector<Triangle> fromIndexed(const std::vector<Vec3>& vertices, const std::vector<uint32_t>& indices) {
+    std::vector<Triangle> triangles;
+    for (size_t i = 0; i + 2 < indices.size(); i += 3) {
+        Triangle t;
+        t.p0 = vertices[indices[i]];
+        t.p1 = vertices[indices[i + 1]];
+        t.p2 = vertices[indices[i + 2]];
+        triangles.push_back(t);
+    }
+    return triangles;
+}
+
+// Unit icosahedron subdivided `levels` times, vertices projected onto the unit sphere.
+std::vector<Triangle> icosphere(int levels) {
+    const double g = (1 + std::sqrt(5.0)) / 2;
+    std::vector<Vec3> vertices = {{-1, g, 0}, {1, g, 0}, {-1, -g, 0}, {1, -g, 0}, {0, -1, g}, {0, 1, g},
+                                  {0, -1, -g}, {0, 1, -g}, {g, 0, -1}, {g, 0, 1}, {-g, 0, -1}, {-g, 0, 1}};
+    for (Vec3& v : vertices) v = normalize(v);
+    std::vector<uint32_t> indices = {0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4,
+                                     11, 10, 2, 10, 7, 6, 7, 1, 8, 3, 9, 4, 3, 4, 2, 3, 2, 6, 3, 6, 8,
+                                     3, 8, 9, 4, 9, 5, 2, 4, 11, 6, 2, 10, 8, 6, 7, 9, 8, 1};
+    for (int level = 0; level < levels; ++level) {
+        std::vector<uint32_t> next;
+        std::vector<std::pair<uint64_t, uint32_t>> midpoints;
+        auto midpoint = [&](uint32_t a, uint32_t b) {
+            const uint64_t key = (static_cast<uint64_t>(std::min(a, b)) << 32) | std::max(a, b);
+            for (const auto& m : midpoints)
+                if (m.first == key) return m.second;
+            vertices.push_back(normalize((vertices[a] + vertices[b]) * 0.5));
+            midpoints.push_back({key, static_cast<uint32_t>(vertices.size() - 1)});
+            return midpoints.back().second;
+        };
+        for (size_t i = 0; i < indices.size(); i += 3) {
+            const uint32_t a = indices[i], b = indices[i + 1], c = indices[i + 2];
+            const uint32_t ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
+            next.insert(next.end(), {a, ab, ca, b, bc, ab, c, ca, bc, ab, bc, ca});
+        }
+        indices = next;
+    }
+    return fromIndexed(vertices, indices);
+}
+
+// The surface of [0, 1]^3, each face an n x n grid of quads split into two triangles, face after face.
+std::vector<Triangle> closedBox(int n) {
+    std::vector<Vec3> vertices;
+    std::vector<uint32_t> indices;
+    // Lattice point (i, j, k) / n: the same expression on every face, so shared edges are bitwise equal.
+    auto vertex = [&](int i, int j, int k) {
+        const Vec3 p{static_cast<double>(i) / n, static_cast<double>(j) / n, static_cast<double>(k) / n};
+        for (size_t v = 0; v < vertices.size(); ++v)
+            if (vertices[v] == p) return static_cast<uint32_t>(v);
+        vertices.push_back(p);
+        return static_cast<uint32_t>(vertices.size() - 1);
+    };
+    for (int axis = 0; axis < 3; ++axis) {
+        for (int side = 0; side <= n; side += n) {
+            for (int a = 0; a < n; ++a) {
+                for (int b = 0; b < n; ++b) {
+                    auto lattice = [&](int da, int db) {
+                        int c[3];
+                        c[axis] = side;
+                        c[(axis + 1) % 3] = a + da;
+                        c[(axis + 2) % 3] = b + db;
+                        return vertex(c[0], c[1], c[2]);
+                    };
+                    const uint32_t v00 = lattice(0, 0), v10 = lattice(1, 0), v01 = lattice(0, 1), v11 = lattice(1, 1);
+                    // Alternate the diagonal so both orientations of shared diagonals are exercised.
+                    if ((a + b) % 2 == 0) indices.insert(indices.end(), {v00, v10, v11, v00, v11, v01});
+                    else indices.insert(indices.end(), {v00, v10, v01, v10, v11, v01});
+                }
+            }
+        }
+    }
+    return fromIndexed(vertices, indices);
+}
+
+struct Placement {
+    double scale;
+    Vec3 offset;
+};
+// The scene as given, far from the origin and small, far from the origin and large (transformScene's map).
+const Placement kPlacements[] = {{1, {0, 0, 0}}, {1e-3, {1e5, 1e5, 1e5}}, {1e3, {1e5, 1e5, 1e5}}};
+
+std::vector<Triangle> placed(std::vector<Triangle> triangles, const Placement& placement) {
+    for (Triangle& t : triangles) {
+        t.p0 = t.p0 * placement.scale + placement.offset;
+        t.p1 = t.p1 * placement.scale + placement.offset;
+        t.p2 = t.p2 * placement.scale + placement.offset;
+    }
+    return triangles;
+}
+
+Vec3 place(const Vec3& p, const Placement& placement) { return p * placement.scale + placement.offset; }
+
+// Checks the BVH against the linear scan for one ray; the same per-triangle arithmetic runs in both, so the
+// closest hit agrees exactly (triangle, t and barycentrics), not just to a tolerance.
+void requireSameAsLinear(const Bvh& bvh, const std::vector<Triangle>& triangles, const Ray& ray) {
+    Hit bvhHit, linearHit;
+    const bool bvhFound = bvh.intersect(ray, bvhHit);
+    const bool linearFound = intersectLinear(triangles, ray, linearHit);
+    REQUIRE(bvhFound == linearFound);
+    if (bvhFound) {
+        INFO("t " << bvhHit.t << " vs " << linearHit.t << " diff " << bvhHit.t - linearHit.t);
+        REQUIRE(bvhHit.triangle == linearHit.triangle);
+        REQUIRE(bvhHit.t == linearHit.t);
+        REQUIRE(bvhHit.b1 == linearHit.b1);
+        REQUIRE(bvhHit.b2 == linearHit.b2);
+        REQUIRE(bvhHit.t > 0);
+        REQUIRE(bvhHit.t < ray.tMax);
+        REQUIRE(bvhHit.triangle != ray.originTriangle);
+    }
+    REQUIRE(bvh.occluded(ray) == occludedLinear(triangles, ray));
+    REQUIRE(bvh.occluded(ray) == linearFound);
+}
+
+}  // namespace
+
+TEST_CASE("bvh: watertight triangle test matches the closed form", "[bvh]") {
+    Triangle triangle;
+    triangle.p0 = {0, 0, 0};
+    triangle.p1 = {1, 0, 0};
+    triangle.p2 = {0, 1, 0};
+    Ray ray;
+    ray.origin = {0.25, 0.125, 1};
+    ray.direction = {0, 0, -2};
+    double t = 0, b1 = 0, b2 = 0;
+    REQUIRE(intersectTriangle(ray, triangle, t, b1, b2));
+    // Every quantity here is a short sum of dyadic numbers, so the result is exact up to one rounding.
+    CHECK(t == Approx(0.5).margin(1e-15));
+    CHECK(b1 == Approx(0.25).margin(1e-15));
+    CHECK(b2 == Approx(0.125).margin(1e-15));
+    const Hit hit{t, 0, b1, b2};
+    CHECK(hitPoint(triangle, hit).x == Approx(0.25).margin(1e-15));
+    CHECK(hitPoint(triangle, hit).y == Approx(0.125).margin(1e-15));
+    CHECK(geometricNormal(triangle).z == 1.0);
+
+    ray.tMax = 0.5;  // the hit must lie strictly before tMax
+    CHECK_FALSE(intersectTriangle(ray, triangle, t, b1, b2));
+    ray.tMax = 0.6;
+    CHECK(intersectTriangle(ray, triangle, t, b1, b2));
+    ray.direction = {0, 0, 2};  // pointing away: t < 0
+    CHECK_FALSE(intersectTriangle(ray, triangle, t, b1, b2));
+    ray.origin = {0.25, 0.125, -1};  // from behind: two-sided
+    CHECK(intersectTriangle(ray, triangle, t, b1, b2));
+    ray.origin = {0.75, 0.5, -1};  // outside the hypotenuse
+    CHECK_FALSE(intersectTriangle(ray, triangle, t, b1, b2));
+    ray.origin = {0.5, 0.5, -1};  // exactly on the hypotenuse: edges count as inside
+    CHECK(intersectTriangle(ray, triangle, t, b1, b2));
+}
+
+TEST_CASE("bvh: empty scene hits nothing", "[bvh]") {
+    const Bvh bvh(std::vector<Triangle>{});
+    Ray ray;
+    ray.direction = {0, 0, 1};
+    Hit hit;
+    CHECK_FALSE(bvh.intersect(ray, hit));
+    CHECK_FALSE(bvh.occluded(ray));
+    CHECK_FALSE(hit.valid());
+}
+
+TEST_CASE("bvh: tree structure is a flat depth-first SAH tree over a permutation", "[bvh]") {
+    for (uint32_t size : {1u, 3u, 5000u}) {
+        const std::vector<Triangle> triangles = randomSoup(size, 11);
+        for (int maxLeafSize : {1, 4}) {
+            BvhBuildOptions options;
+            options.maxLeafSize = maxLeafSize;
+            const Bvh bvh(triangles, options);
+            const std::vector<BvhNode>& nodes = bvh.nodes();
+            REQUIRE(!nodes.empty());
+            std::vector<int> seen(triangles.size(), 0);
+            // Returns the depth below node `index`; checks each child box is exactly the union of its contents.
+            std::function<int(uint32_t, const Bounds3&, int)> check = [&](uint32_t index, const Bounds3& box,
+                                                                          int depth) -> int {
+                const BvhNode& node = nodes[index];
+                Bounds3 contents;
+                for (int c = 0; c < 2; ++c) contents.extend(node.childBox(c));
+                CHECK(contents.lower == box.lower);
+                CHECK(contents.upper == box.upper);
+                int maxDepth = depth;
+                for (int c = 0; c < 2; ++c) {
+                    if (node.isLeaf(c)) {
+                        CHECK(node.childCount[c] <= static_cast<uint32_t>(maxLeafSize));
+                        Bounds3 leaf;
+                        for (uint32_t i = node.child[c]; i < node.child[c] + node.childCount[c]; ++i) {
+                            ++seen[i];
+                            leaf.extend(bvh.triangles()[i].p0);
+                            leaf.extend(bvh.triangles()[i].p1);
+                            leaf.extend(bvh.triangles()[i].p2);
+                        }
+                        CHECK(leaf.lower == node.childBox(c).lower);
+                        CHECK(leaf.upper == node.childBox(c).upper);
+                    } else if (!node.childBox(c).empty()) {
+                        // The left child is the next node; the right one comes after the left subtree.
+                        if (c == 0) REQUIRE(node.child[c] == index + 1);
+                        if (c == 1 && node.isLeaf(0)) REQUIRE(node.child[c] == index + 1);
+                        if (c == 1 && !node.isLeaf(0)) REQUIRE(node.child[c] > index + 1);
+                        REQUIRE(node.child[c] < nodes.size());
+                        maxDepth = std::max(maxDepth, check(node.child[c], node.childBox(c), depth + 1));
+                    }
+                }
+                return maxDepth;
+            };
+            Bounds3 all;
+            for (const Triangle& t : triangles) {
+                all.extend(t.p0);
+                all.extend(t.p1);
+                all.extend(t.p2);
+            }
+            CHECK(check(0, all, 0) < 64);  // the traversal stack holds 64 entries
+            for (size_t i = 0; i < triangles.size(); ++i) {
+                CHECK(seen[i] == 1);
+                const Triangle& original = triangles[bvh.originalIndices()[i]];
+                CHECK(original.p0 == bvh.triangles()[i].p0);
+            }
+        }
+    }
+}
+
+TEST_CASE("bvh: closest hit and any hit equal the linear scan on random soups", "[bvh]") {
+    int rayCount = 0;
+    for (uint32_t size : {1u, 6u, 40u, 400u, 3000u}) {
+        const std::vector<Triangle> triangles = randomSoup(size, size);
+        for (int maxLeafSize : {1, 4}) {
+            BvhBuildOptions options;
+            options.maxLeafSize = maxLeafSize;
+            const Bvh bvh(triangles, options);
+            for (uint32_t i = 0; i < 10000; ++i) {
+                PathRng rng(size, maxLeafSize, RngRole::Test, i);
+                Ray ray;
+                ray.origin = uniformBox(rng, {-1.5, -1.5, -1.5}, {1.5, 1.5, 1.5});
+                // Axis-aligned directions now and then: zero components exercise the slab test's 1/0.
+                ray.direction = i % 17 == 0 ? Vec3{0, 0, rng.uniform() < 0.5 ? -1.0 : 1.0} : uniformSphere(rng);
+                ray.direction *= 0.1 + 3 * rng.uniform();  // t is in units of |direction|
+                if (i % 3 == 0) ray.tMax = 2 * rng.uniform();
+                if (i % 5 == 0) ray.originTriangle = static_cast<uint32_t>(rng.uniform() * triangles.size());
+                requireSameAsLinear(bvh, triangles, ray);
+                ++rayCount;
+            }
+        }
+    }
+    CHECK(rayCount >= 100000);
+}
+
+TEST_CASE("bvh: rays aimed at shared edges and vertices of closed meshes hit (no cracks)", "[bvh]") {
+    const std::vector<std::vector<Triangle>> meshes = {icosphere(3), closedBox(4)};
+    const Vec3 interiorLower[] = {{-0.5, -0.5, -0.5}, {0.05, 0.05, 0.05}};
+    const Vec3 interiorUpper[] = {{0.5, 0.5, 0.5}, {0.95, 0.95, 0.95}};
+    int rayCount = 0;
+    for (size_t m = 0; m < meshes.size(); ++m) {
+        for (const Placement& placement : kPlacements) {
+            const std::vector<Triangle> triangles = placed(meshes[m], placement);
+            const Bvh bvh(triangles);
+            for (uint32_t i = 0; i < 6000; ++i) {
+                PathRng rng(100 + m, static_cast<uint64_t>(placement.scale), RngRole::Test, i);
+                const Triangle& target = triangles[static_cast<size_t>(rng.uniform() * triangles.size())];
+                const Vec3 corners[] = {target.p0, target.p1, target.p2};
+                const int a = static_cast<int>(rng.uniform() * 3), b = (a + 1) % 3;
+                // A vertex, an edge midpoint or a random point of an edge.
+                const double s = i % 3 == 0 ? 0.0 : (i % 3 == 1 ? 0.5 : rng.uniform());
+                const Vec3 aim = corners[a] + (corners[b] - corners[a]) * s;
+                Ray ray;
+                ray.origin = i % 50 == 0 ? place((interiorLower[m] + interiorUpper[m]) * 0.5, placement)
+                                         : place(uniformBox(rng, interiorLower[m], interiorUpper[m]), placement);
+                ray.direction = aim - ray.origin;
+                INFO("mesh " << m << " scale " << placement.scale << " i " << i);
+                Hit hit;
+                // From inside a closed mesh every ray must hit, however close it passes to an edge or a vertex.
+                REQUIRE(bvh.intersect(ray, hit));
+                REQUIRE(bvh.occluded(ray));
+                requireSameAsLinear(bvh, triangles, ray);
+                ++rayCount;
+            }
+        }
+    }
+    CHECK(rayCount >= 30000);
+}
+
+TEST_CASE("bvh: spawned rays on a closed box never hit their own face and never leak", "[bvh]") {
+    constexpr int kGrid = 3;
+    const std::vector<Triangle> unitBox = closedBox(kGrid);
+    // closedBox emits 2 n^2 triangles per face.
+    auto faceOf = [](uint32_t triangle) { return triangle / (2 * kGrid * kGrid); };
+    for (const Placement& placement : kPlacements) {
+        const std::vector<Triangle> triangles = placed(unitBox, placement);
+        const Bvh bvh(triangles);
+        const Vec3 centre = place({0.5, 0.5, 0.5}, placement);
+        // Hit points lie on the box up to their rounding error, u * max |coordinate| with u ~ 1.1e-16: allow 1000x.
+        const double slack = 1e-13 * (placement.scale + std::fabs(placement.offset.x));
+        const Vec3 lower = place({0, 0, 0}, placement) - Vec3{slack, slack, slack};
+        const Vec3 upper = place({1, 1, 1}, placement) + Vec3{slack, slack, slack};
+        for (bool skipOrigin : {true, false}) {
+            uint32_t inwardCount = 0, outwardCount = 0;
+            for (uint32_t i = 0; i < 20000; ++i) {
+                PathRng rng(7, skipOrigin, RngRole::Test, i);
+                const uint32_t index = static_cast<uint32_t>(rng.uniform() * triangles.size());
+                const Triangle& triangle = triangles[index];
+                Hit surface;
+                surface.b1 = rng.uniform();
+                surface.b2 = rng.uniform() * (1 - surface.b1);
+                const Vec3 point = hitPoint(triangle, surface);
+                Vec3 normal = geometricNormal(triangle);
+                if (dot(normal, centre - point) < 0) normal = -normal;  // the inward normal
+                // Every direction, including grazing ones that leave the face at angles down to 1e-12.
+                Vec3 direction = uniformSphere(rng);
+                if (i % 4 == 0) {
+                    Vec3 tangent, bitangent;
+                    makeBasis(normal, tangent, bitangent);
+                    const double phi = 2 * kPi * rng.uniform();
+                    const double lift = std::pow(10.0, -3 - 9 * rng.uniform()) * (rng.uniform() < 0.5 ? -1 : 1);
+                    direction = tangent * std::cos(phi) + bitangent * std::sin(phi) + normal * lift;
+                }
+                const Ray ray = spawnRay(point, normal, direction, skipOrigin ? index : kNoTriangle);
+                Hit hit;
+                const bool found = bvh.intersect(ray, hit);
+                INFO("placement " << placement.scale << " skip " << skipOrigin << " i " << i << " t " << hit.t);
+                if (dot(direction, normal) > 0) {
+                    ++inwardCount;
+                    // Inward: the ray must meet another face of the closed box.
+                    REQUIRE(found);
+                    REQUIRE(hit.triangle != index);
+                    REQUIRE(faceOf(hit.triangle) != faceOf(index));
+                    const Vec3 p = hitPoint(triangles[hit.triangle], hit);
+                    REQUIRE(componentMax(p, lower) == p);
+                    REQUIRE(componentMin(p, upper) == p);
+                } else {
+                    ++outwardCount;
+                    // Outward: nothing lies outside a convex box, so any hit would be a self-intersection.
+                    REQUIRE_FALSE(found);
+                    REQUIRE_FALSE(bvh.occluded(ray));
+                }
+            }
+            CHECK(inwardCount > 5000);
+            CHECK(outwardCount > 5000);
+        }
+
+        // A diffuse random walk: every bounce starts where the previous one hit, as a light path does.
+        PathRng rng(8, 0, RngRole::Test, 0);
+        Hit hit;
+        REQUIRE(bvh.intersect(Ray{centre, {0.3, 0.2, 1.0}}, hit));
+        for (int bounce = 0; bounce < 20000; ++bounce) {
+            const Triangle& triangle = triangles[hit.triangle];
+            const Vec3 point = hitPoint(triangle, hit);
+            Vec3 normal = geometricNormal(triangle);
+            if (dot(normal, centre - point) < 0) normal = -normal;
+            Vec3 direction = uniformSphere(rng);
+            if (dot(direction, normal) < 0) direction = -direction;
+            const uint32_t from = hit.triangle;
+            hit = Hit{};
+            REQUIRE(bvh.intersect(spawnRay(point, normal, direction, from), hit));
+            REQUIRE(faceOf(hit.triangle) != faceOf(from));
+        }
+    }
+}
+
+TEST_CASE("bvh: spawnRayTo reaches surface targets and the light, and is blocked by what lies between", "[bvh]") {
+    for (const Placement& placement : kPlacements) {
+        std::vector<Triangle> triangles = placed(closedBox(2), placement);
+        const Bvh openBvh(triangles);
+        // A blocker: a large horizontal triangle at height 0.5 over the part of the box with x + z < 1.
+        Triangle blocker;
+        blocker.p0 = place({-0.1, 0.5, -0.1}, placement);
+        blocker.p1 = place({1.1, 0.5, -0.1}, placement);
+        blocker.p2 = place({-0.1, 0.5, 1.1}, placement);
+        triangles.push_back(blocker);
+        const Bvh blockedBvh(triangles);
+        const Vec3 light = place({0.5, 0.99, 0.5}, placement);
+        for (uint32_t i = 0; i < 2000; ++i) {
+            PathRng rng(9, 0, RngRole::Test, i);
+            // A point on the floor (y = 0) and a point on the ceiling (y = 1), both on the box's triangles.
+            const Vec3 floorPoint = place({0.01 + 0.98 * rng.uniform(), 0, 0.01 + 0.98 * rng.uniform()}, placement);
+            const Vec3 ceilingPoint = place({0.01 + 0.98 * rng.uniform(), 1, 0.01 + 0.98 * rng.uniform()}, placement);
+            const Vec3 up{0, 1, 0};
+            const Ray toCeiling = spawnRayTo(floorPoint, up, ceilingPoint, kNoTriangle);
+            const Ray toLight = spawnRayTo(floorPoint, up, light, kNoTriangle);
+            CHECK_FALSE(openBvh.occluded(toCeiling));
+            CHECK_FALSE(openBvh.occluded(toLight));
+            CHECK(occludedLinear(triangles, toCeiling) == blockedBvh.occluded(toCeiling));
+            // The segment crosses height 0.5 at the mean of its endpoints' (x, z): blocked when that is under it.
+            const Vec3 crossing = (floorPoint + ceilingPoint) * 0.5 - placement.offset;
+            const double margin = std::fabs(crossing.x + crossing.z - placement.scale);
+            if (margin > 1e-6 * placement.scale) {
+                CHECK(blockedBvh.occluded(toCeiling) == (crossing.x + crossing.z < placement.scale));
+            }
+        }
+    }
+}
+
+}  // namespace bdpm
