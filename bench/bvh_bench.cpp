@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <ctime>
 #include <thread>
 #include <vector>
 
@@ -65,10 +66,16 @@ uint64_t castRange(const std::vector<Ray>& rays, size_t begin, size_t end, const
     return hits;
 }
 
-// Rays per second of one pass over rays on threadCount threads, each taking a contiguous slice.
+struct Throughput {
+    double raysPerSecond = 0;
+    double coresUsed = 0;  // process CPU time over wall time: below threadCount when others load the machine
+};
+
+// One pass over rays on threadCount threads, each taking a contiguous slice.
 template <class Cast>
-double raysPerSecond(const std::vector<Ray>& rays, int threadCount, const Cast& cast, uint64_t& hits) {
+Throughput measure(const std::vector<Ray>& rays, int threadCount, const Cast& cast, uint64_t& hits) {
     std::vector<uint64_t> threadHits(threadCount, 0);
+    const std::clock_t cpuStart = std::clock();
     const auto start = std::chrono::steady_clock::now();
     std::vector<std::thread> threads;
     for (int t = 0; t < threadCount; ++t) {
@@ -77,17 +84,28 @@ double raysPerSecond(const std::vector<Ray>& rays, int threadCount, const Cast& 
     }
     for (std::thread& thread : threads) thread.join();
     const double seconds = secondsSince(start);
+    const double cpuSeconds = double(std::clock() - cpuStart) / CLOCKS_PER_SEC;
     hits = 0;
     for (uint64_t h : threadHits) hits += h;
-    return rays.size() / seconds;
+    return {rays.size() / seconds, cpuSeconds / seconds};
+}
+
+template <class Cast>
+Throughput medianThroughput(const std::vector<Ray>& rays, int threadCount, int runs, const Cast& cast,
+                            uint64_t& hits) {
+    std::vector<double> rates, cores;
+    for (int run = 0; run < runs; ++run) {
+        const Throughput t = measure(rays, threadCount, cast, hits);
+        rates.push_back(t.raysPerSecond);
+        cores.push_back(t.coresUsed);
+    }
+    return {median(rates), median(cores)};
 }
 
 template <class Cast>
 double medianRaysPerSecond(const std::vector<Ray>& rays, int threadCount, int runs, const Cast& cast,
                            uint64_t& hits) {
-    std::vector<double> rates;
-    for (int run = 0; run < runs; ++run) rates.push_back(raysPerSecond(rays, threadCount, cast, hits));
-    return median(rates);
+    return medianThroughput(rays, threadCount, runs, cast, hits).raysPerSecond;
 }
 
 // A noisy height field over [0, 1]^2 in x and z: rolling hills plus hashed per-vertex jitter.
@@ -145,11 +163,14 @@ void benchBvh(const BenchContext& context) {
     uint64_t hits = 0;
     std::printf("bvh: Cornell box, %zu triangles, %zu nodes, %zu diffuse rays, medians of %d runs\n",
                 scene.triangles.size(), cornell.nodes().size(), rays.size(), runs);
-    const double oneThread = medianRaysPerSecond(rays, 1, runs, bvhCast, hits);
-    std::printf("bvh: closest hit, 1 thread:  %.2f Mrays/s (%.1f %% of rays hit)\n", oneThread * 1e-6,
-                100.0 * hits / rays.size());
-    const double twoThreads = medianRaysPerSecond(rays, 2, runs, bvhCast, hits);
-    std::printf("bvh: closest hit, 2 threads: %.2f Mrays/s\n", twoThreads * 1e-6);
+    const Throughput one = medianThroughput(rays, 1, runs, bvhCast, hits);
+    const double oneThread = one.raysPerSecond;
+    std::printf("bvh: closest hit, 1 thread:  %.2f Mrays/s (%.1f %% of rays hit; %.2f cores used)\n",
+                oneThread * 1e-6, 100.0 * hits / rays.size(), one.coresUsed);
+    const Throughput two = medianThroughput(rays, 2, runs, bvhCast, hits);
+    const double twoThreads = two.raysPerSecond;
+    std::printf("bvh: closest hit, 2 threads: %.2f Mrays/s (%.2f cores used; %.2f Mrays/s per core used)\n",
+                twoThreads * 1e-6, two.coresUsed, twoThreads * 1e-6 / std::max(two.coresUsed, 1e-9));
     auto occludedCast = [&](const Ray& ray, Hit&) { return cornell.occluded(ray); };
     const double anyHit = medianRaysPerSecond(rays, 1, runs, occludedCast, hits);
     std::printf("bvh: any hit, 1 thread:      %.2f Mrays/s\n", anyHit * 1e-6);
@@ -160,8 +181,8 @@ void benchBvh(const BenchContext& context) {
     std::printf("bvh: Cornell box, linear scan %.2f Mrays/s, BVH / linear = %.2f\n", linearSubset * 1e-6,
                 cornellSpeedup);
 
-    const auto buildStart = std::chrono::steady_clock::now();
     const std::vector<Triangle> mesh = heightField(kHeightFieldVertices);
+    const auto buildStart = std::chrono::steady_clock::now();
     const Bvh meshBvh(mesh);
     const double buildSeconds = secondsSince(buildStart);
     const std::vector<Ray> meshRays = heightFieldRays(kMeshBvhRayCount);
@@ -171,7 +192,7 @@ void benchBvh(const BenchContext& context) {
     const double meshBvhRate = medianRaysPerSecond(meshRays, 1, runs, meshBvhCast, hits);
     const double meshLinearRate = medianRaysPerSecond(meshLinearRays, 1, runs, meshLinearCast, hits);
     const double meshSpeedup = meshBvhRate / meshLinearRate;
-    std::printf("bvh: height field, %zu triangles (mesh + build %.2f s): BVH %.2f Mrays/s, linear %.1f rays/s, "
+    std::printf("bvh: height field, %zu triangles (build %.2f s): BVH %.2f Mrays/s, linear %.1f rays/s, "
                 "BVH / linear = %.0f\n",
                 mesh.size(), buildSeconds, meshBvhRate * 1e-6, meshLinearRate, meshSpeedup);
 
