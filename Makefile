@@ -15,8 +15,7 @@ test: all
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
 
 run: all
-	$(BUILD_DIR)/bdpm render scenes/cornell_paper.scene --out $(RUN_DIR) --iterations 64 --light-paths 10000 --camera-paths 4 --radius 0.0083 --bdd 1
-	@echo "wrote $(RUN_DIR)/render.exr, $(RUN_DIR)/render.png, $(RUN_DIR)/render.json"
+	scripts/paper_pipeline.sh $(BUILD_DIR)/bdpm scenes/cornell_paper.scene $(RUN_DIR)
 
 bench: all
 	$(BUILD_DIR)/bdpm_bench $(CURDIR)

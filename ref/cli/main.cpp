@@ -39,8 +39,8 @@ int main(int argc, char** argv) {
             std::cout << kUsage;
             return 0;
         }
-        std::fprintf(stderr, "bdpm: %s\n%s", command.empty() ? "no command given" : ("unknown command '" + command + "'").c_str(),
-                     kUsage);
+        std::fprintf(stderr, "bdpm: %s (bdpm --help lists the commands)\n",
+                     command.empty() ? "no command given" : ("unknown command '" + command + "'").c_str());
         return bdpm::kExitInputError;
     } catch (const bdpm::InputError& error) {
         std::fprintf(stderr, "bdpm: %s\n", error.what());

@@ -144,7 +144,7 @@ int renderCommand(const std::vector<std::string>& argv) {
     Arguments args("render",
                    "bdpm render SCENE --out DIR [--iterations K] [--light-paths N] "
                    "[--camera-paths N | --camera-map FILE.exr] [--radius F] [--bdd D] [--seed S] [--threads T] "
-                   "[--rounding paper|fractional]",
+                   "[--rounding paper|fractional|stochastic] [--time-pixels]",
                    bdpmRenderOptions("16", "10000", "4"));
     args.parse(argv);
     if (args.helpRequested()) {

@@ -6,6 +6,14 @@
 #include <cstring>
 #include <limits>
 
+// Watertightness needs a * b - c * d rounded as written, so that a shared edge gives exactly opposite edge
+// functions: no FMA contraction, whatever -march or -std=gnu++17 would allow.
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#elif defined(__GNUC__)
+#pragma GCC optimize("fp-contract=off")
+#endif
+
 namespace bdpm {
 namespace {
 
@@ -40,7 +48,7 @@ int dominantAxis(const Vec3& d) {
     return ay >= az ? 1 : 2;
 }
 
-// Two doubles processed together (SSE2 on x86-64, plain pairs elsewhere): the two children of a node.
+// Two doubles processed together, one per child of a node (GCC/Clang vector extension: SSE2 on x86-64).
 typedef double Double2 __attribute__((vector_size(16)));
 
 // Per-ray constants of the slab test and of the watertight test; Kz is the dominant axis of the direction.
@@ -68,7 +76,7 @@ RayFrame makeRayFrame(const Ray& ray) {
         frame.enterOffset[axis] = (2 * axis + upperFirst) * sizeof(Double2);
         frame.leaveOffset[axis] = (2 * axis + 1 - upperFirst) * sizeof(Double2);
     }
-    frame.shearZ = 1 / component<Kz>(d);
+    frame.shearZ = frame.inverseDirection[Kz][0];
     frame.shearX = component<kx>(d) * frame.shearZ;
     frame.shearY = component<ky>(d) * frame.shearZ;
     return frame;
@@ -96,9 +104,9 @@ inline bool hitTriangle(const RayFrame& r, const Triangle& triangle, EdgeFunctio
     e.v = ax * cy - ay * cx;
     e.w = bx * ay - by * ax;
     // Edge functions of both signs: the ray passes outside; zeros (on an edge) count as inside.
-    const bool outside = (std::min(e.u, std::min(e.v, e.w)) < 0) & (std::max(e.u, std::max(e.v, e.w)) > 0);
+    if ((e.u < 0 || e.v < 0 || e.w < 0) && (e.u > 0 || e.v > 0 || e.w > 0)) return false;
     e.det = e.u + e.v + e.w;
-    if (outside | (e.det == 0)) return false;  // outside, edge-on or degenerate
+    if (e.det == 0) return false;  // edge-on or degenerate
     const double az = r.shearZ * component<Kz>(a);
     const double bz = r.shearZ * component<Kz>(b);
     const double cz = r.shearZ * component<Kz>(c);
@@ -137,8 +145,9 @@ inline Double2 enterChildren(const BvhNode& node, const RayFrame& r, double tLim
 void fillHit(const EdgeFunctions& e, uint32_t triangle, Hit& hit) {
     hit.t = e.t;
     hit.triangle = triangle;
-    hit.b1 = e.v / e.det;
-    hit.b2 = e.w / e.det;
+    const double inverseDet = 1 / e.det;
+    hit.b1 = e.v * inverseDet;
+    hit.b2 = e.w * inverseDet;
 }
 
 template <int Kz, bool AnyHit>
@@ -246,7 +255,7 @@ private:
         if (depth >= kMedianSplitDepth) return medianSplit(begin, end, widestAxis);
 
         int bestAxis = -1, bestBin = 0;
-        double bestCost = std::numeric_limits<double>::infinity();
+        double bestCost = kInfinity;
         const double area = bounds.surfaceArea();
         const double inverseArea = area > 0 ? 1 / area : 0;
         for (int axis = 0; axis < 3; ++axis) {
@@ -330,8 +339,8 @@ Vec3 offsetRayOrigin(const Vec3& point, const Vec3& normal, const Vec3& directio
     Vec3 origin = point + offset;
     // Round away from the point so that rounding the sum cannot undo the offset.
     for (int axis = 0; axis < 3; ++axis) {
-        if (offset[axis] > 0) origin[axis] = std::nextafter(origin[axis], std::numeric_limits<double>::infinity());
-        else if (offset[axis] < 0) origin[axis] = std::nextafter(origin[axis], -std::numeric_limits<double>::infinity());
+        if (offset[axis] > 0) origin[axis] = std::nextafter(origin[axis], kInfinity);
+        else if (offset[axis] < 0) origin[axis] = std::nextafter(origin[axis], -kInfinity);
     }
     return origin;
 }
@@ -470,9 +479,11 @@ bool intersectTriangle(const Ray& ray, const Triangle& triangle, double& t, doub
         default: hit = hitTriangle<2>(makeRayFrame<2>(ray), triangle, e); break;
     }
     if (!hit || !(e.t < ray.tMax)) return false;
-    t = e.t;
-    b1 = e.v / e.det;
-    b2 = e.w / e.det;
+    Hit result;
+    fillHit(e, 0, result);
+    t = result.t;
+    b1 = result.b1;
+    b2 = result.b2;
     return true;
 }
 
@@ -486,7 +497,7 @@ bool occludedLinear(const std::vector<Triangle>& triangles, const Ray& ray) {
 }
 
 Vec3 hitPoint(const Triangle& triangle, const Hit& hit) {
-    // Edge form: one rounding of a large coordinate, fewer far from the origin than b0 p0 + b1 p1 + b2 p2.
+    // Edge form: far from the origin the edges are exact and only the final sum rounds a large coordinate.
     return triangle.p0 + (triangle.p1 - triangle.p0) * hit.b1 + (triangle.p2 - triangle.p0) * hit.b2;
 }
 

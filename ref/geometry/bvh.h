@@ -10,8 +10,9 @@
 
 namespace bdpm {
 
-// An interior node holding the boxes of both children, so one pass of paired (SIMD) arithmetic tests both.
-// Double bounds: the scene may sit far from the origin, where float boxes would be loose. 112 bytes.
+// An interior node holding the boxes of both children, so one pass of paired (SIMD) arithmetic tests both;
+// nodes()[0] is the root. Double bounds: the scene may sit far from the origin, where float boxes would be
+// loose. 112 bytes.
 struct BvhNode {
     // childBounds[axis][0] are the two children's lower planes, childBounds[axis][1] their upper planes.
     alignas(16) double childBounds[3][2][2] = {};
