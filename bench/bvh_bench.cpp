@@ -42,7 +42,8 @@ Vec3 uniformSphere(double u0, double u1) {
 std::vector<Ray> diffuseRays(const Scene& scene, const Bvh& bvh, size_t count) {
     std::vector<Ray> rays;
     rays.reserve(count);
-    for (uint64_t path = 0; rays.size() < count; ++path) {
+    // Bounded, so a scene the light cannot see into gives few rays instead of a hang.
+    for (uint64_t path = 0; rays.size() < count && path < 16 * count; ++path) {
         PathRng rng(kSeed, 0, RngRole::Test, path);
         Ray fromLight;
         fromLight.origin = scene.light.position;
@@ -156,6 +157,10 @@ void benchBvh(const BenchContext& context) {
     const Scene scene = parseSceneFile(context.sourceDir + "/scenes/cornell_paper.scene");
     const Bvh cornell(scene.triangles);
     const std::vector<Ray> rays = diffuseRays(scene, cornell, kCornellRayCount);
+    if (rays.size() < kCornellLinearRayCount) {
+        std::printf("bvh: only %zu diffuse rays: the light sees too little of the scene\n", rays.size());
+        return;
+    }
     const std::vector<Ray> linearRays(rays.begin(), rays.begin() + kCornellLinearRayCount);
     auto bvhCast = [&](const Ray& ray, Hit& hit) { return cornell.intersect(ray, hit); };
     auto linearCast = [&](const Ray& ray, Hit& hit) { return intersectLinear(scene.triangles, ray, hit); };

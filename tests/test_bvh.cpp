@@ -1,9 +1,11 @@
 // BVH against the linear scan, watertightness on closed meshes, and leak-free ray spawning far from the origin.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <utility>
 #include <vector>
 
 #include "ref/core/rng.h"
@@ -144,7 +146,7 @@ void requireSameAsLinear(const Bvh& bvh, const std::vector<Triangle>& triangles,
     const bool linearFound = intersectLinear(triangles, ray, linearHit);
     REQUIRE(bvhFound == linearFound);
     if (bvhFound) {
-        INFO("t " << bvhHit.t << " vs " << linearHit.t << " diff " << bvhHit.t - linearHit.t);
+        INFO("t " << bvhHit.t << " vs " << linearHit.t);
         REQUIRE(bvhHit.triangle == linearHit.triangle);
         REQUIRE(bvhHit.t == linearHit.t);
         REQUIRE(bvhHit.b1 == linearHit.b1);

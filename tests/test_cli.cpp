@@ -496,3 +496,115 @@ TEST_CASE("cli: SIGINT during a long render writes complete outputs and exits wi
     CHECK(fs::file_size(outDir + "/render.png") > 0);
     requireNoLeftovers(outDir);
 }
+
+namespace {
+
+// The Cornell box at 24x24, for end-to-end runs of the pipeline in well under a second each.
+std::string smallCornell(const TempFolder& folder) {
+    std::string text = readText(kCornell);
+    const size_t at = text.find("resolution 256 256");
+    REQUIRE(at != std::string::npos);
+    text.replace(at, std::string("resolution 256 256").size(), "resolution 24 24");
+    writeText(folder.file("small.scene"), text);
+    return folder.file("small.scene");
+}
+
+void requireSuccess(const RunResult& run) {
+    INFO("stderr: " << run.err);
+    REQUIRE(run.status == 0);
+}
+
+}  // namespace
+
+TEST_CASE("cli: estimate --resume continues the same random numbers and merge adds estimates", "[cli][pipeline]") {
+    TempFolder folder;
+    const std::string scene = smallCornell(folder);
+    const std::string common = " --light-paths 500 --camera-paths 3 --radius 0.03 --threads 2";
+    // Two iterations, then two more, equal four at once bit for bit: iteration k always has its own numbers.
+    requireSuccess(runBdpm("estimate " + scene + " --out " + folder.file("split") + " --iterations 2" + common, folder));
+    requireSuccess(runBdpm("estimate " + scene + " --out " + folder.file("split") + " --iterations 2 --resume" + common,
+                           folder));
+    requireSuccess(runBdpm("estimate " + scene + " --out " + folder.file("whole") + " --iterations 4" + common, folder));
+    const bdpm::ExrImage split = bdpm::readExr(folder.file("split/coeffs.exr"));
+    const bdpm::ExrImage whole = bdpm::readExr(folder.file("whole/coeffs.exr"));
+    for (const char* channel : {"V", "B", "C", "A_exact", "mean", "variance"})
+        CHECK(split.channels.at(channel) == whole.channels.at(channel));
+    CHECK(bdpm::readJsonFile(folder.file("split/coeffs.json")).at("iterations").size() == 4);
+
+    // A resume with other parameters is refused.
+    const RunResult mismatch = runBdpm("estimate " + scene + " --out " + folder.file("split") +
+                                           " --iterations 1 --resume --light-paths 600 --camera-paths 3 --radius 0.03",
+                                       folder);
+    CHECK(mismatch.status == 2);
+    CHECK(mismatch.err.find("light_paths") != std::string::npos);
+
+    // Merging seeds 1 and 2 gives 8 iterations whose mean is the average of the two means (equal counts).
+    requireSuccess(
+        runBdpm("estimate " + scene + " --out " + folder.file("seed2") + " --iterations 4 --seed 2" + common, folder));
+    requireSuccess(runBdpm("merge " + folder.file("whole") + " " + folder.file("seed2") + " --out " +
+                               folder.file("merged"),
+                           folder));
+    const bdpm::Json merged = bdpm::readJsonFile(folder.file("merged/coeffs.json"));
+    CHECK(merged.at("iterations_done").number() == 8);
+    const bdpm::ExrImage seed2 = bdpm::readExr(folder.file("seed2/coeffs.exr"));
+    const bdpm::ExrImage both = bdpm::readExr(folder.file("merged/coeffs.exr"));
+    for (size_t p = 0; p < both.channels.at("V").size(); ++p) {
+        const double expected = 0.5 * (double(whole.channels.at("V")[p]) + double(seed2.channels.at("V")[p]));
+        // Float channels: 2^-23 relative rounding of each input and of the output.
+        REQUIRE(both.channels.at("V")[p] == Approx(expected).epsilon(1e-6).margin(1e-30));
+    }
+    // Merging an estimate with itself would count the same random numbers twice.
+    const RunResult twice = runBdpm(
+        "merge " + folder.file("whole") + " " + folder.file("whole") + " --out " + folder.file("twice"), folder);
+    CHECK(twice.status == 2);
+    CHECK(twice.err.find("already merged") != std::string::npos);
+}
+
+TEST_CASE("cli: estimate -> timing -> optimize -> render -> predict runs end to end", "[cli][pipeline]") {
+    TempFolder folder;
+    const std::string scene = smallCornell(folder);
+    const std::string common = " --radius 0.03 --bdd 1 --threads 2";
+    requireSuccess(runBdpm("estimate " + scene + " --out " + folder.file("e") +
+                               " --iterations 8 --light-paths 1000 --camera-paths 4" + common,
+                           folder));
+    requireSuccess(runBdpm("timing " + scene + " --coeffs " + folder.file("e/coeffs.exr") + " --out " +
+                               folder.file("t") + " --iterations 2 --light-paths 1000" + common,
+                           folder));
+    const bdpm::Json timing = bdpm::readJsonFile(folder.file("t/timing.json"));
+    for (const char* key : {"t_L", "hat_A_tC", "hat_A_tM", "hat_B_tC", "hat_B_tM"}) {
+        INFO(key);
+        CHECK(timing.at(key).number() > 0);
+    }
+    CHECK(bdpm::readExr(folder.file("t/timing.exr")).has("t_C"));
+    const RunResult optimise = runBdpm("optimize --coeffs " + folder.file("e/coeffs.exr") + " --timing " +
+                                           folder.file("t/timing.json") + " --eps 0.1 --out " + folder.file("o"),
+                                       folder);
+    requireSuccess(optimise);
+    CHECK(optimise.out.find("optimal rays: N_L = ") != std::string::npos);
+    const bdpm::Json optimal = bdpm::readJsonFile(folder.file("o/optimal.json"));
+    const double nC = optimal.at("n_C").number();
+    CHECK(nC >= 5);
+    CHECK(nC <= 50);
+    // The real map (5) has mean n_C.
+    const bdpm::ExrImage map = bdpm::readExr(folder.file("o/optimal.exr"));
+    double sum = 0;
+    for (float rays : map.channels.at("N_C_real")) sum += rays;
+    CHECK(sum / map.channels.at("N_C_real").size() == Approx(nC).epsilon(1e-5));
+    const std::string lightPaths = std::to_string(static_cast<long long>(optimal.at("light_paths").number()));
+    requireSuccess(runBdpm("render " + scene + " --out " + folder.file("r") + " --camera-map " +
+                               folder.file("o/optimal.exr") + " --light-paths " + lightPaths + " --iterations 2" +
+                               common,
+                           folder));
+    // With the paper's rounding the used rays are max(1, round(N_C_real)).
+    const bdpm::ExrImage render = bdpm::readExr(folder.file("r/render.exr"));
+    CHECK(render.channels.at("N_C") == map.channels.at("N_C_paper"));
+    requireSuccess(runBdpm("predict --coeffs " + folder.file("e/coeffs.exr") + " --out " + folder.file("p") +
+                               " --light-paths " + lightPaths + " --camera-map " + folder.file("r/render.exr"),
+                           folder));
+    const bdpm::ExrImage predicted = bdpm::readExr(folder.file("p/predicted.exr"));
+    for (const char* channel : {"D", "D_paper", "D_paper_exactA", "D_4"}) CHECK(predicted.has(channel));
+    // (D') with A = V - B - C is (D) exactly.
+    for (size_t p = 0; p < predicted.channels.at("D").size(); ++p)
+        REQUIRE(predicted.channels.at("D_paper_exactA")[p] ==
+                Approx(predicted.channels.at("D")[p]).epsilon(1e-5).margin(1e-30));
+}
