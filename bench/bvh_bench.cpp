@@ -29,7 +29,8 @@ Vec3 cosineDirection(const Vec3& n, double u0, double u1) {
     Vec3 tangent, bitangent;
     makeBasis(n, tangent, bitangent);
     const double r = std::sqrt(u0), phi = 2 * kPi * u1;
-    return tangent * (r * std::cos(phi)) + bitangent * (r * std::sin(phi)) + n * std::sqrt(std::max(0.0, 1 - u0));
+    return tangent * (r * std::cos(phi)) + bitangent * (r * std::sin(phi)) +
+           n * std::sqrt(std::max(0.0, 1 - u0));
 }
 
 Vec3 uniformSphere(double u0, double u1) {
@@ -37,8 +38,8 @@ Vec3 uniformSphere(double u0, double u1) {
     return {r * std::cos(phi), r * std::sin(phi), z};
 }
 
-// Diffuse bounce rays: a photon leaves the light, lands on a surface, and scatters into the cosine lobe on the
-// side it came from (origins on surfaces, incoherent directions, as in the light and camera paths).
+// Diffuse bounce rays: a photon leaves the light, lands on a surface, and scatters into the cosine lobe on
+// the side it came from (origins on surfaces, incoherent directions, as in the light and camera paths).
 std::vector<Ray> diffuseRays(const Scene& scene, const Bvh& bvh, size_t count) {
     std::vector<Ray> rays;
     rays.reserve(count);
@@ -54,7 +55,8 @@ std::vector<Ray> diffuseRays(const Scene& scene, const Bvh& bvh, size_t count) {
         Vec3 normal = geometricNormal(triangle);
         if (dot(normal, fromLight.direction) > 0) normal = -normal;
         const double u0 = rng.uniform(), u1 = rng.uniform();
-        rays.push_back(spawnRay(hitPoint(triangle, hit), normal, cosineDirection(normal, u0, u1), hit.triangle));
+        rays.push_back(
+            spawnRay(hitPoint(triangle, hit), normal, cosineDirection(normal, u0, u1), hit.triangle));
     }
     return rays;
 }
@@ -197,9 +199,10 @@ void benchBvh(const BenchContext& context) {
     const double meshBvhRate = medianRaysPerSecond(meshRays, 1, runs, meshBvhCast, hits);
     const double meshLinearRate = medianRaysPerSecond(meshLinearRays, 1, runs, meshLinearCast, hits);
     const double meshSpeedup = meshBvhRate / meshLinearRate;
-    std::printf("bvh: height field, %zu triangles (build %.2f s): BVH %.2f Mrays/s, linear %.1f rays/s, "
-                "BVH / linear = %.0f\n",
-                mesh.size(), buildSeconds, meshBvhRate * 1e-6, meshLinearRate, meshSpeedup);
+    std::printf(
+        "bvh: height field, %zu triangles (build %.2f s): BVH %.2f Mrays/s, linear %.1f rays/s, "
+        "BVH / linear = %.0f\n",
+        mesh.size(), buildSeconds, meshBvhRate * 1e-6, meshLinearRate, meshSpeedup);
 
     std::printf("target: >= 14 Mrays/s on 2 threads: %s (%.2f Mrays/s; the machine may be shared)\n",
                 verdict(twoThreads >= kTargetTwoThreadRaysPerSecond), twoThreads * 1e-6);

@@ -19,9 +19,10 @@ void benchDecomposition(const BenchContext& context) {
     settings.radiusFraction = 0.0083;
     settings.diffuseDepth = 1;
     settings.cameraRays.assign(scene.pixelCount(), kCameraRays);
-    std::printf("\n== Variance decomposition: Cornell box 128x128, BDD = 1, R = 0.0083, N_L = %u, N_C = %d, "
-                "%d iterations per run, 2 threads, median of %d runs ==\n",
-                kLightPaths, kCameraRays, kIterationsPerRun, context.runs);
+    std::printf(
+        "\n== Variance decomposition: Cornell box 128x128, BDD = 1, R = 0.0083, N_L = %u, N_C = %d, "
+        "%d iterations per run, 2 threads, median of %d runs ==\n",
+        kLightPaths, kCameraRays, kIterationsPerRun, context.runs);
     ThreadPool pool(2);
     std::vector<double> plainSeconds, decompositionSeconds, ratios;
     size_t peakPairs = 0;
@@ -46,10 +47,11 @@ void benchDecomposition(const BenchContext& context) {
     const double ratio = median(ratios);
     std::printf("iteration: plain %.4f s, with decomposition %.4f s, ratio %.3f\n", median(plainSeconds),
                 median(decompositionSeconds), ratio);
-    std::printf("memory: accumulator %.1f MiB (%zu bytes per pixel), collector peak %zu pairs for one pixel "
-                "(%.1f KiB per thread)\n",
-                scene.pixelCount() * sizeof(PixelVarianceStats) / 1048576.0, sizeof(PixelVarianceStats), peakPairs,
-                peakPairs * 16 / 1024.0);
+    std::printf(
+        "memory: accumulator %.1f MiB (%zu bytes per pixel), collector peak %zu pairs for one pixel "
+        "(%.1f KiB per thread)\n",
+        scene.pixelCount() * sizeof(PixelVarianceStats) / 1048576.0, sizeof(PixelVarianceStats), peakPairs,
+        peakPairs * 16 / 1024.0);
     std::printf("target: decomposition under 1.5x the plain render: %s\n", ratio < 1.5 ? "PASS" : "FAIL");
 }
 

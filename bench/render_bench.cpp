@@ -49,11 +49,12 @@ void benchRender(const BenchContext& context) {
     Scene scene = parseSceneFile(context.sourceDir + "/scenes/cornell_paper.scene");
     scene.camera.width = scene.camera.height = 256;
     const SceneGeometry geometry(scene);
-    std::printf("\n== BDPM iteration: Cornell box 256x256, BDD = 1, R = 0.0083, N_L = %u, N_C = %.0f, "
-                "%d iterations per run, median of %d runs ==\n",
-                kLightPaths, kCameraRays, kIterationsPerRun, context.runs);
-    std::vector<double> wall1, wall2, lightRate, cameraRate, rayRate, queryRate, testedPerQuery, foundPerQuery,
-        shareL, shareC, shareM, speedup;
+    std::printf(
+        "\n== BDPM iteration: Cornell box 256x256, BDD = 1, R = 0.0083, N_L = %u, N_C = %.0f, "
+        "%d iterations per run, median of %d runs ==\n",
+        kLightPaths, kCameraRays, kIterationsPerRun, context.runs);
+    std::vector<double> wall1, wall2, lightRate, cameraRate, rayRate, queryRate, testedPerQuery,
+        foundPerQuery, shareL, shareC, shareM, speedup;
     for (int run = 0; run < context.runs; ++run) {
         // One run on 1 thread then on 2: the ratio is measured within one run.
         const RunTotals single = renderRun(geometry, 1, run);
@@ -73,17 +74,19 @@ void benchRender(const BenchContext& context) {
         shareC.push_back(s.cameraSeconds / phaseTotal);
         shareM.push_back(s.mergeSeconds / phaseTotal);
     }
-    std::printf("iteration wall time: %.4f s (1 thread), %.4f s (2 threads)\n", median(wall1) / kIterationsPerRun,
-                median(wall2) / kIterationsPerRun);
-    std::printf("2 threads: light paths/s %.3g, camera paths/s %.3g, rays/s %.3g (light + camera, not counting "
-                "shadow rays: BDPM has none), merge queries/s %.3g\n",
-                median(lightRate), median(cameraRate), median(rayRate), median(queryRate));
+    std::printf("iteration wall time: %.4f s (1 thread), %.4f s (2 threads)\n",
+                median(wall1) / kIterationsPerRun, median(wall2) / kIterationsPerRun);
+    std::printf(
+        "2 threads: light paths/s %.3g, camera paths/s %.3g, rays/s %.3g (light + camera, not counting "
+        "shadow rays: BDPM has none), merge queries/s %.3g\n",
+        median(lightRate), median(cameraRate), median(rayRate), median(queryRate));
     std::printf("photons tested per query %.2f, found (merged) per query %.2f\n", median(testedPerQuery),
                 median(foundPerQuery));
-    std::printf("phase split T_L / T_C / T_M: %.1f%% / %.1f%% / %.1f%%\n", 100 * median(shareL), 100 * median(shareC),
-                100 * median(shareM));
+    std::printf("phase split T_L / T_C / T_M: %.1f%% / %.1f%% / %.1f%%\n", 100 * median(shareL),
+                100 * median(shareC), 100 * median(shareM));
     const double medianSpeedup = median(speedup);
-    std::printf("1 -> 2 thread speedup of a whole iteration: %.2f (median of per-run ratios)\n", medianSpeedup);
+    std::printf("1 -> 2 thread speedup of a whole iteration: %.2f (median of per-run ratios)\n",
+                medianSpeedup);
     std::printf("target: speedup >= 1.8: %s\n", medianSpeedup >= 1.8 ? "PASS" : "FAIL");
 }
 

@@ -10,7 +10,9 @@
 
 namespace bdpm::test {
 
-inline std::string scenePath(const std::string& name) { return std::string(BDPM_SOURCE_DIR) + "/scenes/" + name; }
+inline std::string scenePath(const std::string& name) {
+    return std::string(BDPM_SOURCE_DIR) + "/scenes/" + name;
+}
 
 inline Scene loadScene(const std::string& name, int width, int height) {
     Scene scene = parseSceneFile(scenePath(name));
@@ -31,8 +33,8 @@ inline RenderSettings uniformSettings(const Scene& scene, uint32_t lightPaths, d
 }
 
 // Renders K iterations and returns the accumulators.
-inline PixelAccumulators renderBdpm(const SceneGeometry& geometry, const RenderSettings& settings, int iterations,
-                                    int threads) {
+inline PixelAccumulators renderBdpm(const SceneGeometry& geometry, const RenderSettings& settings,
+                                    int iterations, int threads) {
     ThreadPool pool(threads);
     BdpmRenderer renderer(geometry, settings, pool);
     for (int k = 0; k < iterations; ++k) renderer.renderIteration(k);
@@ -42,8 +44,8 @@ inline PixelAccumulators renderBdpm(const SceneGeometry& geometry, const RenderS
 // Renders K iterations and also records the image mean X_k = mean_p I_k(p) of every iteration: the X_k
 // are i.i.d. (each iteration has its own random numbers), so their spread gives the standard error of the
 // image mean including the correlation between pixels that share photons.
-inline PixelAccumulators renderBdpm(const SceneGeometry& geometry, const RenderSettings& settings, int iterations,
-                                    int threads, RunningStats& imageMeanPerIteration) {
+inline PixelAccumulators renderBdpm(const SceneGeometry& geometry, const RenderSettings& settings,
+                                    int iterations, int threads, RunningStats& imageMeanPerIteration) {
     ThreadPool pool(threads);
     BdpmRenderer renderer(geometry, settings, pool);
     std::vector<double> previous(geometry.scene().pixelCount(), 0.0);

@@ -1,7 +1,7 @@
-// BVH against the linear scan, watertightness on closed meshes, and leak-free ray spawning far from the origin.
-#include <catch2/catch.hpp>
-
+// BVH against the linear scan, watertightness on closed meshes, and leak-free ray spawning far from the
+// origin.
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
 #include <functional>
@@ -26,7 +26,8 @@ Vec3 uniformBox(PathRng& rng, const Vec3& lower, const Vec3& upper) {
             lower.z + (upper.z - lower.z) * rng.uniform()};
 }
 
-// Random triangles in [-1, 1]^3 of widely varying size, plus exact duplicates (ties must go to the lower index).
+// Random triangles in [-1, 1]^3 of widely varying size, plus exact duplicates (ties must go to the lower
+// index).
 std::vector<Triangle> randomSoup(uint32_t count, uint64_t seed) {
     std::vector<Triangle> triangles;
     for (uint32_t i = 0; i < count; ++i) {
@@ -43,7 +44,8 @@ std::vector<Triangle> randomSoup(uint32_t count, uint64_t seed) {
     return triangles;
 }
 
-// A closed mesh: vertex positions are computed once and shared, so adjacent triangles have bitwise equal edges.
+// A closed mesh: vertex positions are computed once and shared, so adjacent triangles have bitwise equal
+// edges.
 std::vector<Triangle> fromIndexed(const std::vector<Vec3>& vertices, const std::vector<uint32_t>& indices) {
     std::vector<Triangle> triangles;
     for (size_t i = 0; i + 2 < indices.size(); i += 3) {
@@ -59,12 +61,12 @@ std::vector<Triangle> fromIndexed(const std::vector<Vec3>& vertices, const std::
 // Unit icosahedron subdivided `levels` times, vertices projected onto the unit sphere.
 std::vector<Triangle> icosphere(int levels) {
     const double g = (1 + std::sqrt(5.0)) / 2;
-    std::vector<Vec3> vertices = {{-1, g, 0}, {1, g, 0}, {-1, -g, 0}, {1, -g, 0}, {0, -1, g}, {0, 1, g},
-                                  {0, -1, -g}, {0, 1, -g}, {g, 0, -1}, {g, 0, 1}, {-g, 0, -1}, {-g, 0, 1}};
+    std::vector<Vec3> vertices = {{-1, g, 0},  {1, g, 0},  {-1, -g, 0}, {1, -g, 0}, {0, -1, g},  {0, 1, g},
+                                  {0, -1, -g}, {0, 1, -g}, {g, 0, -1},  {g, 0, 1},  {-g, 0, -1}, {-g, 0, 1}};
     for (Vec3& v : vertices) v = normalize(v);
-    std::vector<uint32_t> indices = {0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4,
-                                     11, 10, 2, 10, 7, 6, 7, 1, 8, 3, 9, 4, 3, 4, 2, 3, 2, 6, 3, 6, 8,
-                                     3, 8, 9, 4, 9, 5, 2, 4, 11, 6, 2, 10, 8, 6, 7, 9, 8, 1};
+    std::vector<uint32_t> indices = {0, 11, 5,  0, 5,  1, 0, 1, 7, 0, 7,  10, 0, 10, 11, 1, 5, 9, 5, 11,
+                                     4, 11, 10, 2, 10, 7, 6, 7, 1, 8, 3,  9,  4, 3,  4,  2, 3, 2, 6, 3,
+                                     6, 8,  3,  8, 9,  4, 9, 5, 2, 4, 11, 6,  2, 10, 8,  6, 7, 9, 8, 1};
     for (int level = 0; level < levels; ++level) {
         std::vector<uint32_t> next;
         std::vector<std::pair<uint64_t, uint32_t>> midpoints;
@@ -109,10 +111,13 @@ std::vector<Triangle> closedBox(int n) {
                         c[(axis + 2) % 3] = b + db;
                         return vertex(c[0], c[1], c[2]);
                     };
-                    const uint32_t v00 = lattice(0, 0), v10 = lattice(1, 0), v01 = lattice(0, 1), v11 = lattice(1, 1);
+                    const uint32_t v00 = lattice(0, 0), v10 = lattice(1, 0), v01 = lattice(0, 1),
+                                   v11 = lattice(1, 1);
                     // Alternate the diagonal so both orientations of shared diagonals are exercised.
-                    if ((a + b) % 2 == 0) indices.insert(indices.end(), {v00, v10, v11, v00, v11, v01});
-                    else indices.insert(indices.end(), {v00, v10, v01, v10, v11, v01});
+                    if ((a + b) % 2 == 0)
+                        indices.insert(indices.end(), {v00, v10, v11, v00, v11, v01});
+                    else
+                        indices.insert(indices.end(), {v00, v10, v01, v10, v11, v01});
                 }
             }
         }
@@ -214,7 +219,8 @@ TEST_CASE("bvh: tree structure is a flat depth-first SAH tree over a permutation
             const std::vector<BvhNode>& nodes = bvh.nodes();
             REQUIRE(!nodes.empty());
             std::vector<int> seen(triangles.size(), 0);
-            // Returns the depth below node `index`; checks each child box is exactly the union of its contents.
+            // Returns the depth below node `index`; checks each child box is exactly the union of its
+            // contents.
             std::function<int(uint32_t, const Bounds3&, int)> check = [&](uint32_t index, const Bounds3& box,
                                                                           int depth) -> int {
                 const BvhNode& node = nodes[index];
@@ -275,7 +281,8 @@ TEST_CASE("bvh: closest hit and any hit equal the linear scan on random soups", 
                 Ray ray;
                 ray.origin = uniformBox(rng, {-1.5, -1.5, -1.5}, {1.5, 1.5, 1.5});
                 // Axis-aligned directions now and then: zero components exercise the slab test's 1/0.
-                ray.direction = i % 17 == 0 ? Vec3{0, 0, rng.uniform() < 0.5 ? -1.0 : 1.0} : uniformSphere(rng);
+                ray.direction =
+                    i % 17 == 0 ? Vec3{0, 0, rng.uniform() < 0.5 ? -1.0 : 1.0} : uniformSphere(rng);
                 ray.direction *= 0.1 + 3 * rng.uniform();  // t is in units of |direction|
                 if (i % 3 == 0) ray.tMax = 2 * rng.uniform();
                 if (i % 5 == 0) ray.originTriangle = static_cast<uint32_t>(rng.uniform() * triangles.size());
@@ -305,12 +312,14 @@ TEST_CASE("bvh: rays aimed at shared edges and vertices of closed meshes hit (no
                 const double s = i % 3 == 0 ? 0.0 : (i % 3 == 1 ? 0.5 : rng.uniform());
                 const Vec3 aim = corners[a] + (corners[b] - corners[a]) * s;
                 Ray ray;
-                ray.origin = i % 50 == 0 ? place((interiorLower[m] + interiorUpper[m]) * 0.5, placement)
-                                         : place(uniformBox(rng, interiorLower[m], interiorUpper[m]), placement);
+                ray.origin = i % 50 == 0
+                                 ? place((interiorLower[m] + interiorUpper[m]) * 0.5, placement)
+                                 : place(uniformBox(rng, interiorLower[m], interiorUpper[m]), placement);
                 ray.direction = aim - ray.origin;
                 INFO("mesh " << m << " scale " << placement.scale << " i " << i);
                 Hit hit;
-                // From inside a closed mesh every ray must hit, however close it passes to an edge or a vertex.
+                // From inside a closed mesh every ray must hit, however close it passes to an edge or a
+                // vertex.
                 REQUIRE(bvh.intersect(ray, hit));
                 REQUIRE(bvh.occluded(ray));
                 requireSameAsLinear(bvh, triangles, ray);
@@ -330,7 +339,8 @@ TEST_CASE("bvh: spawned rays on a closed box never hit their own face and never 
         const std::vector<Triangle> triangles = placed(unitBox, placement);
         const Bvh bvh(triangles);
         const Vec3 centre = place({0.5, 0.5, 0.5}, placement);
-        // Hit points lie on the box up to their rounding error, u * max |coordinate| with u ~ 1.1e-16: allow 1000x.
+        // Hit points lie on the box up to their rounding error, u * max |coordinate| with u ~ 1.1e-16: allow
+        // 1000x.
         const double slack = 1e-13 * (placement.scale + std::fabs(placement.offset.x));
         const Vec3 lower = place({0, 0, 0}, placement) - Vec3{slack, slack, slack};
         const Vec3 upper = place({1, 1, 1}, placement) + Vec3{slack, slack, slack};
@@ -352,13 +362,15 @@ TEST_CASE("bvh: spawned rays on a closed box never hit their own face and never 
                     Vec3 tangent, bitangent;
                     makeBasis(normal, tangent, bitangent);
                     const double phi = 2 * kPi * rng.uniform();
-                    const double lift = std::pow(10.0, -3 - 9 * rng.uniform()) * (rng.uniform() < 0.5 ? -1 : 1);
+                    const double lift =
+                        std::pow(10.0, -3 - 9 * rng.uniform()) * (rng.uniform() < 0.5 ? -1 : 1);
                     direction = tangent * std::cos(phi) + bitangent * std::sin(phi) + normal * lift;
                 }
                 const Ray ray = spawnRay(point, normal, direction, skipOrigin ? index : kNoTriangle);
                 Hit hit;
                 const bool found = bvh.intersect(ray, hit);
-                INFO("placement " << placement.scale << " skip " << skipOrigin << " i " << i << " t " << hit.t);
+                INFO("placement " << placement.scale << " skip " << skipOrigin << " i " << i << " t "
+                                  << hit.t);
                 if (dot(direction, normal) > 0) {
                     ++inwardCount;
                     // Inward: the ray must meet another face of the closed box.
@@ -398,7 +410,8 @@ TEST_CASE("bvh: spawned rays on a closed box never hit their own face and never 
     }
 }
 
-TEST_CASE("bvh: spawnRayTo reaches surface targets and the light, and is blocked by what lies between", "[bvh]") {
+TEST_CASE("bvh: spawnRayTo reaches surface targets and the light, and is blocked by what lies between",
+          "[bvh]") {
     for (const Placement& placement : kPlacements) {
         std::vector<Triangle> triangles = placed(closedBox(2), placement);
         const Bvh openBvh(triangles);
@@ -413,15 +426,18 @@ TEST_CASE("bvh: spawnRayTo reaches surface targets and the light, and is blocked
         for (uint32_t i = 0; i < 2000; ++i) {
             PathRng rng(9, 0, RngRole::Test, i);
             // A point on the floor (y = 0) and a point on the ceiling (y = 1), both on the box's triangles.
-            const Vec3 floorPoint = place({0.01 + 0.98 * rng.uniform(), 0, 0.01 + 0.98 * rng.uniform()}, placement);
-            const Vec3 ceilingPoint = place({0.01 + 0.98 * rng.uniform(), 1, 0.01 + 0.98 * rng.uniform()}, placement);
+            const Vec3 floorPoint =
+                place({0.01 + 0.98 * rng.uniform(), 0, 0.01 + 0.98 * rng.uniform()}, placement);
+            const Vec3 ceilingPoint =
+                place({0.01 + 0.98 * rng.uniform(), 1, 0.01 + 0.98 * rng.uniform()}, placement);
             const Vec3 up{0, 1, 0};
             const Ray toCeiling = spawnRayTo(floorPoint, up, ceilingPoint, kNoTriangle);
             const Ray toLight = spawnRayTo(floorPoint, up, light, kNoTriangle);
             CHECK_FALSE(openBvh.occluded(toCeiling));
             CHECK_FALSE(openBvh.occluded(toLight));
             CHECK(occludedLinear(triangles, toCeiling) == blockedBvh.occluded(toCeiling));
-            // The segment crosses height 0.5 at the mean of its endpoints' (x, z): blocked when that is under it.
+            // The segment crosses height 0.5 at the mean of its endpoints' (x, z): blocked when that is under
+            // it.
             const Vec3 crossing = (floorPoint + ceilingPoint) * 0.5 - placement.offset;
             const double margin = std::fabs(crossing.x + crossing.z - placement.scale);
             if (margin > 1e-6 * placement.scale) {

@@ -516,15 +516,19 @@ void requireSuccess(const RunResult& run) {
 
 }  // namespace
 
-TEST_CASE("cli: estimate --resume continues the same random numbers and merge adds estimates", "[cli][pipeline]") {
+TEST_CASE("cli: estimate --resume continues the same random numbers and merge adds estimates",
+          "[cli][pipeline]") {
     TempFolder folder;
     const std::string scene = smallCornell(folder);
     const std::string common = " --light-paths 500 --camera-paths 3 --radius 0.03 --threads 2";
     // Two iterations, then two more, equal four at once bit for bit: iteration k always has its own numbers.
-    requireSuccess(runBdpm("estimate " + scene + " --out " + folder.file("split") + " --iterations 2" + common, folder));
-    requireSuccess(runBdpm("estimate " + scene + " --out " + folder.file("split") + " --iterations 2 --resume" + common,
-                           folder));
-    requireSuccess(runBdpm("estimate " + scene + " --out " + folder.file("whole") + " --iterations 4" + common, folder));
+    requireSuccess(
+        runBdpm("estimate " + scene + " --out " + folder.file("split") + " --iterations 2" + common, folder));
+    requireSuccess(
+        runBdpm("estimate " + scene + " --out " + folder.file("split") + " --iterations 2 --resume" + common,
+                folder));
+    requireSuccess(
+        runBdpm("estimate " + scene + " --out " + folder.file("whole") + " --iterations 4" + common, folder));
     const bdpm::ExrImage split = bdpm::readExr(folder.file("split/coeffs.exr"));
     const bdpm::ExrImage whole = bdpm::readExr(folder.file("whole/coeffs.exr"));
     for (const char* channel : {"V", "B", "C", "A_exact", "mean", "variance"})
@@ -532,18 +536,20 @@ TEST_CASE("cli: estimate --resume continues the same random numbers and merge ad
     CHECK(bdpm::readJsonFile(folder.file("split/coeffs.json")).at("iterations").size() == 4);
 
     // A resume with other parameters is refused.
-    const RunResult mismatch = runBdpm("estimate " + scene + " --out " + folder.file("split") +
-                                           " --iterations 1 --resume --light-paths 600 --camera-paths 3 --radius 0.03",
-                                       folder);
+    const RunResult mismatch =
+        runBdpm("estimate " + scene + " --out " + folder.file("split") +
+                    " --iterations 1 --resume --light-paths 600 --camera-paths 3 --radius 0.03",
+                folder);
     CHECK(mismatch.status == 2);
     CHECK(mismatch.err.find("light_paths") != std::string::npos);
 
     // Merging seeds 1 and 2 gives 8 iterations whose mean is the average of the two means (equal counts).
     requireSuccess(
-        runBdpm("estimate " + scene + " --out " + folder.file("seed2") + " --iterations 4 --seed 2" + common, folder));
-    requireSuccess(runBdpm("merge " + folder.file("whole") + " " + folder.file("seed2") + " --out " +
-                               folder.file("merged"),
-                           folder));
+        runBdpm("estimate " + scene + " --out " + folder.file("seed2") + " --iterations 4 --seed 2" + common,
+                folder));
+    requireSuccess(runBdpm(
+        "merge " + folder.file("whole") + " " + folder.file("seed2") + " --out " + folder.file("merged"),
+        folder));
     const bdpm::Json merged = bdpm::readJsonFile(folder.file("merged/coeffs.json"));
     CHECK(merged.at("iterations_done").number() == 8);
     const bdpm::ExrImage seed2 = bdpm::readExr(folder.file("seed2/coeffs.exr"));
@@ -555,7 +561,8 @@ TEST_CASE("cli: estimate --resume continues the same random numbers and merge ad
     }
     // Merging an estimate with itself would count the same random numbers twice.
     const RunResult twice = runBdpm(
-        "merge " + folder.file("whole") + " " + folder.file("whole") + " --out " + folder.file("twice"), folder);
+        "merge " + folder.file("whole") + " " + folder.file("whole") + " --out " + folder.file("twice"),
+        folder);
     CHECK(twice.status == 2);
     CHECK(twice.err.find("already merged") != std::string::npos);
 }
@@ -576,9 +583,10 @@ TEST_CASE("cli: estimate -> timing -> optimize -> render -> predict runs end to 
         CHECK(timing.at(key).number() > 0);
     }
     CHECK(bdpm::readExr(folder.file("t/timing.exr")).has("t_C"));
-    const RunResult optimise = runBdpm("optimize --coeffs " + folder.file("e/coeffs.exr") + " --timing " +
-                                           folder.file("t/timing.json") + " --eps 0.1 --out " + folder.file("o"),
-                                       folder);
+    const RunResult optimise =
+        runBdpm("optimize --coeffs " + folder.file("e/coeffs.exr") + " --timing " +
+                    folder.file("t/timing.json") + " --eps 0.1 --out " + folder.file("o"),
+                folder);
     requireSuccess(optimise);
     CHECK(optimise.out.find("optimal rays: N_L = ") != std::string::npos);
     const bdpm::Json optimal = bdpm::readJsonFile(folder.file("o/optimal.json"));
@@ -592,14 +600,15 @@ TEST_CASE("cli: estimate -> timing -> optimize -> render -> predict runs end to 
     CHECK(sum / map.channels.at("N_C_real").size() == Approx(nC).epsilon(1e-5));
     const std::string lightPaths = std::to_string(static_cast<long long>(optimal.at("light_paths").number()));
     requireSuccess(runBdpm("render " + scene + " --out " + folder.file("r") + " --camera-map " +
-                               folder.file("o/optimal.exr") + " --light-paths " + lightPaths + " --iterations 2" +
-                               common,
+                               folder.file("o/optimal.exr") + " --light-paths " + lightPaths +
+                               " --iterations 2" + common,
                            folder));
     // With the paper's rounding the used rays are max(1, round(N_C_real)).
     const bdpm::ExrImage render = bdpm::readExr(folder.file("r/render.exr"));
     CHECK(render.channels.at("N_C") == map.channels.at("N_C_paper"));
     requireSuccess(runBdpm("predict --coeffs " + folder.file("e/coeffs.exr") + " --out " + folder.file("p") +
-                               " --light-paths " + lightPaths + " --camera-map " + folder.file("r/render.exr"),
+                               " --light-paths " + lightPaths + " --camera-map " +
+                               folder.file("r/render.exr"),
                            folder));
     const bdpm::ExrImage predicted = bdpm::readExr(folder.file("p/predicted.exr"));
     for (const char* channel : {"D", "D_paper", "D_paper_exactA", "D_4"}) CHECK(predicted.has(channel));

@@ -1,16 +1,14 @@
 // The optimiser (METHOD.md sections 6-7) and the integer rays per pixel (section 8).
-#include "ref/optimiser/optimiser.h"
-#include "ref/optimiser/ray_rounding.h"
-
-#include "ref/core/error.h"
-#include "ref/core/rng.h"
-
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <vector>
+
+#include "ref/core/error.h"
+#include "ref/core/rng.h"
+#include "ref/optimiser/optimiser.h"
+#include "ref/optimiser/ray_rounding.h"
 
 using namespace bdpm;
 
@@ -90,8 +88,8 @@ TEST_CASE("optimiser: time sums recovered exactly from the timing model", "[opti
     const double lightPaths = 1e4;
     const std::vector<std::vector<double>> runA(3, scaledMap(scene.A, kA));
     const std::vector<std::vector<double>> runB(2, scaledMap(scene.B, kB));
-    const TimingSums recovered = recoverTimingSums(scene.run(runA, kA, lightPaths), scene.run(runB, kB, lightPaths),
-                                                   truth.Abar, truth.Bbar);
+    const TimingSums recovered = recoverTimingSums(scene.run(runA, kA, lightPaths),
+                                                   scene.run(runB, kB, lightPaths), truth.Abar, truth.Bbar);
     // Sums of 500 positive terms in a different order and a scale and unscale: 1e-12.
     CHECK(relativeError(recovered.tL, truth.tL) < 1e-12);
     CHECK(relativeError(recovered.hatAtC, truth.hatAtC) < 1e-12);
@@ -156,7 +154,8 @@ TEST_CASE("optimiser: optimise follows (5)-(9) and clamps n_C", "[optimiser]") {
         // The integer N_L is the best integer: scan every integer up to twice N_L*.
         double bestSigma = kInfinity;
         uint64_t bestLightPaths = 0;
-        for (uint64_t lightPaths = 1; lightPaths <= 2 * static_cast<uint64_t>(rays.lightPathsReal) + 2; ++lightPaths) {
+        for (uint64_t lightPaths = 1; lightPaths <= 2 * static_cast<uint64_t>(rays.lightPathsReal) + 2;
+             ++lightPaths) {
             const double sigma = sigmaOfRays(sums, static_cast<double>(lightPaths), rays.meanCameraRays);
             if (sigma < bestSigma) {
                 bestSigma = sigma;
@@ -323,7 +322,8 @@ TEST_CASE("optimiser: fractional allocation averages to x within 1/K", "[optimis
     const int pixelCount = 100000;
     for (uint64_t iteration : {0u, 1u, 17u}) {
         double sum = 0.0;
-        for (int p = 0; p < pixelCount; ++p) sum += fractionalAllocation(x, 5, iteration, static_cast<uint64_t>(p));
+        for (int p = 0; p < pixelCount; ++p)
+            sum += fractionalAllocation(x, 5, iteration, static_cast<uint64_t>(p));
         CHECK(std::abs(sum / pixelCount - x) < 4.0 * std::sqrt(0.35 * 0.65 / pixelCount));
     }
     CHECK(roundCameraRays(RoundingRule::Fractional, 2.5, 1, 4, 8) == fractionalAllocation(2.5, 1, 4, 8));

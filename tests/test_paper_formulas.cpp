@@ -1,15 +1,13 @@
 // The paper's formulas (METHOD.md sections 3-6) against brute force and closed forms.
-#include "ref/optimiser/paper_formulas.h"
-
-#include "ref/core/error.h"
-#include "ref/core/rng.h"
-
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <vector>
+
+#include "ref/core/error.h"
+#include "ref/core/rng.h"
+#include "ref/optimiser/paper_formulas.h"
 
 using namespace bdpm;
 
@@ -61,7 +59,8 @@ struct DiscreteModel {
         }
         return sum - mean() * mean();
     }
-    // The exact variance of (1/(N_L N_C)) sum_ij F(l_i, c_j) by enumerating every draw of the N_L + N_C states.
+    // The exact variance of (1/(N_L N_C)) sum_ij F(l_i, c_j) by enumerating every draw of the N_L + N_C
+    // states.
     double enumeratedVariance(int lightCount, int cameraCount) const {
         const int pathCount = lightCount + cameraCount;
         int drawCount = 1;
@@ -164,8 +163,8 @@ TEST_CASE("formulas: (D) equals the enumerated variance of the double mean", "[f
             // Both sides are sums of at most 729 exact-ish terms of order 1: 1e-12 leaves rounding room only.
             CHECK(relativeError(varianceExact(V, B, C, lightCount, cameraCount), enumerated) < 1e-12);
             // (D') with A = V - B - C is the same identity rewritten.
-            CHECK(relativeError(variancePaper(crossTermExact(V, B, C), B, C, lightCount, cameraCount), enumerated) <
-                  1e-12);
+            CHECK(relativeError(variancePaper(crossTermExact(V, B, C), B, C, lightCount, cameraCount),
+                                enumerated) < 1e-12);
         }
     }
     // (D') with A = V drops exactly (B + C)/(N_L N_C): visible at N_L = N_C = 2.
@@ -190,7 +189,8 @@ TEST_CASE("formulas: with N_C(p) from (5), D(p) of (4) is the same in every pixe
     for (std::size_t p = 0; p < model.A.size(); ++p) {
         mean += map.rays[p];
         // A handful of roundings per pixel: 1e-13.
-        CHECK(relativeError(varianceNoLightTerm(model.A[p], model.B[p], lightPaths, map.rays[p]), expected) < 1e-13);
+        CHECK(relativeError(varianceNoLightTerm(model.A[p], model.B[p], lightPaths, map.rays[p]), expected) <
+              1e-13);
     }
     CHECK(relativeError(mean / static_cast<double>(model.A.size()), meanRays) < 1e-13);
 }
@@ -402,10 +402,12 @@ TEST_CASE("formulas: the exact variant of (5) keeping C", "[formulas]") {
     const double lightPaths = 300.0;
     const double meanRays = 9.0;
     SECTION("C = 0 reproduces (5)") {
-        const ExactCameraRayMap exact = cameraRayMapWithLightTerm(model.A, model.B, model.C, lightPaths, meanRays);
+        const ExactCameraRayMap exact =
+            cameraRayMapWithLightTerm(model.A, model.B, model.C, lightPaths, meanRays);
         const CameraRayMap paper = cameraRayMap(model.A, model.B, lightPaths, meanRays);
         // The bisection ends at adjacent doubles: a few ulps.
-        for (std::size_t p = 0; p < model.A.size(); ++p) CHECK(relativeError(exact.rays[p], paper.rays[p]) < 1e-13);
+        for (std::size_t p = 0; p < model.A.size(); ++p)
+            CHECK(relativeError(exact.rays[p], paper.rays[p]) < 1e-13);
         CHECK(relativeError(exact.noiseLevel, (paper.Abar / lightPaths + paper.Bbar) / meanRays) < 1e-13);
     }
     SECTION("C > 0: homogeneous D', mean n_C, D0 between the bounds") {
@@ -417,7 +419,8 @@ TEST_CASE("formulas: the exact variant of (5) keeping C", "[formulas]") {
             lightTermMax = std::max(lightTermMax, model.C[p] / lightPaths);
             reducibleMean += (model.A[p] / lightPaths + model.B[p]) / static_cast<double>(model.A.size());
         }
-        const ExactCameraRayMap exact = cameraRayMapWithLightTerm(model.A, model.B, model.C, lightPaths, meanRays);
+        const ExactCameraRayMap exact =
+            cameraRayMapWithLightTerm(model.A, model.B, model.C, lightPaths, meanRays);
         double mean = 0.0;
         for (std::size_t p = 0; p < model.A.size(); ++p) {
             mean += exact.rays[p] / static_cast<double>(model.A.size());
@@ -433,7 +436,8 @@ TEST_CASE("formulas: the exact variant of (5) keeping C", "[formulas]") {
         model.A[5] = 1e-12;
         model.B[5] = 1e-12;
         model.C[5] = 1e6;
-        const ExactCameraRayMap exact = cameraRayMapWithLightTerm(model.A, model.B, model.C, lightPaths, meanRays);
+        const ExactCameraRayMap exact =
+            cameraRayMapWithLightTerm(model.A, model.B, model.C, lightPaths, meanRays);
         double mean = 0.0;
         for (double rays : exact.rays) mean += rays / static_cast<double>(exact.rays.size());
         CHECK(relativeError(mean, meanRays) < 1e-12);
@@ -447,13 +451,15 @@ TEST_CASE("formulas: the exact variant of (5) keeping C", "[formulas]") {
         model.C[0] = 5.0;
         model.A[1] = model.B[1] = 0.0;
         model.C[2] = -1.0;
-        const ExactCameraRayMap exact = cameraRayMapWithLightTerm(model.A, model.B, model.C, lightPaths, meanRays);
+        const ExactCameraRayMap exact =
+            cameraRayMapWithLightTerm(model.A, model.B, model.C, lightPaths, meanRays);
         CHECK(exact.rays[0] == 0.0);
         CHECK(exact.rays[1] == 0.0);
         CHECK(exact.emptyPixelCount == 2);
         CHECK(exact.irreduciblePixelCount == 1);
         CHECK(exact.negativePixelCount == 1);
-        const ExactCameraRayMap nothing = cameraRayMapWithLightTerm({0.0}, {0.0}, {1.0}, lightPaths, meanRays);
+        const ExactCameraRayMap nothing =
+            cameraRayMapWithLightTerm({0.0}, {0.0}, {1.0}, lightPaths, meanRays);
         CHECK(nothing.noiseLevel == kInfinity);
         CHECK(nothing.rays[0] == 0.0);
         CHECK_THROWS_AS(cameraRayMapWithLightTerm(model.A, model.B, model.C, lightPaths, 0.0), InputError);

@@ -1,7 +1,6 @@
 // The renderer against closed forms, against the path tracer, and against itself on other thread counts.
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
 
@@ -20,7 +19,8 @@ double tessellationAllowance(const Scene& scene, double radius, double albedo) {
     double minPlaneDistance = radius;
     for (const Triangle& triangle : scene.triangles) {
         const Vec3 normal = normalize(cross(triangle.p1 - triangle.p0, triangle.p2 - triangle.p0));
-        minPlaneDistance = std::min(minPlaneDistance, std::fabs(dot(normal, triangle.p0 - scene.light.position)));
+        minPlaneDistance =
+            std::min(minPlaneDistance, std::fabs(dot(normal, triangle.p0 - scene.light.position)));
     }
     return 2.0 * (1.0 - minPlaneDistance / radius) / (1.0 - albedo);
 }
@@ -58,7 +58,8 @@ TEST_CASE("Inside a closed sphere every BDD converges to the analytic radiance",
             // Image mean: 4.5 standard errors (a two-sided 1e-5 false-alarm rate for a normal mean of 100
             // i.i.d. iterations) plus the tessellation bias bound.
             const double tolerance = 4.5 * imageMeans.standardError() + sphere.allowance * sphere.exact;
-            INFO("image mean " << imageMeans.mean() << " exact " << sphere.exact << " tolerance " << tolerance);
+            INFO("image mean " << imageMeans.mean() << " exact " << sphere.exact << " tolerance "
+                               << tolerance);
             CHECK(std::fabs(imageMeans.mean() - sphere.exact) < tolerance);
             // The comparison must be sharp enough to catch a missing bounce (a 25 % error at rho = 0.5).
             CHECK(imageMeans.standardError() < 0.005 * sphere.exact);
@@ -95,8 +96,8 @@ namespace {
 
 // Mean over 4x4-pixel blocks of the relative squared bias of a BDPM image against the path tracer.
 // E[(a - r)^2] is the squared bias plus both squared standard errors, so subtracting the measured ones leaves
-// an unbiased estimate; blocks (of 16 pixels) keep the noise, and its heavy tail, well below the bias; relative
-// to the reference so that the hot spot under the light does not outweigh the rest of the image.
+// an unbiased estimate; blocks (of 16 pixels) keep the noise, and its heavy tail, well below the bias;
+// relative to the reference so that the hot spot under the light does not outweigh the rest of the image.
 struct BiasEstimate {
     double squaredBias = 0, standardError = 0;
 };
@@ -135,16 +136,18 @@ TEST_CASE("On the Cornell box BDPM converges to the path tracer as the radius sh
     RunningStats referenceMeans;
     const PathTracer reference = renderReference(geometry, 8192, 5, pool, referenceMeans);
 
-    // BDD = 0 shows the photon-map bias at every bounce. Radii 0.2, 0.1, 0.05 of the scene size (large, so that
-    // the bias stands out of the noise of a short test), with light paths growing as 1/R^2 to keep the noise level.
+    // BDD = 0 shows the photon-map bias at every bounce. Radii 0.2, 0.1, 0.05 of the scene size (large, so
+    // that the bias stands out of the noise of a short test), with light paths growing as 1/R^2 to keep the
+    // noise level.
     std::vector<BiasEstimate> biases;
-    for (const auto& [radius, lightPaths] : std::vector<std::pair<double, uint32_t>>{
-             {0.2, 500}, {0.1, 2000}, {0.05, 8000}}) {
+    for (const auto& [radius, lightPaths] :
+         std::vector<std::pair<double, uint32_t>>{{0.2, 500}, {0.1, 2000}, {0.05, 8000}}) {
         const RenderSettings settings = uniformSettings(scene, lightPaths, 4, radius, 0, 21);
         biases.push_back(squaredBias(scene, renderBdpm(geometry, settings, 96, 2), reference));
     }
-    // The squared bias must fall at least in proportion to R (it is O(R^2) in the open and O(R) near edges and
-    // corners), beyond 3 standard errors of its estimate; measured with these seeds: 0.014, 0.0023, -0.0001
+    // The squared bias must fall at least in proportion to R (it is O(R^2) in the open and O(R) near edges
+    // and corners), beyond 3 standard errors of its estimate; measured with these seeds: 0.014, 0.0023,
+    // -0.0001
     // (+- 0.004, 0.001, 0.0007), so at the smallest radius it is lost in the noise: RMS bias under 4.5 %.
     for (size_t k = 1; k < biases.size(); ++k) {
         INFO("R / " << (1 << k) << ": " << biases[0].squaredBias << " -> " << biases[k].squaredBias << " +- "
@@ -155,7 +158,8 @@ TEST_CASE("On the Cornell box BDPM converges to the path tracer as the radius sh
     CHECK(biases.back().squaredBias < 2e-3);
 }
 
-TEST_CASE("Same seed gives identical bits with 1 and 2 threads; other seeds agree in the mean", "[render][determinism]") {
+TEST_CASE("Same seed gives identical bits with 1 and 2 threads; other seeds agree in the mean",
+          "[render][determinism]") {
     const Scene scene = loadScene("cornell_paper.scene", 24, 20);
     const SceneGeometry geometry(scene);
     const RenderSettings settings = uniformSettings(scene, 3000, 2, 0.02, 1, 11);
@@ -166,7 +170,8 @@ TEST_CASE("Same seed gives identical bits with 1 and 2 threads; other seeds agre
     CHECK(single.cameraPathCount == dual.cameraPathCount);
     for (size_t p = 0; p < single.iterationEstimate.size(); ++p) {
         REQUIRE(single.iterationEstimate[p].mean() == dual.iterationEstimate[p].mean());
-        REQUIRE(single.iterationEstimate[p].sumSquaredDeviations() == dual.iterationEstimate[p].sumSquaredDeviations());
+        REQUIRE(single.iterationEstimate[p].sumSquaredDeviations() ==
+                dual.iterationEstimate[p].sumSquaredDeviations());
     }
 
     // A different seed changes the image but not its expectation: compare image means of 40 iterations

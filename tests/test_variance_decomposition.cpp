@@ -1,7 +1,6 @@
 // Tests of the per-pixel V, B, C estimators (METHOD sections 3 and 9), their accumulation, merge and files.
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -57,7 +56,8 @@ struct SyntheticPixel {
 
     bool dense() const { return mean != 0 || lightSigma != 0 || cameraHalfWidth != 0 || pairSigma != 0; }
 
-    // Closed forms: B = Var h + Var_c E_l[X|c], C = Var g + Var_l E_c[X|l], V = Var g + Var h + Var e + Var X.
+    // Closed forms: B = Var h + Var_c E_l[X|c], C = Var g + Var_l E_c[X|l], V = Var g + Var h + Var e + Var
+    // X.
     TrueTerms trueTerms() const {
         const double alpha = paretoAlpha;
         const double paretoMean = alpha / (alpha - 1);
@@ -73,8 +73,10 @@ struct SyntheticPixel {
         terms.mean = mean + photonMean;
         const double lightVariance = lightSigma * lightSigma;
         const double cameraVariance = cameraHalfWidth * cameraHalfWidth / 3;
-        terms.c = lightVariance + s2 * q * q * cameraMean * cameraMean * (lightSquare - lightMean * lightMean);
-        terms.b = cameraVariance + s2 * q * q * lightMean * lightMean * (cameraSquare - cameraMean * cameraMean);
+        terms.c =
+            lightVariance + s2 * q * q * cameraMean * cameraMean * (lightSquare - lightMean * lightMean);
+        terms.b =
+            cameraVariance + s2 * q * q * lightMean * lightMean * (cameraSquare - cameraMean * cameraMean);
         terms.v = lightVariance + cameraVariance + pairSigma * pairSigma +
                   (s2 * q * lightSquare * cameraSquare - photonMean * photonMean);
         return terms;
@@ -99,7 +101,8 @@ SyntheticPixel photonModel() {
 
 class Sampler {
 public:
-    Sampler(uint64_t seed, uint64_t iteration, uint64_t stream) : rng_(seed, iteration, RngRole::Test, stream) {}
+    Sampler(uint64_t seed, uint64_t iteration, uint64_t stream)
+        : rng_(seed, iteration, RngRole::Test, stream) {}
     double uniform() { return rng_.uniform(); }
     double normal() {
         // Box-Muller; 1 - u keeps the logarithm finite.
@@ -117,7 +120,8 @@ private:
 // of a cell and its photon part arrive as separate contributions, so the same i repeats within a camera path.
 // If dense is non-null it receives the matrix too (row-major by light path).
 void feedSyntheticIteration(const SyntheticPixel& model, int lightCount, int cameraCount, uint64_t seed,
-                            uint64_t iteration, PixelPairCollector& collector, std::vector<double>* dense = nullptr) {
+                            uint64_t iteration, PixelPairCollector& collector,
+                            std::vector<double>* dense = nullptr) {
     Sampler sampler(seed, iteration, 0);
     std::vector<double> light(lightCount), lightPower(lightCount);
     for (int i = 0; i < lightCount; ++i) {
@@ -188,7 +192,8 @@ DenseSums denseSums(const std::vector<double>& matrix, int lightCount, int camer
     for (int i = 0; i < lightCount; ++i) {
         long double row = 0;
         for (int j = 0; j < cameraCount; ++j) {
-            const long double g = static_cast<long double>(matrix[static_cast<size_t>(i) * cameraCount + j]) - shift;
+            const long double g =
+                static_cast<long double>(matrix[static_cast<size_t>(i) * cameraCount + j]) - shift;
             sums.sum += g;
             sums.sumSquares += g * g;
             row += g;
@@ -205,8 +210,8 @@ struct LiteralTerms {
     long double v, b, c;
 };
 
-LiteralTerms literalTerms(long double t, long double q, long double s2, long double r2, long double lightCount,
-                          long double cameraCount) {
+LiteralTerms literalTerms(long double t, long double q, long double s2, long double r2,
+                          long double lightCount, long double cameraCount) {
     const long double meanSquare = q / (lightCount * cameraCount);
     const long double cameraSquare = (s2 - q) / (cameraCount * lightCount * (lightCount - 1));
     const long double lightSquare = (r2 - q) / (lightCount * cameraCount * (cameraCount - 1));
@@ -266,24 +271,28 @@ TEST_CASE("decomposition: the sparse collector gives the sums of the dense matri
         const int cameraCount = 1 + static_cast<int>(rng.uniform() * 6);
         const int shiftKind = trial % 3;
         feedRandomPixel(rng, lightCount, cameraCount, collector, dense, touched);
-        const PixelIterationSums sums = shiftKind == 0   ? collector.finishPixel(lightCount, cameraCount)
-                                        : shiftKind == 1 ? collector.finishPixel(lightCount, cameraCount, 0.0)
-                                                         : collector.finishPixel(lightCount, cameraCount, 3.7);
+        const PixelIterationSums sums = shiftKind == 0 ? collector.finishPixel(lightCount, cameraCount)
+                                        : shiftKind == 1
+                                            ? collector.finishPixel(lightCount, cameraCount, 0.0)
+                                            : collector.finishPixel(lightCount, cameraCount, 3.7);
         const DenseSums reference = denseSums(dense, lightCount, cameraCount, sums.shift);
-        // Every sum is of at most 48 cells of magnitude < 70 (|F| <= 9 * 7 plus the shift): double rounding is
-        // a few eps relative to the sum of the squared magnitudes, so 1e-12 of that scale is a safe bound.
+        // Every sum is of at most 48 cells of magnitude < 70 (|F| <= 9 * 7 plus the shift): double rounding
+        // is a few eps relative to the sum of the squared magnitudes, so 1e-12 of that scale is a safe bound.
         const double scale = 1 + static_cast<double>(reference.sumSquares) +
                              static_cast<double>(reference.lightPathSquares + reference.cameraPathSquares);
         CHECK(sums.lightPathCount == lightCount);
         CHECK(sums.cameraPathCount == cameraCount);
         CHECK(std::fabs(sums.sum - static_cast<double>(reference.sum)) <= 1e-12 * scale);
         CHECK(std::fabs(sums.sumSquares - static_cast<double>(reference.sumSquares)) <= 1e-12 * scale);
-        CHECK(std::fabs(sums.cameraPathSquares - static_cast<double>(reference.cameraPathSquares)) <= 1e-12 * scale);
-        CHECK(std::fabs(sums.lightPathSquares - static_cast<double>(reference.lightPathSquares)) <= 1e-12 * scale);
+        CHECK(std::fabs(sums.cameraPathSquares - static_cast<double>(reference.cameraPathSquares)) <=
+              1e-12 * scale);
+        CHECK(std::fabs(sums.lightPathSquares - static_cast<double>(reference.lightPathSquares)) <=
+              1e-12 * scale);
         int64_t cells = 0, rows = 0;
         for (int i = 0; i < lightCount; ++i) {
             int64_t rowCells = 0;
-            for (int j = 0; j < cameraCount; ++j) rowCells += touched[static_cast<size_t>(i) * cameraCount + j];
+            for (int j = 0; j < cameraCount; ++j)
+                rowCells += touched[static_cast<size_t>(i) * cameraCount + j];
             cells += rowCells;
             rows += rowCells > 0;
         }
@@ -307,13 +316,14 @@ TEST_CASE("decomposition: the ANOVA arrangement equals the literal METHOD 9 esti
         const int cameraCount = 2 + static_cast<int>(rng.uniform() * 5);
         feedRandomPixel(rng, lightCount, cameraCount, collector, dense, touched);
         const DenseSums raw = denseSums(dense, lightCount, cameraCount, 0.0);
-        const LiteralTerms literal =
-            literalTerms(raw.sum, raw.sumSquares, raw.cameraPathSquares, raw.lightPathSquares, lightCount, cameraCount);
+        const LiteralTerms literal = literalTerms(raw.sum, raw.sumSquares, raw.cameraPathSquares,
+                                                  raw.lightPathSquares, lightCount, cameraCount);
         for (double shift : {std::nan(""), 0.0, -5.0, 40.0}) {
             // The collector keeps the pixel until the next beginPixel(), so one matrix serves every shift
             // (NaN here stands for the pixel's own mean).
-            const PixelIterationSums sums = std::isnan(shift) ? collector.finishPixel(lightCount, cameraCount)
-                                                              : collector.finishPixel(lightCount, cameraCount, shift);
+            const PixelIterationSums sums = std::isnan(shift)
+                                                ? collector.finishPixel(lightCount, cameraCount)
+                                                : collector.finishPixel(lightCount, cameraCount, shift);
             const VarianceTerms terms = estimateVarianceTerms(sums);
             // The literal form in long double has error ~1e-19 Q/n; the double rearrangement a few eps of
             // Q'/(a-1)(b-1) <= Q'/n * 4 (Q' of F - shift: a far shift costs digits), so 1e-12 of it is safe.
@@ -345,15 +355,18 @@ struct GridSize {
 const GridSize kGridSizes[] = {{2, 2}, {2, 50}, {50, 2}, {50, 50}};
 constexpr int kSyntheticIterations = 4000;
 
-TEST_CASE("decomposition: the estimators are unbiased for synthetic pixels with known V, B, C", "[decomposition]") {
+TEST_CASE("decomposition: the estimators are unbiased for synthetic pixels with known V, B, C",
+          "[decomposition]") {
     for (const SyntheticPixel& model : {mixedModel(), photonModel()}) {
         const TrueTerms truth = model.trueTerms();
         for (const GridSize& size : kGridSizes) {
-            INFO("dense part " << model.dense() << ", N_L = " << size.lightCount << ", N_C = " << size.cameraCount);
-            const SyntheticRun run = runSynthetic(model, size.lightCount, size.cameraCount, kSyntheticIterations, 21);
-            INFO("V " << run.v.mean() << " (" << truth.v << ", z " << zScore(run.v, truth.v) << "), B " << run.b.mean()
-                      << " (" << truth.b << ", z " << zScore(run.b, truth.b) << "), C " << run.c.mean() << " ("
-                      << truth.c << ", z " << zScore(run.c, truth.c) << ")");
+            INFO("dense part " << model.dense() << ", N_L = " << size.lightCount
+                               << ", N_C = " << size.cameraCount);
+            const SyntheticRun run =
+                runSynthetic(model, size.lightCount, size.cameraCount, kSyntheticIterations, 21);
+            INFO("V " << run.v.mean() << " (" << truth.v << ", z " << zScore(run.v, truth.v) << "), B "
+                      << run.b.mean() << " (" << truth.b << ", z " << zScore(run.b, truth.b) << "), C "
+                      << run.c.mean() << " (" << truth.c << ", z " << zScore(run.c, truth.c) << ")");
             CHECK(zScore(run.luminance, truth.mean) < kZThreshold);
             CHECK(zScore(run.v, truth.v) < kZThreshold);
             CHECK(zScore(run.b, truth.b) < kZThreshold);
@@ -374,22 +387,26 @@ TEST_CASE("decomposition: the z test rejects the biased plug-in variance", "[dec
     }
 }
 
-TEST_CASE("decomposition: formula (D) gives the variance of the double mean over iterations", "[decomposition]") {
+TEST_CASE("decomposition: formula (D) gives the variance of the double mean over iterations",
+          "[decomposition]") {
     for (const SyntheticPixel& model : {mixedModel(), photonModel()}) {
         const TrueTerms truth = model.trueTerms();
         for (const GridSize& size : kGridSizes) {
-            INFO("dense part " << model.dense() << ", N_L = " << size.lightCount << ", N_C = " << size.cameraCount);
+            INFO("dense part " << model.dense() << ", N_L = " << size.lightCount
+                               << ", N_C = " << size.cameraCount);
             const double lightCount = size.lightCount;
             const double cameraCount = size.cameraCount;
-            const SyntheticRun run = runSynthetic(model, size.lightCount, size.cameraCount, kSyntheticIterations, 31);
+            const SyntheticRun run =
+                runSynthetic(model, size.lightCount, size.cameraCount, kSyntheticIterations, 31);
             const double predicted = exactNoise(truth.v, truth.b, truth.c, lightCount, cameraCount);
             // (D') with A = V - B - C is (D) rewritten.
             CHECK(approximateNoise(truth.v - truth.b - truth.c, truth.b, truth.c, lightCount, cameraCount) ==
                   Approx(predicted).epsilon(1e-14));
-            // The sample variance s^2 of K values: for normal values (K-1) s^2 / D is chi-square with K-1 degrees
-            // of freedom, so s^2 / D has standard deviation sqrt(2/(K-1)). The photon term makes the double mean
-            // heavy-tailed, for which Var(s^2) = (mu4 - D^2 (K-3)/(K-1)) / K with the fourth central moment mu4;
-            // mu4 is estimated from the sample and the chi-square value is kept as the floor. Tolerance 4 sigma.
+            // The sample variance s^2 of K values: for normal values (K-1) s^2 / D is chi-square with K-1
+            // degrees of freedom, so s^2 / D has standard deviation sqrt(2/(K-1)). The photon term makes the
+            // double mean heavy-tailed, for which Var(s^2) = (mu4 - D^2 (K-3)/(K-1)) / K with the fourth
+            // central moment mu4; mu4 is estimated from the sample and the chi-square value is kept as the
+            // floor. Tolerance 4 sigma.
             const double iterations = kSyntheticIterations;
             const double measured = run.luminance.variance();
             double fourthMoment = 0;
@@ -401,8 +418,8 @@ TEST_CASE("decomposition: formula (D) gives the variance of the double mean over
             const double tolerance = kZThreshold * std::sqrt(std::max(chiSquareVariance, kurtosisVariance));
             INFO("measured " << measured << ", (D) " << predicted << ", tolerance " << tolerance);
             CHECK(std::fabs(measured - predicted) < tolerance);
-            // At N_L = N_C = 2 the paper's (D') with A = V overestimates by (B + C)/4, which for the mixed model
-            // is 40 % of D: the test resolves it (for the photon model B + C is too small against V).
+            // At N_L = N_C = 2 the paper's (D') with A = V overestimates by (B + C)/4, which for the mixed
+            // model is 40 % of D: the test resolves it (for the photon model B + C is too small against V).
             if (model.dense() && size.lightCount == 2 && size.cameraCount == 2)
                 CHECK(std::fabs(measured - approximateNoise(truth.v, truth.b, truth.c, 2, 2)) > tolerance);
         }
@@ -414,7 +431,8 @@ TEST_CASE("decomposition: constant F gives V, B, C = 0 to rounding from 1e-12 to
     for (double value : {1e-12, 3.3e-7, 1.0, 7.1e5, 1e12}) {
         for (const GridSize& size : {GridSize{2, 2}, GridSize{5, 7}, GridSize{50, 3}}) {
             for (int pieces = 1; pieces <= 3; ++pieces) {
-                // F_ij = value, arriving in 1, 2 or 3 contributions (value / 3 is inexact: F varies by ~eps F).
+                // F_ij = value, arriving in 1, 2 or 3 contributions (value / 3 is inexact: F varies by ~eps
+                // F).
                 collector.beginPixel();
                 for (int j = 0; j < size.cameraCount; ++j) {
                     for (int piece = 0; piece < pieces; ++piece)
@@ -428,8 +446,8 @@ TEST_CASE("decomposition: constant F gives V, B, C = 0 to rounding from 1e-12 to
                                        : collector.finishPixel(size.lightCount, size.cameraCount, value);
                     const VarianceTerms terms = estimateVarianceTerms(sums);
                     INFO("F = " << value << ", pieces " << pieces << ", N_L = " << size.lightCount);
-                    // The rounded F deviate from their mean by a few eps F, so their variance is ~(eps F)^2; a bound
-                    // of 4 eps F^2 still fails any formula that cancels terms of size F^2.
+                    // The rounded F deviate from their mean by a few eps F, so their variance is ~(eps F)^2;
+                    // a bound of 4 eps F^2 still fails any formula that cancels terms of size F^2.
                     const double bound = 4 * kEpsilon * value * value;
                     CHECK(std::fabs(terms.pairVariance) <= bound);
                     CHECK(std::fabs(terms.cameraTerm) <= bound);
@@ -463,8 +481,9 @@ TEST_CASE("decomposition: a huge constant plus small noise needs the shift", "[d
         // shifted matrix may differ from the noise's by a few 1e-5 of V, so allow 1e-4 of V.
         const double tolerance = 1e-4 * reference.pairVariance;
         const double previousMean = offset + 0.01;  // e.g. the running mean of earlier iterations
-        for (const PixelIterationSums& sums : {collector.finishPixel(lightCount, cameraCount),
-                                               collector.finishPixel(lightCount, cameraCount, previousMean)}) {
+        for (const PixelIterationSums& sums :
+             {collector.finishPixel(lightCount, cameraCount),
+              collector.finishPixel(lightCount, cameraCount, previousMean)}) {
             const VarianceTerms terms = estimateVarianceTerms(sums);
             CHECK(std::fabs(terms.pairVariance - reference.pairVariance) < tolerance);
             CHECK(std::fabs(terms.cameraTerm - reference.cameraTerm) < tolerance);
@@ -474,15 +493,18 @@ TEST_CASE("decomposition: a huge constant plus small noise needs the shift", "[d
         // Unshifted, Q ~ 2e18 carries rounding errors ~ eps Q ~ 100, against V ~ 4e-6: no digit survives. The
         // literal formula in double returns O(1) garbage; the rearranged one with shift 0 clips its sums of
         // squares to [0, noise], so its V is at least half wrong.
-        const VarianceTerms unshifted = estimateVarianceTerms(collector.finishPixel(lightCount, cameraCount, 0.0));
+        const VarianceTerms unshifted =
+            estimateVarianceTerms(collector.finishPixel(lightCount, cameraCount, 0.0));
         const DenseSums raw = denseSums(dense, lightCount, cameraCount, 0.0);
-        const LiteralTerms literal = literalTerms(static_cast<double>(raw.sum), static_cast<double>(raw.sumSquares),
-                                                  static_cast<double>(raw.cameraPathSquares),
-                                                  static_cast<double>(raw.lightPathSquares), lightCount, cameraCount);
+        const LiteralTerms literal =
+            literalTerms(static_cast<double>(raw.sum), static_cast<double>(raw.sumSquares),
+                         static_cast<double>(raw.cameraPathSquares),
+                         static_cast<double>(raw.lightPathSquares), lightCount, cameraCount);
         INFO("V " << reference.pairVariance << ", unshifted " << unshifted.pairVariance << ", literal "
                   << static_cast<double>(literal.v));
         CHECK(std::fabs(unshifted.pairVariance - reference.pairVariance) > 0.5 * reference.pairVariance);
-        CHECK(std::fabs(static_cast<double>(literal.v) - reference.pairVariance) > 10 * reference.pairVariance);
+        CHECK(std::fabs(static_cast<double>(literal.v) - reference.pairVariance) >
+              10 * reference.pairVariance);
     }
 }
 
@@ -570,7 +592,8 @@ void checkStatsEqual(const RunningStats& a, const RunningStats& b, double relati
     CHECK(a.count() == b.count());
     const double scale = std::fabs(b.mean()) + std::sqrt(b.variance());
     CHECK(std::fabs(a.mean() - b.mean()) <= relative * scale);
-    CHECK(std::fabs(a.sumSquaredDeviations() - b.sumSquaredDeviations()) <= relative * b.sumSquaredDeviations());
+    CHECK(std::fabs(a.sumSquaredDeviations() - b.sumSquaredDeviations()) <=
+          relative * b.sumSquaredDeviations());
 }
 
 void checkPixelsEqual(const VarianceAccumulator& a, const VarianceAccumulator& b, double relative) {

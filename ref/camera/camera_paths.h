@@ -37,7 +37,8 @@ inline bool mergesWithGeneration(int vertex, int diffuseDepth, int generation) {
 //   W_k * (rho(x_k) / pi) * power / (pi R^2).
 template <class OnContribution>
 double traceCameraPath(const SceneGeometry& geometry, const PhotonGrid& grid, const MergeSettings& settings,
-                       Ray ray, PathRng& rng, CameraTraceCounters& counters, OnContribution&& onContribution) {
+                       Ray ray, PathRng& rng, CameraTraceCounters& counters,
+                       OnContribution&& onContribution) {
     using Clock = std::chrono::steady_clock;
     const double kernel = 1.0 / (kPi * settings.radius * settings.radius);
     double throughput = 1.0;
@@ -51,23 +52,21 @@ double traceCameraPath(const SceneGeometry& geometry, const PhotonGrid& grid, co
         const double scale = throughput * surface.albedo * kInvPi * kernel;
         const Clock::time_point mergeStart = Clock::now();
         ++counters.queries;
-        counters.photonsTested += grid.query(surface.position, surface.frontNormal, settings.radius,
-                                             [&](const Photon& photon) {
-                                                 if (!mergesWithGeneration(vertex, settings.diffuseDepth,
-                                                                           photon.generation))
-                                                     return;
-                                                 const double value = scale * photon.power;
-                                                 pathSum += value;
-                                                 ++counters.photonsFound;
-                                                 onContribution(photon.lightPathIndex, value);
-                                             });
+        counters.photonsTested +=
+            grid.query(surface.position, surface.frontNormal, settings.radius, [&](const Photon& photon) {
+                if (!mergesWithGeneration(vertex, settings.diffuseDepth, photon.generation)) return;
+                const double value = scale * photon.power;
+                pathSum += value;
+                ++counters.photonsFound;
+                onContribution(photon.lightPathIndex, value);
+            });
         counters.mergeSeconds += std::chrono::duration<double>(Clock::now() - mergeStart).count();
         if (vertex == settings.diffuseDepth + 1) break;
         // Scatter diffusely: the cosine-weighted Lambert bounce multiplies the throughput by rho.
         const double u0 = rng.uniform(), u1 = rng.uniform();
         throughput *= surface.albedo;
-        ray = spawnRay(surface.position, surface.frontNormal, sampleCosineHemisphere(surface.frontNormal, u0, u1),
-                       surface.triangle);
+        ray = spawnRay(surface.position, surface.frontNormal,
+                       sampleCosineHemisphere(surface.frontNormal, u0, u1), surface.triangle);
     }
     return pathSum;
 }

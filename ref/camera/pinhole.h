@@ -10,7 +10,8 @@ namespace bdpm {
 
 class PinholeModel {
 public:
-    explicit PinholeModel(const PinholeCamera& camera) : eye_(camera.eye), width_(camera.width), height_(camera.height) {
+    explicit PinholeModel(const PinholeCamera& camera)
+        : eye_(camera.eye), width_(camera.width), height_(camera.height) {
         forward_ = normalize(camera.lookAt - camera.eye);
         right_ = normalize(cross(forward_, camera.up));
         up_ = cross(right_, forward_);

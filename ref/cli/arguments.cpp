@@ -38,7 +38,8 @@ void Arguments::parse(const std::vector<std::string>& args) {
         }
         const std::string name = word.substr(2);
         const OptionSpec* option = find(name);
-        if (!option) throw InputError("command line: unknown option '" + word + "' for 'bdpm " + command_ + "'");
+        if (!option)
+            throw InputError("command line: unknown option '" + word + "' for 'bdpm " + command_ + "'");
         if (option->isFlag) {
             values_[name] = "1";
             continue;

@@ -11,7 +11,7 @@ struct OptionSpec {
     std::string name;          // without the leading dashes
     std::string defaultValue;  // "" for no default
     std::string help;
-    bool isFlag = false;       // takes no value
+    bool isFlag = false;  // takes no value
 };
 
 class Arguments {

@@ -20,7 +20,8 @@ int timingCommand(const std::vector<std::string>& args);
 int optimiseCommand(const std::vector<std::string>& args);
 
 // Options shared by every command that renders with BDPM (render, estimate, timing).
-std::vector<OptionSpec> bdpmRenderOptions(const std::string& defaultIterations, const std::string& defaultLightPaths,
+std::vector<OptionSpec> bdpmRenderOptions(const std::string& defaultIterations,
+                                          const std::string& defaultLightPaths,
                                           const std::string& defaultCameraPaths);
 // Reads the camera-ray map from --camera-map, or a uniform --camera-paths, and the other render options.
 RenderSettings renderSettingsFrom(const Arguments& args, const Scene& scene);
@@ -30,11 +31,12 @@ int threadCountFrom(const Arguments& args);
 
 // Runs iterations [firstIteration, firstIteration + count) with progress and Ctrl-C; returns the records.
 std::vector<IterationRecord> runIterations(BdpmRenderer& renderer, int firstIteration, int count,
-                                           const std::string& label, ContributionObserver* observer = nullptr);
+                                           const std::string& label,
+                                           ContributionObserver* observer = nullptr);
 // Per-iteration records as JSON (T_L, T_C, T_M, wall and the counters).
 Json iterationRecordsJson(const std::vector<IterationRecord>& records);
 // Parameters and settings common to every summary.
-Json runParametersJson(const Arguments& args, const Scene& scene, const RenderSettings& settings, double radius,
-                       int threads);
+Json runParametersJson(const Arguments& args, const Scene& scene, const RenderSettings& settings,
+                       double radius, int threads);
 
 }  // namespace bdpm::cli

@@ -1,4 +1,5 @@
-// `bdpm estimate`, `bdpm merge`, `bdpm predict`: the per-pixel coefficients V, B, C and the noise they predict.
+// `bdpm estimate`, `bdpm merge`, `bdpm predict`: the per-pixel coefficients V, B, C and the noise they
+// predict.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -22,18 +23,18 @@ const char* kFixedParameters[] = {"scene", "width", "height", "radius_fraction",
 void checkCompatible(const Json& expected, const Json& actual, const std::string& what) {
     for (const char* key : kFixedParameters)
         if (expected.at(key).dump(0) != actual.at(key).dump(0))
-            throw InputError(what + ": parameter '" + key + "' is " + actual.at(key).dump(0) + ", the estimate has " +
-                             expected.at(key).dump(0));
+            throw InputError(what + ": parameter '" + key + "' is " + actual.at(key).dump(0) +
+                             ", the estimate has " + expected.at(key).dump(0));
 }
 
 // Writes DIR/coeffs.exr, coeffs.png, coeffs.json and coeffs.state from an accumulator.
 void writeCoefficients(const std::string& dir, const VarianceAccumulator& accumulator, const Json& parameters,
-                       const Json& iterationRecords, const std::vector<int>& objectOfPixel, const Scene& scene,
-                       bool wasInterrupted) {
+                       const Json& iterationRecords, const std::vector<int>& objectOfPixel,
+                       const Scene& scene, bool wasInterrupted) {
     const int pixelCount = accumulator.width() * accumulator.height();
     std::vector<double> V(pixelCount), B(pixelCount), C(pixelCount), A(pixelCount), mean(pixelCount),
-        variance(pixelCount), Vse(pixelCount), Bse(pixelCount), Cse(pixelCount), Ase(pixelCount), meanSe(pixelCount),
-        iterations(pixelCount);
+        variance(pixelCount), Vse(pixelCount), Bse(pixelCount), Cse(pixelCount), Ase(pixelCount),
+        meanSe(pixelCount), iterations(pixelCount);
     for (int p = 0; p < pixelCount; ++p) {
         const PixelVarianceStats& pixel = accumulator.pixel(p % accumulator.width(), p / accumulator.width());
         V[p] = pixel.pairVariance.mean();
@@ -100,22 +101,27 @@ void writeCoefficients(const std::string& dir, const VarianceAccumulator& accumu
 
 int estimateCommand(const std::vector<std::string>& argv) {
     std::vector<OptionSpec> options = bdpmRenderOptions("64", "10000", "8");
-    options.push_back({"resume", "", "add --iterations more iterations to the estimate already in --out", true});
-    Arguments args("estimate",
-                   "bdpm estimate SCENE --out DIR [render options] [--resume]   (uniform N_C >= 2 camera paths)",
-                   options);
+    options.push_back(
+        {"resume", "", "add --iterations more iterations to the estimate already in --out", true});
+    Arguments args(
+        "estimate",
+        "bdpm estimate SCENE --out DIR [render options] [--resume]   (uniform N_C >= 2 camera paths)",
+        options);
     args.parse(argv);
     if (args.helpRequested()) {
         std::cout << args.helpText();
         return 0;
     }
-    if (args.positional().size() != 1) throw InputError("command line: bdpm estimate needs exactly one SCENE");
+    if (args.positional().size() != 1)
+        throw InputError("command line: bdpm estimate needs exactly one SCENE");
     if (!args.given("out")) throw InputError("command line: bdpm estimate needs --out DIR");
-    if (args.given("camera-map")) throw InputError("command line: bdpm estimate takes a uniform --camera-paths");
+    if (args.given("camera-map"))
+        throw InputError("command line: bdpm estimate takes a uniform --camera-paths");
     const Scene scene = parseSceneFile(args.positional()[0]);
     const RenderSettings settings = renderSettingsFrom(args, scene);
     const long long cameraPaths = args.integer("camera-paths", 2);
-    if (settings.lightPathCount < 2) throw InputError("command line: --light-paths must be >= 2 for the estimators");
+    if (settings.lightPathCount < 2)
+        throw InputError("command line: --light-paths must be >= 2 for the estimators");
     const int iterations = static_cast<int>(args.integer("iterations", 1));
     const int threads = threadCountFrom(args);
     const std::string outDir = args.text("out");
@@ -123,11 +129,13 @@ int estimateCommand(const std::vector<std::string>& argv) {
 
     const SceneGeometry geometry(scene);
     ThreadPool pool(threads);
-    Json parameters = runParametersJson(args, scene, settings, settings.radiusFraction * scene.sceneSize(), threads);
+    Json parameters =
+        runParametersJson(args, scene, settings, settings.radiusFraction * scene.sceneSize(), threads);
     parameters["camera_paths"] = static_cast<int64_t>(cameraPaths);
 
     // Start afresh, or continue a saved estimate with the iterations that follow it.
-    VarianceAccumulator accumulator(scene.camera.width, scene.camera.height, settings.lightPathCount, cameraPaths);
+    VarianceAccumulator accumulator(scene.camera.width, scene.camera.height, settings.lightPathCount,
+                                    cameraPaths);
     Json records = Json::array();
     if (args.flag("resume")) {
         const Json previous = readJsonFile(outDir + "/coeffs.json");
@@ -151,7 +159,8 @@ int estimateCommand(const std::vector<std::string>& argv) {
         progress.update(k + 1);
     }
     progress.finish(accumulator.iterationCount() - firstIteration);
-    writeCoefficients(outDir, accumulator, parameters, records, firstHitObjects(geometry), scene, interrupted());
+    writeCoefficients(outDir, accumulator, parameters, records, firstHitObjects(geometry), scene,
+                      interrupted());
     std::fprintf(stderr, "estimate: %lld iterations in %s/coeffs.exr, coeffs.json, %s\n",
                  static_cast<long long>(accumulator.iterationCount()), outDir.c_str(), kStateFile);
     return interrupted() ? 130 : 0;
@@ -165,7 +174,8 @@ int mergeCommand(const std::vector<std::string>& argv) {
         std::cout << args.helpText();
         return 0;
     }
-    if (args.positional().size() < 2) throw InputError("command line: bdpm merge needs at least two estimate folders");
+    if (args.positional().size() < 2)
+        throw InputError("command line: bdpm merge needs at least two estimate folders");
     if (!args.given("out")) throw InputError("command line: bdpm merge needs --out DIR");
     const std::string outDir = args.text("out");
     prepareOutputFolder(outDir);
@@ -204,20 +214,22 @@ int mergeCommand(const std::vector<std::string>& argv) {
 }
 
 int predictCommand(const std::vector<std::string>& argv) {
-    Arguments args("predict",
-                   "bdpm predict --coeffs FILE --out DIR --light-paths N (--camera-paths N | --camera-map FILE)",
-                   {{"coeffs", "", "coeffs.exr written by bdpm estimate (required)"},
-                    {"out", "", "output folder (required)"},
-                    {"light-paths", "", "N_L (required)"},
-                    {"camera-paths", "", "uniform N_C"},
-                    {"camera-map", "", "EXR with N_C(p) (channel N_C, else N_C_real): the integers actually used"}});
+    Arguments args(
+        "predict",
+        "bdpm predict --coeffs FILE --out DIR --light-paths N (--camera-paths N | --camera-map FILE)",
+        {{"coeffs", "", "coeffs.exr written by bdpm estimate (required)"},
+         {"out", "", "output folder (required)"},
+         {"light-paths", "", "N_L (required)"},
+         {"camera-paths", "", "uniform N_C"},
+         {"camera-map", "", "EXR with N_C(p) (channel N_C, else N_C_real): the integers actually used"}});
     args.parse(argv);
     if (args.helpRequested()) {
         std::cout << args.helpText();
         return 0;
     }
     for (const char* required : {"coeffs", "out", "light-paths"})
-        if (!args.given(required)) throw InputError(std::string("command line: bdpm predict needs --") + required);
+        if (!args.given(required))
+            throw InputError(std::string("command line: bdpm predict needs --") + required);
     if (args.given("camera-paths") == args.given("camera-map"))
         throw InputError("command line: bdpm predict needs exactly one of --camera-paths and --camera-map");
     const std::string coeffsPath = args.text("coeffs");
@@ -231,9 +243,10 @@ int predictCommand(const std::vector<std::string>& argv) {
         const std::string mapPath = args.text("camera-map");
         const ExrImage map = readExr(mapPath);
         if (map.width != coeffs.width || map.height != coeffs.height)
-            throw InputError(mapPath, 0, "N_C map is " + std::to_string(map.width) + "x" + std::to_string(map.height) +
-                                             ", the coefficients are " + std::to_string(coeffs.width) + "x" +
-                                             std::to_string(coeffs.height));
+            throw InputError(mapPath, 0,
+                             "N_C map is " + std::to_string(map.width) + "x" + std::to_string(map.height) +
+                                 ", the coefficients are " + std::to_string(coeffs.width) + "x" +
+                                 std::to_string(coeffs.height));
         const std::vector<float>& values = map.channel(map.has("N_C") ? "N_C" : "N_C_real", mapPath);
         cameraRays.assign(values.begin(), values.end());
     }

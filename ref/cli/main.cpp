@@ -20,7 +20,8 @@ const char* kUsage =
     "  predict --coeffs FILE --out DIR --light-paths N (--camera-paths N | --camera-map FILE)\n"
     "                              predicted one-iteration variance: predicted.exr\n"
     "  timing SCENE --coeffs FILE --out DIR   time sums of the paper's section 5: timing.json, timing.exr\n"
-    "  optimize --coeffs FILE --timing FILE --eps E --out DIR   optimal N_L, n_C, N_C(p): optimal.exr/.json\n";
+    "  optimize --coeffs FILE --timing FILE --eps E --out DIR   optimal N_L, n_C, N_C(p): "
+    "optimal.exr/.json\n";
 
 }  // namespace
 

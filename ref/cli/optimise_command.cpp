@@ -20,13 +20,14 @@ struct CoefficientMaps {
 };
 
 // A is the paper's A: V by default [METHOD.md section 3, reading], or V - B - C (exact) on request.
-CoefficientMaps readCoefficientMaps(const std::string& path, const std::string& aDefinition, int expectedWidth,
-                                    int expectedHeight) {
+CoefficientMaps readCoefficientMaps(const std::string& path, const std::string& aDefinition,
+                                    int expectedWidth, int expectedHeight) {
     const ExrImage coeffs = readExr(path);
     if (expectedWidth > 0 && (coeffs.width != expectedWidth || coeffs.height != expectedHeight))
-        throw InputError(path, 0, "coefficients are " + std::to_string(coeffs.width) + "x" +
-                                      std::to_string(coeffs.height) + " but the scene renders " +
-                                      std::to_string(expectedWidth) + "x" + std::to_string(expectedHeight));
+        throw InputError(path, 0,
+                         "coefficients are " + std::to_string(coeffs.width) + "x" +
+                             std::to_string(coeffs.height) + " but the scene renders " +
+                             std::to_string(expectedWidth) + "x" + std::to_string(expectedHeight));
     if (aDefinition != "paper" && aDefinition != "exact")
         throw InputError("command line: --a-definition '" + aDefinition + "': expected paper or exact");
     const std::vector<float>& A = coeffs.channel(aDefinition == "paper" ? "V" : "A_exact", path);
@@ -57,8 +58,9 @@ struct TimingRunResult {
 };
 
 // One auxiliary run of section 7: N_C(p) = k X(p), stochastically rounded, a few iterations.
-TimingRunResult timingRun(const SceneGeometry& geometry, const RenderSettings& base, const std::vector<double>& X,
-                          double meanRays, int iterations, ThreadPool& pool, const std::string& label) {
+TimingRunResult timingRun(const SceneGeometry& geometry, const RenderSettings& base,
+                          const std::vector<double>& X, double meanRays, int iterations, ThreadPool& pool,
+                          const std::string& label) {
     TimingRunResult result;
     const double Xbar = clampedMean(X);
     result.run.rayScale = Xbar > 0 ? meanRays / Xbar : 0.0;
@@ -104,7 +106,8 @@ int timingCommand(const std::vector<std::string>& argv) {
     options.push_back({"coeffs", "", "coeffs.exr written by bdpm estimate (required)"});
     options.push_back({"mean-rays", "10", "mean camera rays per pixel of the auxiliary runs"});
     options.push_back({"a-definition", "paper", "A of (D'): paper = V, exact = V - B - C"});
-    Arguments args("timing", "bdpm timing SCENE --coeffs FILE --out DIR [--iterations K] [--light-paths N]", options);
+    Arguments args("timing", "bdpm timing SCENE --coeffs FILE --out DIR [--iterations K] [--light-paths N]",
+                   options);
     args.parse(argv);
     if (args.helpRequested()) {
         std::cout << args.helpText();
@@ -112,10 +115,11 @@ int timingCommand(const std::vector<std::string>& argv) {
     }
     if (args.positional().size() != 1) throw InputError("command line: bdpm timing needs exactly one SCENE");
     for (const char* required : {"coeffs", "out"})
-        if (!args.given(required)) throw InputError(std::string("command line: bdpm timing needs --") + required);
+        if (!args.given(required))
+            throw InputError(std::string("command line: bdpm timing needs --") + required);
     const Scene scene = parseSceneFile(args.positional()[0]);
-    const CoefficientMaps maps =
-        readCoefficientMaps(args.text("coeffs"), args.text("a-definition"), scene.camera.width, scene.camera.height);
+    const CoefficientMaps maps = readCoefficientMaps(args.text("coeffs"), args.text("a-definition"),
+                                                     scene.camera.width, scene.camera.height);
     RenderSettings base;
     base.lightPathCount = static_cast<uint32_t>(args.integer("light-paths", 1));
     base.radiusFraction = args.positiveReal("radius");
@@ -131,8 +135,10 @@ int timingCommand(const std::vector<std::string>& argv) {
     const SceneGeometry geometry(scene);
     ThreadPool pool(threads);
     installInterruptHandler();
-    const TimingRunResult runA = timingRun(geometry, base, maps.A, meanRays, iterations, pool, "timing A-run");
-    const TimingRunResult runB = timingRun(geometry, base, maps.B, meanRays, iterations, pool, "timing B-run");
+    const TimingRunResult runA =
+        timingRun(geometry, base, maps.A, meanRays, iterations, pool, "timing A-run");
+    const TimingRunResult runB =
+        timingRun(geometry, base, maps.B, meanRays, iterations, pool, "timing B-run");
     const TimingSums sums = recoverTimingSums(runA.run, runB.run, clampedMean(maps.A), clampedMean(maps.B));
 
     // The cross-check: per-pixel t_C(p), t_M(p) from both runs pooled, and the sums they give.
@@ -187,31 +193,35 @@ int timingCommand(const std::vector<std::string>& argv) {
     summary["direct"]["ratio_hat_B_tM"] = directBtM / sums.hatBtM;
     writeExr(outDir + "/timing.exr", image);
     writeFileAtomic(outDir + "/timing.json", summary.dump() + "\n");
-    std::fprintf(stderr, "timing: t_L %.3g s, hat(A t_C) %.3g, hat(A t_M) %.3g, hat(B t_C) %.3g, hat(B t_M) %.3g\n",
+    std::fprintf(stderr,
+                 "timing: t_L %.3g s, hat(A t_C) %.3g, hat(A t_M) %.3g, hat(B t_C) %.3g, hat(B t_M) %.3g\n",
                  sums.tL, sums.hatAtC, sums.hatAtM, sums.hatBtC, sums.hatBtM);
     return 0;
 }
 
 int optimiseCommand(const std::vector<std::string>& argv) {
-    Arguments args("optimize", "bdpm optimize --coeffs FILE --timing FILE --eps E [--nc-min 5 --nc-max 50] --out DIR",
-                   {{"coeffs", "", "coeffs.exr written by bdpm estimate (required)"},
-                    {"timing", "", "timing.json written by bdpm timing (required)"},
-                    {"eps", "0.1", "accepted excess of the noise over its limit sigma_inf: (1 + eps) sigma_inf"},
-                    {"nc-min", "5", "lower bound of the mean camera rays n_C"},
-                    {"nc-max", "50", "upper bound of the mean camera rays n_C"},
-                    {"exact", "", "keep the light term C in (5) (METHOD.md section 5, exact variant)", true},
-                    {"seed", "1", "seed of the fractional allocation shown in N_C_fractional"},
-                    {"out", "", "output folder (required)"}});
+    Arguments args(
+        "optimize", "bdpm optimize --coeffs FILE --timing FILE --eps E [--nc-min 5 --nc-max 50] --out DIR",
+        {{"coeffs", "", "coeffs.exr written by bdpm estimate (required)"},
+         {"timing", "", "timing.json written by bdpm timing (required)"},
+         {"eps", "0.1", "accepted excess of the noise over its limit sigma_inf: (1 + eps) sigma_inf"},
+         {"nc-min", "5", "lower bound of the mean camera rays n_C"},
+         {"nc-max", "50", "upper bound of the mean camera rays n_C"},
+         {"exact", "", "keep the light term C in (5) (METHOD.md section 5, exact variant)", true},
+         {"seed", "1", "seed of the fractional allocation shown in N_C_fractional"},
+         {"out", "", "output folder (required)"}});
     args.parse(argv);
     if (args.helpRequested()) {
         std::cout << args.helpText();
         return 0;
     }
     for (const char* required : {"coeffs", "timing", "out"})
-        if (!args.given(required)) throw InputError(std::string("command line: bdpm optimize needs --") + required);
+        if (!args.given(required))
+            throw InputError(std::string("command line: bdpm optimize needs --") + required);
     const std::string timingPath = args.text("timing");
     const Json timing = readJsonFile(timingPath);
-    const CoefficientMaps maps = readCoefficientMaps(args.text("coeffs"), timing.at("a_definition").string(), 0, 0);
+    const CoefficientMaps maps =
+        readCoefficientMaps(args.text("coeffs"), timing.at("a_definition").string(), 0, 0);
     TimingSums sums;
     try {
         sums.tL = timing.at("t_L").number();
@@ -283,10 +293,11 @@ int optimiseCommand(const std::vector<std::string>& argv) {
     }
     writeExr(outDir + "/optimal.exr", image);
     writeFileAtomic(outDir + "/optimal.json", summary.dump() + "\n");
-    std::printf("optimal rays: N_L = %llu, n_C = %.3f (mean after paper rounding %.3f); predicted sigma = %.4g, "
-                "tau = %.4g s; sigma_inf = %.4g\n",
-                static_cast<unsigned long long>(rays.lightPathCount), rays.meanCameraRays, imageMean(paperRays),
-                rays.sigmaPredicted, rays.iterationTimePredicted, rays.sigmaInf);
+    std::printf(
+        "optimal rays: N_L = %llu, n_C = %.3f (mean after paper rounding %.3f); predicted sigma = %.4g, "
+        "tau = %.4g s; sigma_inf = %.4g\n",
+        static_cast<unsigned long long>(rays.lightPathCount), rays.meanCameraRays, imageMean(paperRays),
+        rays.sigmaPredicted, rays.iterationTimePredicted, rays.sigmaInf);
     return 0;
 }
 

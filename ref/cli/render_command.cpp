@@ -20,28 +20,35 @@ RoundingRule parseRounding(const std::string& name) {
 
 const char* roundingName(RoundingRule rule) {
     switch (rule) {
-        case RoundingRule::Paper: return "paper";
-        case RoundingRule::Fractional: return "fractional";
-        case RoundingRule::Stochastic: return "stochastic";
+        case RoundingRule::Paper:
+            return "paper";
+        case RoundingRule::Fractional:
+            return "fractional";
+        case RoundingRule::Stochastic:
+            return "stochastic";
     }
     return "";
 }
 
 }  // namespace
 
-std::vector<OptionSpec> bdpmRenderOptions(const std::string& defaultIterations, const std::string& defaultLightPaths,
+std::vector<OptionSpec> bdpmRenderOptions(const std::string& defaultIterations,
+                                          const std::string& defaultLightPaths,
                                           const std::string& defaultCameraPaths) {
     return {
         {"out", "", "output folder (required)"},
         {"iterations", defaultIterations, "iterations K"},
         {"light-paths", defaultLightPaths, "light paths per iteration N_L"},
         {"camera-paths", defaultCameraPaths, "uniform camera paths per pixel N_C"},
-        {"camera-map", "", "EXR with a real N_C(p) per pixel (channel N_C_real, else N_C); overrides --camera-paths"},
+        {"camera-map", "",
+         "EXR with a real N_C(p) per pixel (channel N_C_real, else N_C); overrides --camera-paths"},
         {"radius", "0.0083", "merge radius R as a fraction of the scene size"},
         {"bdd", "1", "diffuse depth of camera paths (BDD)"},
         {"seed", "1", "random seed"},
         {"threads", "0", "worker threads (0 = all cores)"},
-        {"rounding", "paper", "integer N_C(p): paper = max(1, round(x)); fractional = floor/ceil averaging x over iterations; stochastic"},
+        {"rounding", "paper",
+         "integer N_C(p): paper = max(1, round(x)); fractional = floor/ceil averaging x over iterations; "
+         "stochastic"},
         {"time-pixels", "", "also time each pixel's camera paths and merges (t_C, t_M channels)", true},
     };
 }
@@ -119,8 +126,8 @@ Json iterationRecordsJson(const std::vector<IterationRecord>& records) {
     return list;
 }
 
-Json runParametersJson(const Arguments& args, const Scene& scene, const RenderSettings& settings, double radius,
-                       int threads) {
+Json runParametersJson(const Arguments& args, const Scene& scene, const RenderSettings& settings,
+                       double radius, int threads) {
     Json parameters = Json::object();
     for (const auto& [name, value] : args.allValues()) parameters["options"][name] = value;
     parameters["scene"] = scene.sourcePath;
@@ -141,11 +148,12 @@ Json runParametersJson(const Arguments& args, const Scene& scene, const RenderSe
 }
 
 int renderCommand(const std::vector<std::string>& argv) {
-    Arguments args("render",
-                   "bdpm render SCENE --out DIR [--iterations K] [--light-paths N] "
-                   "[--camera-paths N | --camera-map FILE.exr] [--radius F] [--bdd D] [--seed S] [--threads T] "
-                   "[--rounding paper|fractional|stochastic] [--time-pixels]",
-                   bdpmRenderOptions("16", "10000", "4"));
+    Arguments args(
+        "render",
+        "bdpm render SCENE --out DIR [--iterations K] [--light-paths N] "
+        "[--camera-paths N | --camera-map FILE.exr] [--radius F] [--bdd D] [--seed S] [--threads T] "
+        "[--rounding paper|fractional|stochastic] [--time-pixels]",
+        bdpmRenderOptions("16", "10000", "4"));
     args.parse(argv);
     if (args.helpRequested()) {
         std::cout << args.helpText();
@@ -229,7 +237,8 @@ int referenceCommand(const std::vector<std::string>& argv) {
         std::cout << args.helpText();
         return 0;
     }
-    if (args.positional().size() != 1) throw InputError("command line: bdpm reference needs exactly one SCENE");
+    if (args.positional().size() != 1)
+        throw InputError("command line: bdpm reference needs exactly one SCENE");
     if (!args.given("out")) throw InputError("command line: bdpm reference needs --out DIR");
     const Scene scene = parseSceneFile(args.positional()[0]);
     const int samples = static_cast<int>(args.integer("samples", 1));
@@ -253,7 +262,8 @@ int referenceCommand(const std::vector<std::string>& argv) {
     progress.finish(tracer.samplesTaken());
 
     const int pixelCount = scene.pixelCount();
-    std::vector<double> mean(pixelCount), variance(pixelCount), stderrOfMean(pixelCount), sampleCount(pixelCount);
+    std::vector<double> mean(pixelCount), variance(pixelCount), stderrOfMean(pixelCount),
+        sampleCount(pixelCount);
     for (int p = 0; p < pixelCount; ++p) {
         const RunningStats& pixel = tracer.pixels()[p];
         mean[p] = pixel.mean();
@@ -282,7 +292,8 @@ int referenceCommand(const std::vector<std::string>& argv) {
     summary["region_mean_luminance"] = regionMeans(scene, objectOfPixel, mean);
     addRegionLabels(image, summary, scene, objectOfPixel);
     writeRunOutputs(outDir, "reference", image, "mean", summary);
-    std::fprintf(stderr, "reference: wrote %s/reference.exr, reference.png, reference.json\n", outDir.c_str());
+    std::fprintf(stderr, "reference: wrote %s/reference.exr, reference.png, reference.json\n",
+                 outDir.c_str());
     return interrupted() ? 130 : 0;
 }
 

@@ -21,8 +21,10 @@ void onInterrupt(int) { interruptFlag = true; }
 
 std::string formatSeconds(double seconds) {
     char text[32];
-    if (seconds < 120) std::snprintf(text, sizeof text, "%.0fs", seconds);
-    else std::snprintf(text, sizeof text, "%.0fm%02.0fs", std::floor(seconds / 60), std::fmod(seconds, 60));
+    if (seconds < 120)
+        std::snprintf(text, sizeof text, "%.0fs", seconds);
+    else
+        std::snprintf(text, sizeof text, "%.0fm%02.0fs", std::floor(seconds / 60), std::fmod(seconds, 60));
     return text;
 }
 
@@ -57,8 +59,8 @@ void Progress::update(long long done) {
     lastPrint_ = now;
     const double elapsed = std::chrono::duration<double>(now - start_).count();
     const double remaining = done > 0 ? elapsed * static_cast<double>(total_ - done) / done : 0.0;
-    std::fprintf(stderr, "%s: %lld/%lld iterations, %s elapsed, ~%s remaining\n", label_.c_str(), done, total_,
-                 formatSeconds(elapsed).c_str(), formatSeconds(remaining).c_str());
+    std::fprintf(stderr, "%s: %lld/%lld iterations, %s elapsed, ~%s remaining\n", label_.c_str(), done,
+                 total_, formatSeconds(elapsed).c_str(), formatSeconds(remaining).c_str());
 }
 
 void Progress::finish(long long done) {
@@ -79,7 +81,8 @@ std::vector<int> firstHitObjects(const SceneGeometry& geometry) {
     return objects;
 }
 
-Json regionMeans(const Scene& scene, const std::vector<int>& objectOfPixel, const std::vector<double>& values) {
+Json regionMeans(const Scene& scene, const std::vector<int>& objectOfPixel,
+                 const std::vector<double>& values) {
     std::vector<double> sums(scene.objects.size(), 0.0);
     std::vector<long long> counts(scene.objects.size(), 0);
     for (size_t p = 0; p < values.size(); ++p) {
@@ -103,7 +106,8 @@ void addChannel(ExrImage& image, const std::string& name, const std::vector<doub
     image.channels[name].assign(values.begin(), values.end());
 }
 
-void addRegionLabels(ExrImage& image, Json& summary, const Scene& scene, const std::vector<int>& objectOfPixel) {
+void addRegionLabels(ExrImage& image, Json& summary, const Scene& scene,
+                     const std::vector<int>& objectOfPixel) {
     image.channels["object_id"].assign(objectOfPixel.begin(), objectOfPixel.end());
     Json names = Json::array();
     for (const SceneObject& object : scene.objects) names.push(object.name);

@@ -34,14 +34,16 @@ private:
 // Object index of the first surface seen through each pixel centre (-1 where the ray escapes).
 std::vector<int> firstHitObjects(const SceneGeometry& geometry);
 // JSON object: region name -> mean of values over the pixels whose first hit is that object.
-Json regionMeans(const Scene& scene, const std::vector<int>& objectOfPixel, const std::vector<double>& values);
+Json regionMeans(const Scene& scene, const std::vector<int>& objectOfPixel,
+                 const std::vector<double>& values);
 // Mean over all pixels.
 double imageMean(const std::vector<double>& values);
 
 // Adds a double map as a FLOAT channel.
 void addChannel(ExrImage& image, const std::string& name, const std::vector<double>& values);
 // The region labels as an EXR channel and JSON list, shared by every output.
-void addRegionLabels(ExrImage& image, Json& summary, const Scene& scene, const std::vector<int>& objectOfPixel);
+void addRegionLabels(ExrImage& image, Json& summary, const Scene& scene,
+                     const std::vector<int>& objectOfPixel);
 
 // Writes DIR/NAME.exr, DIR/NAME.png (preview of previewChannel) and DIR/NAME.json.
 void writeRunOutputs(const std::string& dir, const std::string& name, const ExrImage& image,

@@ -10,8 +10,8 @@ namespace bdpm {
 enum class RngRole : uint32_t {
     LightPath = 1,
     CameraPath = 2,
-    CameraRayCount = 3,   // fractional / stochastic rounding of N_C(p)
-    ReferencePath = 4,    // the path tracer
+    CameraRayCount = 3,  // fractional / stochastic rounding of N_C(p)
+    ReferencePath = 4,   // the path tracer
     Test = 5,
 };
 
@@ -32,7 +32,9 @@ public:
     // Uniform in [0, 1) with 53 random bits.
     double uniform() { return static_cast<double>(bits(dimension_++) >> 11) * 0x1.0p-53; }
     // The value of a given dimension, without advancing the stream.
-    double uniformAt(uint64_t dimension) const { return static_cast<double>(bits(dimension) >> 11) * 0x1.0p-53; }
+    double uniformAt(uint64_t dimension) const {
+        return static_cast<double>(bits(dimension) >> 11) * 0x1.0p-53;
+    }
     uint64_t dimension() const { return dimension_; }
 
 private:

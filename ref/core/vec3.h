@@ -22,9 +22,24 @@ struct Vec3 {
     Vec3 operator-() const { return {-x, -y, -z}; }
     Vec3 operator*(double s) const { return {x * s, y * s, z * s}; }
     Vec3 operator/(double s) const { return {x / s, y / s, z / s}; }
-    Vec3& operator+=(const Vec3& o) { x += o.x; y += o.y; z += o.z; return *this; }
-    Vec3& operator-=(const Vec3& o) { x -= o.x; y -= o.y; z -= o.z; return *this; }
-    Vec3& operator*=(double s) { x *= s; y *= s; z *= s; return *this; }
+    Vec3& operator+=(const Vec3& o) {
+        x += o.x;
+        y += o.y;
+        z += o.z;
+        return *this;
+    }
+    Vec3& operator-=(const Vec3& o) {
+        x -= o.x;
+        y -= o.y;
+        z -= o.z;
+        return *this;
+    }
+    Vec3& operator*=(double s) {
+        x *= s;
+        y *= s;
+        z *= s;
+        return *this;
+    }
     bool operator==(const Vec3& o) const { return x == o.x && y == o.y && z == o.z; }
     bool operator!=(const Vec3& o) const { return !(*this == o); }
 };
@@ -62,8 +77,14 @@ struct Bounds3 {
     Vec3 upper{-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
                -std::numeric_limits<double>::infinity()};
 
-    void extend(const Vec3& p) { lower = componentMin(lower, p); upper = componentMax(upper, p); }
-    void extend(const Bounds3& b) { lower = componentMin(lower, b.lower); upper = componentMax(upper, b.upper); }
+    void extend(const Vec3& p) {
+        lower = componentMin(lower, p);
+        upper = componentMax(upper, p);
+    }
+    void extend(const Bounds3& b) {
+        lower = componentMin(lower, b.lower);
+        upper = componentMax(upper, b.upper);
+    }
     bool empty() const { return lower.x > upper.x || lower.y > upper.y || lower.z > upper.z; }
     Vec3 extent() const { return upper - lower; }
     Vec3 centre() const { return (lower + upper) * 0.5; }

@@ -20,8 +20,8 @@ namespace {
 constexpr double kUnitRoundoff = std::numeric_limits<double>::epsilon() * 0.5;
 // pbrt's gamma(n): bound on the relative error of n chained floating-point operations.
 constexpr double gamma(int n) { return n * kUnitRoundoff / (1 - n * kUnitRoundoff); }
-// Widening of the slab interval so that rounding of (plane - origin) * (1 / d) never culls a box the ray hits,
-// nor one holding a triangle whose t ties with the closest hit so far.
+// Widening of the slab interval so that rounding of (plane - origin) * (1 / d) never culls a box the ray
+// hits, nor one holding a triangle whose t ties with the closest hit so far.
 constexpr double kSlabEntryScale = 1 - 2 * gamma(3);
 constexpr double kSlabExitScale = 1 + 2 * gamma(3);
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
@@ -37,9 +37,12 @@ constexpr double kShadowEpsilon = 1e-6;
 
 template <int Axis>
 double component(const Vec3& v) {
-    if constexpr (Axis == 0) return v.x;
-    else if constexpr (Axis == 1) return v.y;
-    else return v.z;
+    if constexpr (Axis == 0)
+        return v.x;
+    else if constexpr (Axis == 1)
+        return v.y;
+    else
+        return v.z;
 }
 
 int dominantAxis(const Vec3& d) {
@@ -87,9 +90,9 @@ struct EdgeFunctions {
 };
 
 // Watertight test [Woop, Benthin, Wald 2013]: the vertices are translated to the origin, permuted so that the
-// direction's dominant axis is z and sheared so the ray is the +z axis; the signs of the 2D edge functions decide.
-// A shared edge gives the two triangles exactly opposite edge functions, so no ray slips between them. The test is
-// two-sided, so kx and ky need not be swapped for a negative direction.
+// direction's dominant axis is z and sheared so the ray is the +z axis; the signs of the 2D edge functions
+// decide. A shared edge gives the two triangles exactly opposite edge functions, so no ray slips between
+// them. The test is two-sided, so kx and ky need not be swapped for a negative direction.
 template <int Kz>
 inline bool hitTriangle(const RayFrame& r, const Triangle& triangle, EdgeFunctions& e) {
     constexpr int kx = (Kz + 1) % 3, ky = (Kz + 2) % 3;
@@ -120,16 +123,18 @@ Double2 loadPair(const char* pair) {
     return v;
 }
 
-// Slab test of both children of a node against [0, tLimit]: the distances at which the ray enters their boxes,
-// +inf for a box it misses. A ray parallel to a slab and lying on one of its planes gives 0 * inf = NaN there;
-// the comparisons keep the accumulated value for NaN, so that slab does not restrict the interval (the ray lies
-// in the closed slab).
+// Slab test of both children of a node against [0, tLimit]: the distances at which the ray enters their
+// boxes, +inf for a box it misses. A ray parallel to a slab and lying on one of its planes gives 0 * inf =
+// NaN there; the comparisons keep the accumulated value for NaN, so that slab does not restrict the interval
+// (the ray lies in the closed slab).
 inline Double2 enterChildren(const BvhNode& node, const RayFrame& r, double tLimit) {
     const char* planes = reinterpret_cast<const char*>(node.childBounds);
     Double2 tNear = {0, 0}, tFar = {kInfinity, kInfinity};
     auto clip = [&](int axis) {
-        const Double2 enter = (loadPair(planes + r.enterOffset[axis]) - r.slabOrigin[axis]) * r.inverseDirection[axis];
-        const Double2 leave = (loadPair(planes + r.leaveOffset[axis]) - r.slabOrigin[axis]) * r.inverseDirection[axis];
+        const Double2 enter =
+            (loadPair(planes + r.enterOffset[axis]) - r.slabOrigin[axis]) * r.inverseDirection[axis];
+        const Double2 leave =
+            (loadPair(planes + r.leaveOffset[axis]) - r.slabOrigin[axis]) * r.inverseDirection[axis];
         tNear = enter > tNear ? enter : tNear;
         tFar = leave < tFar ? leave : tFar;
     };
@@ -175,9 +180,12 @@ bool scanLinear(const std::vector<Triangle>& triangles, const Ray& ray, Hit& hit
 template <bool AnyHit>
 bool dispatchLinear(const std::vector<Triangle>& triangles, const Ray& ray, Hit& hit) {
     switch (dominantAxis(ray.direction)) {
-        case 0: return scanLinear<0, AnyHit>(triangles, ray, hit);
-        case 1: return scanLinear<1, AnyHit>(triangles, ray, hit);
-        default: return scanLinear<2, AnyHit>(triangles, ray, hit);
+        case 0:
+            return scanLinear<0, AnyHit>(triangles, ray, hit);
+        case 1:
+            return scanLinear<1, AnyHit>(triangles, ray, hit);
+        default:
+            return scanLinear<2, AnyHit>(triangles, ray, hit);
     }
 }
 
@@ -194,7 +202,8 @@ struct Bin {
 
 class BvhBuilder {
 public:
-    BvhBuilder(std::vector<BuildPrimitive>& primitives, const BvhBuildOptions& options, std::vector<BvhNode>& nodes)
+    BvhBuilder(std::vector<BuildPrimitive>& primitives, const BvhBuildOptions& options,
+               std::vector<BvhNode>& nodes)
         : primitives_(primitives),
           nodes_(nodes),
           binCount_(std::max(2, options.binCount)),
@@ -219,7 +228,8 @@ public:
             centroidBounds.extend(primitives_[i].centroid);
         }
         const uint32_t count = end - begin;
-        const uint32_t mid = count == 1 ? begin : choosePartition(begin, end, depth, subtree.bounds, centroidBounds);
+        const uint32_t mid =
+            count == 1 ? begin : choosePartition(begin, end, depth, subtree.bounds, centroidBounds);
         if (mid == begin) {
             subtree.index = begin;
             subtree.count = count;
@@ -249,7 +259,8 @@ private:
                              const Bounds3& centroidBounds) {
         const uint32_t count = end - begin;
         const Vec3 extent = centroidBounds.extent();
-        const int widestAxis = extent.x >= extent.y ? (extent.x >= extent.z ? 0 : 2) : (extent.y >= extent.z ? 1 : 2);
+        const int widestAxis =
+            extent.x >= extent.y ? (extent.x >= extent.z ? 0 : 2) : (extent.y >= extent.z ? 1 : 2);
         // Coincident centroids: no plane separates them.
         if (extent[widestAxis] <= 0) return count <= maxLeafSize_ ? begin : begin + count / 2;
         if (depth >= kMedianSplitDepth) return medianSplit(begin, end, widestAxis);
@@ -339,8 +350,10 @@ Vec3 offsetRayOrigin(const Vec3& point, const Vec3& normal, const Vec3& directio
     Vec3 origin = point + offset;
     // Round away from the point so that rounding the sum cannot undo the offset.
     for (int axis = 0; axis < 3; ++axis) {
-        if (offset[axis] > 0) origin[axis] = std::nextafter(origin[axis], kInfinity);
-        else if (offset[axis] < 0) origin[axis] = std::nextafter(origin[axis], -kInfinity);
+        if (offset[axis] > 0)
+            origin[axis] = std::nextafter(origin[axis], kInfinity);
+        else if (offset[axis] < 0)
+            origin[axis] = std::nextafter(origin[axis], -kInfinity);
     }
     return origin;
 }
@@ -454,9 +467,12 @@ bool Bvh::traverse(const Ray& ray, Hit& hit) const {
 bool Bvh::intersect(const Ray& ray, Hit& hit) const {
     if (nodes_.empty()) return false;
     switch (dominantAxis(ray.direction)) {
-        case 0: return traverse<0, false>(ray, hit);
-        case 1: return traverse<1, false>(ray, hit);
-        default: return traverse<2, false>(ray, hit);
+        case 0:
+            return traverse<0, false>(ray, hit);
+        case 1:
+            return traverse<1, false>(ray, hit);
+        default:
+            return traverse<2, false>(ray, hit);
     }
 }
 
@@ -464,9 +480,12 @@ bool Bvh::occluded(const Ray& ray) const {
     if (nodes_.empty()) return false;
     Hit unused;
     switch (dominantAxis(ray.direction)) {
-        case 0: return traverse<0, true>(ray, unused);
-        case 1: return traverse<1, true>(ray, unused);
-        default: return traverse<2, true>(ray, unused);
+        case 0:
+            return traverse<0, true>(ray, unused);
+        case 1:
+            return traverse<1, true>(ray, unused);
+        default:
+            return traverse<2, true>(ray, unused);
     }
 }
 
@@ -474,9 +493,15 @@ bool intersectTriangle(const Ray& ray, const Triangle& triangle, double& t, doub
     EdgeFunctions e{};
     bool hit = false;
     switch (dominantAxis(ray.direction)) {
-        case 0: hit = hitTriangle<0>(makeRayFrame<0>(ray), triangle, e); break;
-        case 1: hit = hitTriangle<1>(makeRayFrame<1>(ray), triangle, e); break;
-        default: hit = hitTriangle<2>(makeRayFrame<2>(ray), triangle, e); break;
+        case 0:
+            hit = hitTriangle<0>(makeRayFrame<0>(ray), triangle, e);
+            break;
+        case 1:
+            hit = hitTriangle<1>(makeRayFrame<1>(ray), triangle, e);
+            break;
+        default:
+            hit = hitTriangle<2>(makeRayFrame<2>(ray), triangle, e);
+            break;
     }
     if (!hit || !(e.t < ray.tMax)) return false;
     Hit result;

@@ -40,8 +40,8 @@ public:
     Bvh() = default;
     Bvh(const std::vector<Triangle>& triangles, const BvhBuildOptions& options = {});
 
-    // Closest hit with t in (0, ray.tMax); ray.originTriangle is skipped. Equal t: the lower input index wins,
-    // as in intersectLinear.
+    // Closest hit with t in (0, ray.tMax); ray.originTriangle is skipped. Equal t: the lower input index
+    // wins, as in intersectLinear.
     bool intersect(const Ray& ray, Hit& hit) const;
     // True when any triangle is hit with t in (0, ray.tMax); ray.originTriangle is skipped.
     bool occluded(const Ray& ray) const;
@@ -56,9 +56,9 @@ private:
     bool traverse(const Ray& ray, Hit& hit) const;
 
     std::vector<BvhNode> nodes_;
-    std::vector<Triangle> triangles_;              // reordered copy, leaves index into it
-    std::vector<uint32_t> originalIndex_;          // reordered position -> index in the input
-    std::vector<uint32_t> reorderedIndex_;         // index in the input -> reordered position
+    std::vector<Triangle> triangles_;       // reordered copy, leaves index into it
+    std::vector<uint32_t> originalIndex_;   // reordered position -> index in the input
+    std::vector<uint32_t> reorderedIndex_;  // index in the input -> reordered position
 };
 
 // Watertight ray-triangle test (Woop, Benthin, Wald 2013) in double precision, two-sided.

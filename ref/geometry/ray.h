@@ -21,7 +21,7 @@ struct Ray {
 struct Hit {
     double t = std::numeric_limits<double>::infinity();
     uint32_t triangle = kNoTriangle;  // index into the input triangle array (Scene::triangles)
-    double b1 = 0, b2 = 0;  // barycentrics of p1 and p2
+    double b1 = 0, b2 = 0;            // barycentrics of p1 and p2
     bool valid() const { return triangle != kNoTriangle; }
 };
 

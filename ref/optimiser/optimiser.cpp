@@ -1,10 +1,10 @@
 #include "ref/optimiser/optimiser.h"
 
-#include "ref/core/error.h"
-
 #include <algorithm>
 #include <cmath>
 #include <string>
+
+#include "ref/core/error.h"
 
 namespace bdpm {
 
@@ -12,7 +12,8 @@ namespace {
 
 void requirePositiveFinite(double value, const char* what) {
     if (!(value > 0.0) || !std::isfinite(value))
-        throw InputError(std::string("optimiser: ") + what + " must be finite and > 0, got " + std::to_string(value));
+        throw InputError(std::string("optimiser: ") + what + " must be finite and > 0, got " +
+                         std::to_string(value));
 }
 
 void requireNonNegativeFinite(double value, const char* what) {
@@ -32,12 +33,14 @@ void validateRun(const TimingRun& run, const char* which) {
 }
 
 // The integer N_L: (S) is convex in N_L, so the better of floor and ceil of N_L* is the integer optimum.
-uint64_t integerLightPaths(const TimingSums& sums, double lightPathsReal, double meanCameraRays, double nlMax) {
+uint64_t integerLightPaths(const TimingSums& sums, double lightPathsReal, double meanCameraRays,
+                           double nlMax) {
     const double cap = std::floor(nlMax);
     if (!(lightPathsReal < cap)) return static_cast<uint64_t>(cap);
     const double below = std::max(1.0, std::floor(lightPathsReal));
     const double above = std::min(cap, std::max(1.0, std::ceil(lightPathsReal)));
-    const bool aboveIsBetter = sigmaOfRays(sums, above, meanCameraRays) < sigmaOfRays(sums, below, meanCameraRays);
+    const bool aboveIsBetter =
+        sigmaOfRays(sums, above, meanCameraRays) < sigmaOfRays(sums, below, meanCameraRays);
     return static_cast<uint64_t>(aboveIsBetter ? above : below);
 }
 
@@ -64,15 +67,17 @@ TimingSums recoverTimingSums(const TimingRun& runA, const TimingRun& runB, doubl
     requireNonNegativeFinite(Abar, "Abar");
     requireNonNegativeFinite(Bbar, "Bbar");
     TimingSums sums;
-    sums.tL = lightPathTimeFromRun(runA.lightTime + runB.lightTime, 1.0,
-                                   runA.lightPathCount * runA.iterationCount +
-                                       runB.lightPathCount * runB.iterationCount);
+    sums.tL = lightPathTimeFromRun(
+        runA.lightTime + runB.lightTime, 1.0,
+        runA.lightPathCount * runA.iterationCount + runB.lightPathCount * runB.iterationCount);
     sums.Abar = Abar;
     sums.Bbar = Bbar;
     sums.hatAtC = cameraTimeSumFromRun(runA.cameraTime, runA.rayScale, runA.iterationCount);
-    sums.hatAtM = mergeTimeSumFromRun(runA.mergeTime, runA.rayScale, runA.lightPathCount, runA.iterationCount);
+    sums.hatAtM =
+        mergeTimeSumFromRun(runA.mergeTime, runA.rayScale, runA.lightPathCount, runA.iterationCount);
     sums.hatBtC = cameraTimeSumFromRun(runB.cameraTime, runB.rayScale, runB.iterationCount);
-    sums.hatBtM = mergeTimeSumFromRun(runB.mergeTime, runB.rayScale, runB.lightPathCount, runB.iterationCount);
+    sums.hatBtM =
+        mergeTimeSumFromRun(runB.mergeTime, runB.rayScale, runB.lightPathCount, runB.iterationCount);
     return sums;
 }
 
@@ -110,7 +115,8 @@ OptimalRays optimise(const std::vector<double>& A, const std::vector<double>& B,
 
     // [Eq. (6)] N_L at the clamped n_C, then the integer N_L.
     result.lightPathsReal = optimalLightPaths(result.sums, result.meanCameraRays);
-    result.lightPathCount = integerLightPaths(result.sums, result.lightPathsReal, result.meanCameraRays, nlMax);
+    result.lightPathCount =
+        integerLightPaths(result.sums, result.lightPathsReal, result.meanCameraRays, nlMax);
     result.lightPathsClamped = !(result.lightPathsReal >= 1.0 && result.lightPathsReal <= std::floor(nlMax));
     const double lightPaths = static_cast<double>(result.lightPathCount);
 

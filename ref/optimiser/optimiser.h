@@ -2,11 +2,11 @@
 // timing runs, then n_C for (1 + eps) times the limiting noise, N_L from (6), and the camera-ray map (5).
 #pragma once
 
-#include "ref/optimiser/paper_formulas.h"
-
 #include <cstddef>
 #include <cstdint>
 #include <vector>
+
+#include "ref/optimiser/paper_formulas.h"
 
 namespace bdpm {
 
@@ -36,20 +36,20 @@ TimingSums recoverTimingSums(const TimingRun& runA, const TimingRun& runB, doubl
 constexpr double kDefaultMaxLightPaths = 1e9;
 
 struct OptimalRays {
-    TimingSums sums;                     // as used: Abar, Bbar are the averages of the clamped maps
-    double sigmaInf = 0.0;               // limit of sigma_min(n_C), n_C -> inf
-    double lightPathsInf = 0.0;          // N_L,inf
-    double cameraRaysForTolerance = 0.0; // n_C of (7)-(8) before clamping (0: any n_C; +inf: only the limit)
-    double meanCameraRays = 0.0;         // n_C clamped to [ncMin, ncMax]
+    TimingSums sums;                      // as used: Abar, Bbar are the averages of the clamped maps
+    double sigmaInf = 0.0;                // limit of sigma_min(n_C), n_C -> inf
+    double lightPathsInf = 0.0;           // N_L,inf
+    double cameraRaysForTolerance = 0.0;  // n_C of (7)-(8) before clamping (0: any n_C; +inf: only the limit)
+    double meanCameraRays = 0.0;          // n_C clamped to [ncMin, ncMax]
     bool cameraRaysClamped = false;
-    double lightPathsReal = 0.0;         // N_L*(n_C) of (6) at the clamped n_C (may be 0 or +inf)
-    uint64_t lightPathCount = 1;         // integer N_L: floor or ceil of N_L*, whichever gives the smaller (S)
-    bool lightPathsClamped = false;      // N_L* < 1 or > nlMax
-    std::vector<double> cameraRayMap;    // N_C(p) real: (5), or its exact variant, at the integer N_L
-    double sigmaPredicted = 0.0;         // (S) at (lightPathCount, meanCameraRays)
-    double iterationTimePredicted = 0.0; // (9) at (lightPathCount, meanCameraRays)
-    std::size_t negativePixelCount = 0;  // pixels whose negative A, B (or C) estimate was clamped to 0
-    std::size_t emptyPixelCount = 0;     // pixels with A = B = 0: N_C(p) = 0
+    double lightPathsReal = 0.0;       // N_L*(n_C) of (6) at the clamped n_C (may be 0 or +inf)
+    uint64_t lightPathCount = 1;       // integer N_L: floor or ceil of N_L*, whichever gives the smaller (S)
+    bool lightPathsClamped = false;    // N_L* < 1 or > nlMax
+    std::vector<double> cameraRayMap;  // N_C(p) real: (5), or its exact variant, at the integer N_L
+    double sigmaPredicted = 0.0;       // (S) at (lightPathCount, meanCameraRays)
+    double iterationTimePredicted = 0.0;  // (9) at (lightPathCount, meanCameraRays)
+    std::size_t negativePixelCount = 0;   // pixels whose negative A, B (or C) estimate was clamped to 0
+    std::size_t emptyPixelCount = 0;      // pixels with A = B = 0: N_C(p) = 0
 
     // The exact variant (keepLightTerm): how far it is from the paper's answer.
     bool lightTermKept = false;

@@ -1,11 +1,11 @@
 #include "ref/optimiser/paper_formulas.h"
 
-#include "ref/core/error.h"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
+
+#include "ref/core/error.h"
 
 namespace bdpm {
 
@@ -56,8 +56,9 @@ double figureOfMerit(double variance, double iterationTime) {
     return variance * iterationTime;
 }
 
-PartialTimes partialTimes(double lightPathTime, double lightPathCount, const std::vector<double>& cameraPathTime,
-                          const std::vector<double>& mergeTime, const std::vector<double>& cameraPathCount) {
+PartialTimes partialTimes(double lightPathTime, double lightPathCount,
+                          const std::vector<double>& cameraPathTime, const std::vector<double>& mergeTime,
+                          const std::vector<double>& cameraPathCount) {
     requireSameSize(cameraPathCount.size(), cameraPathTime.size(), "t_C");
     requireSameSize(cameraPathCount.size(), mergeTime.size(), "t_M");
     // [Eq. (2)]
@@ -85,7 +86,8 @@ double sigmaPixel(double A, double B, double C, double lightPathCount, double ca
 std::vector<double> sigmaMap(const std::vector<double>& A, const std::vector<double>& B,
                              const std::vector<double>& C, double lightPathCount,
                              const std::vector<double>& cameraPathCount, double lightPathTime,
-                             const std::vector<double>& cameraPathTime, const std::vector<double>& mergeTime) {
+                             const std::vector<double>& cameraPathTime,
+                             const std::vector<double>& mergeTime) {
     requireSameSize(A.size(), B.size(), "B");
     requireSameSize(A.size(), C.size(), "C");
     requireSameSize(A.size(), cameraPathCount.size(), "N_C");
@@ -127,8 +129,8 @@ CameraRayMap cameraRayMap(const std::vector<double>& A, const std::vector<double
     map.Bbar = sumB / pixelCount;
     map.rays.resize(A.size());
     for (std::size_t p = 0; p < A.size(); ++p)
-        map.rays[p] = cameraRaysPerPixel(std::max(A[p], 0.0), std::max(B[p], 0.0), lightPathCount, meanCameraRays,
-                                         map.Abar, map.Bbar);
+        map.rays[p] = cameraRaysPerPixel(std::max(A[p], 0.0), std::max(B[p], 0.0), lightPathCount,
+                                         meanCameraRays, map.Abar, map.Bbar);
     return map;
 }
 
@@ -203,7 +205,8 @@ ExactCameraRayMap cameraRayMapWithLightTerm(const std::vector<double>& A, const 
 }
 
 void validateTimingSums(const TimingSums& sums) {
-    const double fields[] = {sums.tL, sums.Abar, sums.Bbar, sums.hatAtC, sums.hatAtM, sums.hatBtC, sums.hatBtM};
+    const double fields[] = {sums.tL,     sums.Abar,   sums.Bbar,  sums.hatAtC,
+                             sums.hatAtM, sums.hatBtC, sums.hatBtM};
     const char* names[] = {"t_L", "Abar", "Bbar", "hat(A t_C)", "hat(A t_M)", "hat(B t_C)", "hat(B t_M)"};
     for (int k = 0; k < 7; ++k)
         if (!(fields[k] >= 0.0) || !std::isfinite(fields[k]))
@@ -215,8 +218,9 @@ double sigmaOfRays(const TimingSums& sums, double lightPathCount, double meanCam
     // [Eq. (S)]
     const double perCameraRay = 1.0 / meanCameraRays;
     return scaled(sums.tL * sums.Abar, perCameraRay) +
-           scaled(sums.tL * sums.Bbar * lightPathCount, perCameraRay) + scaled(sums.hatAtC, 1.0 / lightPathCount) +
-           sums.hatBtC + sums.hatAtM + scaled(sums.hatBtM, lightPathCount);
+           scaled(sums.tL * sums.Bbar * lightPathCount, perCameraRay) +
+           scaled(sums.hatAtC, 1.0 / lightPathCount) + sums.hatBtC + sums.hatAtM +
+           scaled(sums.hatBtM, lightPathCount);
 }
 
 double optimalLightPaths(const TimingSums& sums, double meanCameraRays) {
@@ -302,7 +306,8 @@ double iterationTime(const TimingSums& sums, double lightPathCount, double meanC
     const double denominator = sums.Abar * perLightPath + sums.Bbar;
     const double lightTime = sums.tL * lightPathCount;
     if (denominator == 0.0) return lightTime;
-    const double numerator = sums.hatAtC * perLightPath + sums.hatAtM + sums.hatBtC + sums.hatBtM * lightPathCount;
+    const double numerator =
+        sums.hatAtC * perLightPath + sums.hatAtM + sums.hatBtC + sums.hatBtM * lightPathCount;
     return lightTime + meanCameraRays * numerator / denominator;
 }
 

@@ -38,8 +38,9 @@ struct PartialTimes {
     double merge = 0.0;   // tau_M = N_L sum_p t_M(p) N_C(p)
     double total() const { return light + camera + merge; }
 };
-PartialTimes partialTimes(double lightPathTime, double lightPathCount, const std::vector<double>& cameraPathTime,
-                          const std::vector<double>& mergeTime, const std::vector<double>& cameraPathCount);
+PartialTimes partialTimes(double lightPathTime, double lightPathCount,
+                          const std::vector<double>& cameraPathTime, const std::vector<double>& mergeTime,
+                          const std::vector<double>& cameraPathCount);
 
 // [Eq. (3)] sigma(p) = ((A/N_C + C)/N_L + B/N_C) * tau for one pixel, tau the iteration time (2).
 // N_C(p) = 0 gives +inf unless A = B = 0 (a pixel without camera paths has no estimate).
@@ -75,12 +76,12 @@ CameraRayMap cameraRayMap(const std::vector<double>& A, const std::vector<double
 // rays and may exceed D0 ("irreducible": the homogeneous solution breaks there). If every pixel has
 // A = B = 0 the map is 0 and D0 = +inf.
 struct ExactCameraRayMap {
-    std::vector<double> rays;                // N_C(p), real
-    double noiseLevel = 0.0;                 // D0: the common D'(p) of every pixel with A/N_L + B > 0;
-                                             // the map uses D0 - max C/N_L, which may be below one ulp of D0
-    std::size_t negativePixelCount = 0;      // pixels where A, B or C < 0 was clamped
-    std::size_t emptyPixelCount = 0;         // pixels with A = B = 0: N_C(p) = 0
-    std::size_t irreduciblePixelCount = 0;   // empty pixels with C > 0
+    std::vector<double> rays;               // N_C(p), real
+    double noiseLevel = 0.0;                // D0: the common D'(p) of every pixel with A/N_L + B > 0;
+                                            // the map uses D0 - max C/N_L, which may be below one ulp of D0
+    std::size_t negativePixelCount = 0;     // pixels where A, B or C < 0 was clamped
+    std::size_t emptyPixelCount = 0;        // pixels with A = B = 0: N_C(p) = 0
+    std::size_t irreduciblePixelCount = 0;  // empty pixels with C > 0
 };
 ExactCameraRayMap cameraRayMapWithLightTerm(const std::vector<double>& A, const std::vector<double>& B,
                                             const std::vector<double>& C, double lightPathCount,
@@ -129,17 +130,18 @@ double lightPathsInf(const TimingSums& sums);
 // P = a sqrt(m) + b sqrt(h), Q = P + hypot(P, sqrt(a b E)):
 //   v = b E / Q,  1/n_C = E (v + 2 sqrt(m)) / Q,  N_L = sqrt(h) / (v + sqrt(m)),
 // which is METHOD.md section 6's v-form multiplied through by b (so it also holds at b = 0).
-// Defined answers: eps = 0 or sigma_inf = 0 -> n_C = +inf, N_L = N_L,inf; b = 0 -> n_C = a/E, N_L = sqrt(h/m);
-// a = 0 and (b = 0 or h = 0) -> sigma_min does not depend on n_C: n_C = 0 (any n_C; the caller clamps up);
-// h = 0 -> N_L = 0 (the caller clamps to 1). Throws InputError for eps < 0, inf or NaN, or invalid sums.
+// Defined answers: eps = 0 or sigma_inf = 0 -> n_C = +inf, N_L = N_L,inf; b = 0 -> n_C = a/E, N_L =
+// sqrt(h/m); a = 0 and (b = 0 or h = 0) -> sigma_min does not depend on n_C: n_C = 0 (any n_C; the caller
+// clamps up); h = 0 -> N_L = 0 (the caller clamps to 1). Throws InputError for eps < 0, inf or NaN, or
+// invalid sums.
 struct RaysForTolerance {
     double meanCameraRays = 0.0;  // n_C
     double lightPaths = 0.0;      // N_L = N_L*(n_C)
 };
 RaysForTolerance raysForTolerance(const TimingSums& sums, double eps);
 
-// [Eq. (9)] tau = t_L N_L + n_C (hat(A t_C)/N_L + hat(A t_M) + hat(B t_C) + N_L hat(B t_M)) / (Abar/N_L + Bbar).
-// Abar = Bbar = 0 gives t_L N_L (the map (5) is 0).
+// [Eq. (9)] tau = t_L N_L + n_C (hat(A t_C)/N_L + hat(A t_M) + hat(B t_C) + N_L hat(B t_M)) / (Abar/N_L +
+// Bbar). Abar = Bbar = 0 gives t_L N_L (the map (5) is 0).
 double iterationTime(const TimingSums& sums, double lightPathCount, double meanCameraRays);
 
 }  // namespace bdpm

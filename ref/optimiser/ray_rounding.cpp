@@ -1,11 +1,11 @@
 #include "ref/optimiser/ray_rounding.h"
 
-#include "ref/core/error.h"
-#include "ref/core/rng.h"
-
 #include <algorithm>
 #include <cmath>
 #include <string>
+
+#include "ref/core/error.h"
+#include "ref/core/rng.h"
 
 namespace bdpm {
 
@@ -14,7 +14,8 @@ namespace {
 // Ray counts are uint32_t: reject what cannot be one.
 void requireRayCount(double value) {
     if (!(value >= 0.0) || !(value < 4294967295.0))
-        throw InputError("ray_rounding: camera rays per pixel must be in [0, 2^32 - 1), got " + std::to_string(value));
+        throw InputError("ray_rounding: camera rays per pixel must be in [0, 2^32 - 1), got " +
+                         std::to_string(value));
 }
 
 }  // namespace
@@ -43,11 +44,15 @@ uint32_t fractionalAllocation(double value, uint64_t seed, uint64_t iteration, u
     return static_cast<uint32_t>(whole) + (extra >= 1.0 ? 1u : 0u);
 }
 
-uint32_t roundCameraRays(RoundingRule rule, double value, uint64_t seed, uint64_t iteration, uint64_t pixelIndex) {
+uint32_t roundCameraRays(RoundingRule rule, double value, uint64_t seed, uint64_t iteration,
+                         uint64_t pixelIndex) {
     switch (rule) {
-        case RoundingRule::Paper: return paperRound(value);
-        case RoundingRule::Stochastic: return stochasticRound(value, seed, iteration, pixelIndex);
-        case RoundingRule::Fractional: return fractionalAllocation(value, seed, iteration, pixelIndex);
+        case RoundingRule::Paper:
+            return paperRound(value);
+        case RoundingRule::Stochastic:
+            return stochasticRound(value, seed, iteration, pixelIndex);
+        case RoundingRule::Fractional:
+            return fractionalAllocation(value, seed, iteration, pixelIndex);
     }
     throw InputError("ray_rounding: unknown rounding rule");
 }

@@ -1,6 +1,6 @@
 // Integer camera rays per pixel from the real N_C(p) of (5) (METHOD.md sections 7-8).
-// Every rule is a pure function of (value, seed, iteration, pixelIndex); random numbers come from PathRng with
-// RngRole::CameraRayCount, so the counts do not depend on threads or schedule.
+// Every rule is a pure function of (value, seed, iteration, pixelIndex); random numbers come from PathRng
+// with RngRole::CameraRayCount, so the counts do not depend on threads or schedule.
 #pragma once
 
 #include <cstdint>
@@ -30,6 +30,7 @@ uint32_t stochasticRound(double value, uint64_t seed, uint64_t iteration, uint64
 uint32_t fractionalAllocation(double value, uint64_t seed, uint64_t iteration, uint64_t pixelIndex);
 
 // The rule chosen at run time.
-uint32_t roundCameraRays(RoundingRule rule, double value, uint64_t seed, uint64_t iteration, uint64_t pixelIndex);
+uint32_t roundCameraRays(RoundingRule rule, double value, uint64_t seed, uint64_t iteration,
+                         uint64_t pixelIndex);
 
 }  // namespace bdpm

@@ -9,8 +9,8 @@ namespace bdpm {
 
 struct Photon {
     Vec3 position;
-    Vec3 incidentDirection;  // unit direction of travel of the light arriving at position
-    double power = 0;        // Phi of the light path (not divided by N_L)
+    Vec3 incidentDirection;       // unit direction of travel of the light arriving at position
+    double power = 0;             // Phi of the light path (not divided by N_L)
     uint32_t lightPathIndex = 0;  // i in F(l_i, c_j)
     uint16_t generation = 1;      // 1 = first surface hit after the light
 };

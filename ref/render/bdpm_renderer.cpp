@@ -54,8 +54,9 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
 }
 
 int BdpmRenderer::cameraPathsOfPixel(int pixelIndex, int iteration) const {
-    return static_cast<int>(roundCameraRays(settings_.rounding, settings_.cameraRays[pixelIndex], settings_.seed,
-                                            static_cast<uint64_t>(iteration), static_cast<uint64_t>(pixelIndex)));
+    return static_cast<int>(roundCameraRays(settings_.rounding, settings_.cameraRays[pixelIndex],
+                                            settings_.seed, static_cast<uint64_t>(iteration),
+                                            static_cast<uint64_t>(pixelIndex)));
 }
 
 IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserver* observer) {

@@ -51,11 +51,11 @@ public:
 
 // Per-pixel results accumulated over the iterations rendered so far.
 struct PixelAccumulators {
-    std::vector<double> pathLuminanceSum;   // sum of L(c) over all camera paths
-    std::vector<uint64_t> cameraPathCount;  // camera paths traced
+    std::vector<double> pathLuminanceSum;         // sum of L(c) over all camera paths
+    std::vector<uint64_t> cameraPathCount;        // camera paths traced
     std::vector<RunningStats> iterationEstimate;  // I_k(p) across iterations (pixels with N_C > 0)
-    std::vector<double> cameraSeconds;      // per-pixel T_C when timed
-    std::vector<double> mergeSeconds;       // per-pixel T_M when timed
+    std::vector<double> cameraSeconds;            // per-pixel T_C when timed
+    std::vector<double> mergeSeconds;             // per-pixel T_M when timed
 
     void reset(int pixelCount);
     // The image: each pixel averaged per camera path [METHOD.md section 8].

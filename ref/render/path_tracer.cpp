@@ -29,7 +29,8 @@ double tracePath(const SceneGeometry& geometry, const PinholeModel& camera, doub
         const double cosine = dot(surface.frontNormal, toLight) / std::sqrt(distanceSquared);
         if (cosine > 0) {
             ++counters.rays;
-            const Ray shadow = spawnRayTo(surface.position, surface.frontNormal, light.position, surface.triangle);
+            const Ray shadow =
+                spawnRayTo(surface.position, surface.frontNormal, light.position, surface.triangle);
             if (!geometry.bvh().occluded(shadow))
                 radiance += surface.albedo * kInvPi * intensity * cosine / distanceSquared;
         }
@@ -37,14 +38,17 @@ double tracePath(const SceneGeometry& geometry, const PinholeModel& camera, doub
         const double survive = rng.uniform();
         const double u0 = rng.uniform(), u1 = rng.uniform();
         if (survive >= surface.albedo) break;
-        ray = spawnRay(surface.position, surface.frontNormal, sampleCosineHemisphere(surface.frontNormal, u0, u1),
-                       surface.triangle);
+        ray = spawnRay(surface.position, surface.frontNormal,
+                       sampleCosineHemisphere(surface.frontNormal, u0, u1), surface.triangle);
     }
     return radiance;
 }
 
 PathTracer::PathTracer(const SceneGeometry& geometry, uint64_t seed, ThreadPool& pool)
-    : geometry_(geometry), seed_(seed), pool_(pool), camera_(geometry.scene().camera),
+    : geometry_(geometry),
+      seed_(seed),
+      pool_(pool),
+      camera_(geometry.scene().camera),
       pixels_(geometry.scene().pixelCount()) {}
 
 ReferenceCounters PathTracer::renderPass(int samplesPerPixel) {

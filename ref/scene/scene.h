@@ -45,7 +45,11 @@ struct Scene {
 
     Bounds3 bounds() const {
         Bounds3 b;
-        for (const Triangle& t : triangles) { b.extend(t.p0); b.extend(t.p1); b.extend(t.p2); }
+        for (const Triangle& t : triangles) {
+            b.extend(t.p0);
+            b.extend(t.p1);
+            b.extend(t.p2);
+        }
         return b;
     }
     // The paper's "scene size": the largest edge of the bounding box [METHOD.md section 1, reading].
@@ -61,7 +65,11 @@ struct Scene {
 // Applies p -> p * scale + offset to every triangle, the light and the camera (for far-from-origin tests).
 inline void transformScene(Scene& scene, double scale, const Vec3& offset) {
     auto map = [&](const Vec3& p) { return p * scale + offset; };
-    for (Triangle& t : scene.triangles) { t.p0 = map(t.p0); t.p1 = map(t.p1); t.p2 = map(t.p2); }
+    for (Triangle& t : scene.triangles) {
+        t.p0 = map(t.p0);
+        t.p1 = map(t.p1);
+        t.p2 = map(t.p2);
+    }
     scene.light.position = map(scene.light.position);
     scene.camera.eye = map(scene.camera.eye);
     scene.camera.lookAt = map(scene.camera.lookAt);

@@ -6,8 +6,8 @@
 namespace bdpm {
 
 RunningStats RunningStats::fromState(int64_t count, double mean, double sumSquaredDeviations) {
-    if (count < 0 || !std::isfinite(mean) || !std::isfinite(sumSquaredDeviations) || sumSquaredDeviations < 0 ||
-        (count == 0 && (mean != 0 || sumSquaredDeviations != 0)))
+    if (count < 0 || !std::isfinite(mean) || !std::isfinite(sumSquaredDeviations) ||
+        sumSquaredDeviations < 0 || (count == 0 && (mean != 0 || sumSquaredDeviations != 0)))
         throw std::invalid_argument("RunningStats: impossible state");
     RunningStats stats;
     stats.count_ = count;
@@ -40,9 +40,7 @@ void RunningStats::merge(const RunningStats& other) {
     count_ += other.count_;
 }
 
-double RunningStats::variance() const {
-    return count_ < 2 ? 0.0 : m2_ / static_cast<double>(count_ - 1);
-}
+double RunningStats::variance() const { return count_ < 2 ? 0.0 : m2_ / static_cast<double>(count_ - 1); }
 
 double RunningStats::standardError() const {
     return count_ < 2 ? 0.0 : std::sqrt(variance() / static_cast<double>(count_));

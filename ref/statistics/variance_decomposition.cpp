@@ -30,14 +30,16 @@ void PixelPairCollector::beginPixel() {
 
 void PixelPairCollector::checkUse(int64_t lightPathCount, int64_t cameraPathCount) {
     if (cameraPathCount != static_cast<int64_t>(currentCameraPath_))
-        throw std::logic_error("PixelPairCollector: finishPixel with N_C = " + std::to_string(cameraPathCount) +
-                               " after " + std::to_string(currentCameraPath_) + " camera paths");
+        throw std::logic_error(
+            "PixelPairCollector: finishPixel with N_C = " + std::to_string(cameraPathCount) + " after " +
+            std::to_string(currentCameraPath_) + " camera paths");
     if (!entries_.empty() && entries_.back().cameraPathIndex >= currentCameraPath_)
         throw std::logic_error("PixelPairCollector: contributions after the last endCameraPath()");
     if (lightPathCount < 0) throw std::logic_error("PixelPairCollector: negative N_L");
     for (const Entry& entry : entries_)
         if (static_cast<int64_t>(entry.lightPathIndex) >= lightPathCount)
-            throw std::logic_error("PixelPairCollector: light path index " + std::to_string(entry.lightPathIndex) +
+            throw std::logic_error("PixelPairCollector: light path index " +
+                                   std::to_string(entry.lightPathIndex) +
                                    " >= N_L = " + std::to_string(lightPathCount));
 }
 
@@ -50,7 +52,8 @@ PixelIterationSums PixelPairCollector::finishPixel(int64_t lightPathCount, int64
     return reduce(lightPathCount, cameraPathCount, cellCount > 0 ? total / cellCount : 0.0);
 }
 
-PixelIterationSums PixelPairCollector::finishPixel(int64_t lightPathCount, int64_t cameraPathCount, double shift) {
+PixelIterationSums PixelPairCollector::finishPixel(int64_t lightPathCount, int64_t cameraPathCount,
+                                                   double shift) {
     checkUse(lightPathCount, cameraPathCount);
     return reduce(lightPathCount, cameraPathCount, shift);
 }
@@ -99,8 +102,8 @@ PixelIterationSums PixelPairCollector::reduce(int64_t lightPathCount, int64_t ca
     }
     // Empty cells and empty rows: Q' += (N_L N_C - nnz) m^2, R2' += (N_L - rows) (N_C m)^2.
     sums.sumSquares += (lightCount * cameraCount - static_cast<double>(sums.nonzeroCells)) * shift * shift;
-    sums.lightPathSquares +=
-        (lightCount - static_cast<double>(sums.lightPathsWithCells)) * (cameraCount * shift) * (cameraCount * shift);
+    sums.lightPathSquares += (lightCount - static_cast<double>(sums.lightPathsWithCells)) *
+                             (cameraCount * shift) * (cameraCount * shift);
     // Columns: s'_j = sum over cells of G - (N_L - cells_j) m; T' = sum_j s'_j stays a sum of small terms.
     for (size_t j = 0; j < cameraPathSums_.size(); ++j) {
         const double columnShifted =
@@ -124,9 +127,11 @@ VarianceTerms estimateVarianceTerms(const PixelIterationSums& sums) {
     // Sums of squared deviations of two-way ANOVA; each is >= 0 exactly, so rounding below 0 is clipped.
     // [METHOD 9] Q, S2, R2, T enter only through these; T'^2/n is O(variance) because the shift ~ the mean.
     const double meanOffsetSquares = sums.sum * sums.sum / n;
-    const double totalSS = std::max(0.0, sums.sumSquares - meanOffsetSquares);           // sum (F_ij - Fbar)^2
-    const double lightSS = std::max(0.0, sums.lightPathSquares / b - meanOffsetSquares);  // b sum_i (Fbar_i. - Fbar)^2
-    const double cameraSS = std::max(0.0, sums.cameraPathSquares / a - meanOffsetSquares);// a sum_j (Fbar_.j - Fbar)^2
+    const double totalSS = std::max(0.0, sums.sumSquares - meanOffsetSquares);  // sum (F_ij - Fbar)^2
+    const double lightSS =
+        std::max(0.0, sums.lightPathSquares / b - meanOffsetSquares);  // b sum_i (Fbar_i. - Fbar)^2
+    const double cameraSS =
+        std::max(0.0, sums.cameraPathSquares / a - meanOffsetSquares);  // a sum_j (Fbar_.j - Fbar)^2
     const double residualSS = std::max(0.0, totalSS - lightSS - cameraSS);
     const double lightMS = lightSS / (a - 1);
     const double cameraMS = cameraSS / (b - 1);
@@ -165,7 +170,8 @@ void PixelVarianceStats::merge(const PixelVarianceStats& other) {
     negativeLightTerm += other.negativeLightTerm;
 }
 
-VarianceAccumulator::VarianceAccumulator(int width, int height, int64_t lightPathCount, int64_t cameraPathCount)
+VarianceAccumulator::VarianceAccumulator(int width, int height, int64_t lightPathCount,
+                                         int64_t cameraPathCount)
     : width_(width), height_(height), lightPathCount_(lightPathCount), cameraPathCount_(cameraPathCount) {
     if (width <= 0 || height <= 0 || lightPathCount < 0 || cameraPathCount < 0)
         throw std::invalid_argument("VarianceAccumulator: bad size or path counts");
@@ -174,12 +180,15 @@ VarianceAccumulator::VarianceAccumulator(int width, int height, int64_t lightPat
 
 size_t VarianceAccumulator::index(int x, int y) const {
     if (x < 0 || y < 0 || x >= width_ || y >= height_)
-        throw std::out_of_range("VarianceAccumulator: pixel (" + std::to_string(x) + ", " + std::to_string(y) +
-                                ") outside " + std::to_string(width_) + " x " + std::to_string(height_));
+        throw std::out_of_range("VarianceAccumulator: pixel (" + std::to_string(x) + ", " +
+                                std::to_string(y) + ") outside " + std::to_string(width_) + " x " +
+                                std::to_string(height_));
     return static_cast<size_t>(y) * static_cast<size_t>(width_) + static_cast<size_t>(x);
 }
 
-void VarianceAccumulator::addPixel(int x, int y, const VarianceTerms& terms) { pixels_[index(x, y)].add(terms); }
+void VarianceAccumulator::addPixel(int x, int y, const VarianceTerms& terms) {
+    pixels_[index(x, y)].add(terms);
+}
 
 const PixelVarianceStats& VarianceAccumulator::pixel(int x, int y) const { return pixels_[index(x, y)]; }
 
@@ -304,15 +313,17 @@ VarianceAccumulator VarianceAccumulator::load(const std::string& path) {
     if (!file) throw InputError(path, 0, "cannot open the variance state file");
     const std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
     if (bytes.size() < kHeaderBytes)
-        throw InputError(path, 0, "file of " + std::to_string(bytes.size()) + " bytes is shorter than the header");
+        throw InputError(path, 0,
+                         "file of " + std::to_string(bytes.size()) + " bytes is shorter than the header");
     if (std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0)
         throw InputError(path, 0, "bad magic: not a variance state file");
     ByteReader reader(bytes);
     reader.unsignedValue(8);
     const uint64_t version = reader.unsignedValue(4);
     if (version != kFileVersion)
-        throw InputError(path, 0, "unsupported version " + std::to_string(version) + " (expected " +
-                                      std::to_string(kFileVersion) + ")");
+        throw InputError(path, 0,
+                         "unsupported version " + std::to_string(version) + " (expected " +
+                             std::to_string(kFileVersion) + ")");
     const uint64_t width = reader.unsignedValue(4);
     const uint64_t height = reader.unsignedValue(4);
     const int64_t lightPathCount = static_cast<int64_t>(reader.unsignedValue(8));
@@ -324,11 +335,13 @@ VarianceAccumulator VarianceAccumulator::load(const std::string& path) {
         throw InputError(path, 0, "negative N_L, N_C or iteration count");
     const uint64_t expected = kHeaderBytes + width * height * kDoublesPerPixel * 8;
     if (bytes.size() != expected)
-        throw InputError(path, 0, "file has " + std::to_string(bytes.size()) + " bytes, expected " +
-                                      std::to_string(expected) + " for " + std::to_string(width) + " x " +
-                                      std::to_string(height));
+        throw InputError(path, 0,
+                         "file has " + std::to_string(bytes.size()) + " bytes, expected " +
+                             std::to_string(expected) + " for " + std::to_string(width) + " x " +
+                             std::to_string(height));
 
-    VarianceAccumulator state(static_cast<int>(width), static_cast<int>(height), lightPathCount, cameraPathCount);
+    VarianceAccumulator state(static_cast<int>(width), static_cast<int>(height), lightPathCount,
+                              cameraPathCount);
     state.iterationCount_ = iterationCount;
     for (size_t k = 0; k < state.pixels_.size(); ++k) {
         PixelVarianceStats& stats = state.pixels_[k];

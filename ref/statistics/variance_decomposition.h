@@ -64,21 +64,21 @@ private:
     PixelIterationSums reduce(int64_t lightPathCount, int64_t cameraPathCount, double shift);
 
     std::vector<Entry> entries_;
-    std::vector<double> cameraPathSums_;      // sum_i G_ij over the cells of column j
-    std::vector<int64_t> cameraPathCells_;    // cells of column j that received a contribution
+    std::vector<double> cameraPathSums_;    // sum_i G_ij over the cells of column j
+    std::vector<int64_t> cameraPathCells_;  // cells of column j that received a contribution
     uint32_t currentCameraPath_ = 0;
 };
 
 // The per-iteration estimates of one pixel. Only meanLuminance is defined when N_L < 2 or N_C < 2, and
 // nothing when N_L or N_C is 0 (PixelVarianceStats::add then ignores the iteration).
 struct VarianceTerms {
-    bool hasLuminance = false; // N_L >= 1 and N_C >= 1
-    bool estimable = false;   // N_L >= 2 and N_C >= 2
-    double meanLuminance = 0; // I(p)
-    double pairVariance = 0;  // V = <<F^2>> - <<F>>^2; never negative
-    double cameraTerm = 0;    // B = <<F>_L^2>_C - <<F>>^2; may be negative where B ~ 0
-    double lightTerm = 0;     // C = <<F>_C^2>_L - <<F>>^2; may be negative where C ~ 0
-    double exactA = 0;        // A = V - B - C (the exact reading of (D')); never negative
+    bool hasLuminance = false;  // N_L >= 1 and N_C >= 1
+    bool estimable = false;     // N_L >= 2 and N_C >= 2
+    double meanLuminance = 0;   // I(p)
+    double pairVariance = 0;    // V = <<F^2>> - <<F>>^2; never negative
+    double cameraTerm = 0;      // B = <<F>_L^2>_C - <<F>>^2; may be negative where B ~ 0
+    double lightTerm = 0;       // C = <<F>_C^2>_L - <<F>>^2; may be negative where C ~ 0
+    double exactA = 0;          // A = V - B - C (the exact reading of (D')); never negative
 };
 
 // The unbiased estimators of METHOD section 9, arranged as two-way ANOVA mean squares of the shifted sums
@@ -87,11 +87,11 @@ VarianceTerms estimateVarianceTerms(const PixelIterationSums& sums);
 
 // Count, mean and M2 over iterations of every per-iteration estimate of one pixel.
 struct PixelVarianceStats {
-    RunningStats luminance;     // I(p): its variance over iterations is the measured noise D(p)
-    RunningStats pairVariance;  // V
-    RunningStats cameraTerm;    // B
-    RunningStats lightTerm;     // C
-    RunningStats exactA;        // V - B - C
+    RunningStats luminance;            // I(p): its variance over iterations is the measured noise D(p)
+    RunningStats pairVariance;         // V
+    RunningStats cameraTerm;           // B
+    RunningStats lightTerm;            // C
+    RunningStats exactA;               // V - B - C
     int64_t negativePairVariance = 0;  // iterations whose estimate was < 0
     int64_t negativeCameraTerm = 0;
     int64_t negativeLightTerm = 0;
