@@ -55,5 +55,8 @@ target_link_libraries(bdpm_tests PRIVATE bdpm_ref Catch2::Catch2)
 target_compile_definitions(bdpm_tests PRIVATE BDPM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   BDPM_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(bdpm_tests bdpm)
+if(TARGET bdpm-verify)
+  add_dependencies(bdpm_tests bdpm-verify)
+endif()
 include(Catch)
 catch_discover_tests(bdpm_tests)

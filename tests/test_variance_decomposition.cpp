@@ -255,6 +255,12 @@ void feedRandomPixel(PathRng& rng, int lightCount, int cameraCount, PixelPairCol
             dense[static_cast<size_t>(i) * cameraCount + j] += value;
             touched[static_cast<size_t>(i) * cameraCount + j] = 1;
         }
+        // Half the camera paths also get a term shared by every light path (direct light by a shadow ray).
+        if (rng.uniform() < 0.5) {
+            const double shared = 3 * rng.uniform() - 1;
+            collector.addToCameraPath(shared);
+            for (int i = 0; i < lightCount; ++i) dense[static_cast<size_t>(i) * cameraCount + j] += shared;
+        }
         collector.endCameraPath();
     }
 }

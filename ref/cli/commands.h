@@ -28,6 +28,7 @@ RenderSettings renderSettingsFrom(const Arguments& args, const Scene& scene);
 // Reads a real N_C(p) map from an EXR (channel N_C_real, else N_C); checks its size against the scene.
 std::vector<double> readCameraRayMap(const std::string& path, const Scene& scene);
 int threadCountFrom(const Arguments& args);
+DirectLight parseDirectLight(const std::string& name);
 
 // Runs iterations [firstIteration, firstIteration + count) with progress and Ctrl-C; returns the records.
 std::vector<IterationRecord> runIterations(BdpmRenderer& renderer, int firstIteration, int count,

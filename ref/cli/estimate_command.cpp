@@ -18,7 +18,8 @@ namespace {
 const char* kStateFile = "coeffs.state";
 
 // Parameters that must agree between a resumed run, or two merged ones, and the estimate they extend.
-const char* kFixedParameters[] = {"scene", "width", "height", "radius_fraction", "light_paths", "bdd"};
+const char* kFixedParameters[] = {"scene",       "width", "height", "radius_fraction",
+                                  "light_paths", "bdd",   "direct"};
 
 void checkCompatible(const Json& expected, const Json& actual, const std::string& what) {
     for (const char* key : kFixedParameters)

@@ -106,7 +106,13 @@ int timingCommand(const std::vector<std::string>& argv) {
     options.push_back({"coeffs", "", "coeffs.exr written by bdpm estimate (required)"});
     options.push_back({"mean-rays", "10", "mean camera rays per pixel of the auxiliary runs"});
     options.push_back({"a-definition", "paper", "A of (D'): paper = V, exact = V - B - C"});
-    Arguments args("timing", "bdpm timing SCENE --coeffs FILE --out DIR [--iterations K] [--light-paths N]",
+    options.push_back(
+        {"light-paths-low", "1000",
+         "N_L of a second pair of runs that separates the per-query merge cost (0 = the paper's "
+         "single pair of runs)"});
+    Arguments args("timing",
+                   "bdpm timing SCENE --coeffs FILE --out DIR [--iterations K] [--light-paths N] "
+                   "[--light-paths-low N]",
                    options);
     args.parse(argv);
     if (args.helpRequested()) {
@@ -124,9 +130,15 @@ int timingCommand(const std::vector<std::string>& argv) {
     base.lightPathCount = static_cast<uint32_t>(args.integer("light-paths", 1));
     base.radiusFraction = args.positiveReal("radius");
     base.diffuseDepth = static_cast<int>(args.integer("bdd", 0));
+    base.directLight = parseDirectLight(args.text("direct"));
     base.seed = static_cast<uint64_t>(args.integer("seed", 0));
     const int iterations = static_cast<int>(args.integer("iterations", 1));
     const double meanRays = args.positiveReal("mean-rays");
+    const long long lowLightPaths =
+        args.given("light-paths-low") ? args.integer("light-paths-low", 0) : base.lightPathCount / 10;
+    if (lowLightPaths >= base.lightPathCount)
+        throw InputError("command line: --light-paths-low '" + std::to_string(lowLightPaths) +
+                         "' must be below --light-paths");
     const int threads = threadCountFrom(args);
     const std::string outDir = args.text("out");
     prepareOutputFolder(outDir);
@@ -139,9 +151,27 @@ int timingCommand(const std::vector<std::string>& argv) {
         timingRun(geometry, base, maps.A, meanRays, iterations, pool, "timing A-run");
     const TimingRunResult runB =
         timingRun(geometry, base, maps.B, meanRays, iterations, pool, "timing B-run");
-    const TimingSums sums = recoverTimingSums(runA.run, runB.run, clampedMean(maps.A), clampedMean(maps.B));
+    const TimingSums paperSums =
+        recoverTimingSums(runA.run, runB.run, clampedMean(maps.A), clampedMean(maps.B));
 
-    // The cross-check: per-pixel t_C(p), t_M(p) from both runs pooled, and the sums they give.
+    // The same runs at a lower N_L separate the per-query cost from the per-pair merge cost.
+    TimingSums sums = paperSums;
+    double queryTimeA = 0, queryTimeB = 0;
+    if (lowLightPaths > 0) {
+        RenderSettings low = base;
+        low.lightPathCount = static_cast<uint32_t>(lowLightPaths);
+        const TimingRunResult runALow =
+            timingRun(geometry, low, maps.A, meanRays, iterations, pool, "timing A-run, low N_L");
+        const TimingRunResult runBLow =
+            timingRun(geometry, low, maps.B, meanRays, iterations, pool, "timing B-run, low N_L");
+        sums = recoverTimingSumsTwoLevels(runA.run, runALow.run, runB.run, runBLow.run, clampedMean(maps.A),
+                                          clampedMean(maps.B));
+        queryTimeA = splitQueryCost(runA.run, runALow.run).queryTimeSum;
+        queryTimeB = splitQueryCost(runB.run, runBLow.run).queryTimeSum;
+    }
+
+    // The cross-check: per-pixel t_C(p), t_M(p) from the A- and B-runs pooled, and the sums they give, to
+    // compare with the paper's single-level sums (which attribute the per-query cost alike, to t_M).
     const int pixelCount = scene.pixelCount();
     std::vector<double> cameraTime(pixelCount, 0.0), mergeTime(pixelCount, 0.0);
     double directAtC = 0, directAtM = 0, directBtC = 0, directBtM = 0;
@@ -179,6 +209,14 @@ int timingCommand(const std::vector<std::string>& argv) {
     summary["hat_A_tM"] = sums.hatAtM;
     summary["hat_B_tC"] = sums.hatBtC;
     summary["hat_B_tM"] = sums.hatBtM;
+    summary["light_paths_low"] = static_cast<int64_t>(lowLightPaths);
+    summary["query_time"]["hat_A_q"] = queryTimeA;
+    summary["query_time"]["hat_B_q"] = queryTimeB;
+    summary["paper_single_level"]["t_L"] = paperSums.tL;
+    summary["paper_single_level"]["hat_A_tC"] = paperSums.hatAtC;
+    summary["paper_single_level"]["hat_A_tM"] = paperSums.hatAtM;
+    summary["paper_single_level"]["hat_B_tC"] = paperSums.hatBtC;
+    summary["paper_single_level"]["hat_B_tM"] = paperSums.hatBtM;
     summary["spread"]["hat_A_tC"] = spreadJson(runA.cameraTimeSum);
     summary["spread"]["hat_A_tM"] = spreadJson(runA.mergeTimeSum);
     summary["spread"]["hat_B_tC"] = spreadJson(runB.cameraTimeSum);
@@ -187,10 +225,10 @@ int timingCommand(const std::vector<std::string>& argv) {
     summary["direct"]["hat_A_tM"] = directAtM;
     summary["direct"]["hat_B_tC"] = directBtC;
     summary["direct"]["hat_B_tM"] = directBtM;
-    summary["direct"]["ratio_hat_A_tC"] = directAtC / sums.hatAtC;
-    summary["direct"]["ratio_hat_A_tM"] = directAtM / sums.hatAtM;
-    summary["direct"]["ratio_hat_B_tC"] = directBtC / sums.hatBtC;
-    summary["direct"]["ratio_hat_B_tM"] = directBtM / sums.hatBtM;
+    summary["direct"]["ratio_hat_A_tC"] = directAtC / paperSums.hatAtC;
+    summary["direct"]["ratio_hat_A_tM"] = directAtM / paperSums.hatAtM;
+    summary["direct"]["ratio_hat_B_tC"] = directBtC / paperSums.hatBtC;
+    summary["direct"]["ratio_hat_B_tM"] = directBtM / paperSums.hatBtM;
     writeExr(outDir + "/timing.exr", image);
     writeFileAtomic(outDir + "/timing.json", summary.dump() + "\n");
     std::fprintf(stderr,

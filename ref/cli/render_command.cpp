@@ -9,6 +9,14 @@
 #include "ref/scene/scene_parser.h"
 
 namespace bdpm::cli {
+namespace {}  // namespace
+
+DirectLight parseDirectLight(const std::string& name) {
+    if (name == "photons") return DirectLight::Photons;
+    if (name == "shadow") return DirectLight::NextEvent;
+    throw InputError("command line: --direct '" + name + "': expected photons or shadow");
+}
+
 namespace {
 
 RoundingRule parseRounding(const std::string& name) {
@@ -16,6 +24,10 @@ RoundingRule parseRounding(const std::string& name) {
     if (name == "fractional") return RoundingRule::Fractional;
     if (name == "stochastic") return RoundingRule::Stochastic;
     throw InputError("command line: --rounding '" + name + "': expected paper, fractional or stochastic");
+}
+
+const char* directLightName(DirectLight directLight) {
+    return directLight == DirectLight::Photons ? "photons" : "shadow";
 }
 
 const char* roundingName(RoundingRule rule) {
@@ -44,6 +56,8 @@ std::vector<OptionSpec> bdpmRenderOptions(const std::string& defaultIterations,
          "EXR with a real N_C(p) per pixel (channel N_C_real, else N_C); overrides --camera-paths"},
         {"radius", "0.0083", "merge radius R as a fraction of the scene size"},
         {"bdd", "1", "diffuse depth of camera paths (BDD)"},
+        {"direct", "photons",
+         "direct light at x_1..x_BDD: photons (METHOD.md's reading) or shadow (a shadow ray)"},
         {"seed", "1", "random seed"},
         {"threads", "0", "worker threads (0 = all cores)"},
         {"rounding", "paper",
@@ -82,6 +96,7 @@ RenderSettings renderSettingsFrom(const Arguments& args, const Scene& scene) {
     settings.lightPathCount = static_cast<uint32_t>(args.integer("light-paths", 1));
     settings.radiusFraction = args.positiveReal("radius");
     settings.diffuseDepth = static_cast<int>(args.integer("bdd", 0));
+    settings.directLight = parseDirectLight(args.text("direct"));
     settings.seed = static_cast<uint64_t>(args.integer("seed", 0));
     settings.rounding = parseRounding(args.text("rounding"));
     settings.timePixels = args.flag("time-pixels");
@@ -118,6 +133,7 @@ Json iterationRecordsJson(const std::vector<IterationRecord>& records) {
         entry["photons"] = record.photons;
         entry["camera_paths"] = record.cameraPaths;
         entry["camera_rays"] = record.cameraRays;
+        entry["shadow_rays"] = record.shadowRays;
         entry["queries"] = record.queries;
         entry["photons_tested"] = record.photonsTested;
         entry["photons_found"] = record.photonsFound;
@@ -138,6 +154,7 @@ Json runParametersJson(const Arguments& args, const Scene& scene, const RenderSe
     parameters["radius"] = radius;
     parameters["light_paths"] = static_cast<uint64_t>(settings.lightPathCount);
     parameters["bdd"] = settings.diffuseDepth;
+    parameters["direct"] = directLightName(settings.directLight);
     parameters["seed"] = settings.seed;
     parameters["threads"] = threads;
     parameters["rounding"] = roundingName(settings.rounding);

@@ -81,6 +81,51 @@ TimingSums recoverTimingSums(const TimingRun& runA, const TimingRun& runB, doubl
     return sums;
 }
 
+QueryCostSplit splitQueryCost(const TimingRun& high, const TimingRun& low) {
+    validateRun(high, "high-N_L");
+    validateRun(low, "low-N_L");
+    if (high.rayScale != low.rayScale)
+        throw InputError("timing: the two runs of one map need the same k, got " +
+                         std::to_string(high.rayScale) + " and " + std::to_string(low.rayScale));
+    if (!(high.lightPathCount > low.lightPathCount))
+        throw InputError("timing: N_L,high = " + std::to_string(high.lightPathCount) +
+                         " must exceed N_L,low = " + std::to_string(low.lightPathCount));
+    // Per iteration and per unit of k: merge time m(N_L) = hat(X q) + N_L hat(X t_M).
+    const double mergeHigh = high.mergeTime / (high.rayScale * high.iterationCount);
+    const double mergeLow = low.mergeTime / (low.rayScale * low.iterationCount);
+    QueryCostSplit split;
+    split.mergeTimeSum = std::max(0.0, (mergeHigh - mergeLow) / (high.lightPathCount - low.lightPathCount));
+    split.queryTimeSum = std::max(0.0, mergeLow - low.lightPathCount * split.mergeTimeSum);
+    // [Eq. (2)] tau_C does not depend on N_L: both runs measure it.
+    split.cameraTimeSum =
+        (high.cameraTime + low.cameraTime) / (high.rayScale * (high.iterationCount + low.iterationCount)) +
+        split.queryTimeSum;
+    return split;
+}
+
+TimingSums recoverTimingSumsTwoLevels(const TimingRun& runAHigh, const TimingRun& runALow,
+                                      const TimingRun& runBHigh, const TimingRun& runBLow, double Abar,
+                                      double Bbar) {
+    requireNonNegativeFinite(Abar, "Abar");
+    requireNonNegativeFinite(Bbar, "Bbar");
+    const QueryCostSplit a = splitQueryCost(runAHigh, runALow);
+    const QueryCostSplit b = splitQueryCost(runBHigh, runBLow);
+    TimingSums sums;
+    double lightTime = 0, lightPaths = 0;
+    for (const TimingRun* run : {&runAHigh, &runALow, &runBHigh, &runBLow}) {
+        lightTime += run->lightTime;
+        lightPaths += run->lightPathCount * run->iterationCount;
+    }
+    sums.tL = lightPathTimeFromRun(lightTime, 1.0, lightPaths);
+    sums.Abar = Abar;
+    sums.Bbar = Bbar;
+    sums.hatAtC = a.cameraTimeSum;
+    sums.hatAtM = a.mergeTimeSum;
+    sums.hatBtC = b.cameraTimeSum;
+    sums.hatBtM = b.mergeTimeSum;
+    return sums;
+}
+
 OptimalRays optimise(const std::vector<double>& A, const std::vector<double>& B, const std::vector<double>& C,
                      const TimingSums& sums, double eps, double ncMin, double ncMax, bool keepLightTerm,
                      double nlMax) {

@@ -32,6 +32,25 @@ double mergeTimeSumFromRun(double mergeTime, double rayScale, double lightPathCo
 // Throws InputError for a non-positive k, N_L or K, or a negative or non-finite time.
 TimingSums recoverTimingSums(const TimingRun& runA, const TimingRun& runB, double Abar, double Bbar);
 
+// [Eq. (2), Sec. 5, extension] A grid query costs q(p) per camera path whatever N_L is, besides t_M(p) per
+// (camera path, light path) pair; the paper's single run at N_L ~ 1e4 folds q into t_M, and (2) then
+// underestimates tau_M at a smaller N_L. Two runs of one map at N_L,high > N_L,low separate them: per
+// iteration and per unit of k, the merge time is hat(X q) + N_L hat(X t_M), so hat(X t_M) is the slope in
+// N_L, and hat(X q), which does not grow with N_L, joins hat(X t_C): (2) keeps its form. Noise that makes the
+// slope or the intercept negative gives 0 for it. Throws InputError unless both runs have the same k and
+// N_L,high > N_L,low.
+struct QueryCostSplit {
+    double cameraTimeSum = 0.0;  // hat(X t_C) + hat(X q)
+    double mergeTimeSum = 0.0;   // hat(X t_M)
+    double queryTimeSum = 0.0;   // hat(X q)
+};
+QueryCostSplit splitQueryCost(const TimingRun& high, const TimingRun& low);
+
+// The four sums from A- and B-runs at two N_L each; t_L pools the light time of all four runs.
+TimingSums recoverTimingSumsTwoLevels(const TimingRun& runAHigh, const TimingRun& runALow,
+                                      const TimingRun& runBHigh, const TimingRun& runBLow, double Abar,
+                                      double Bbar);
+
 // Default upper bound of the integer N_L (memory): used when N_L* is infinite (hat(B t_M) = t_L Bbar = 0).
 constexpr double kDefaultMaxLightPaths = 1e9;
 

@@ -48,6 +48,7 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
                                     " values for " + std::to_string(pixelCount) + " pixels");
     if (settings_.lightPathCount == 0) throw std::invalid_argument("zero light paths");
     merge_.diffuseDepth = settings_.diffuseDepth;
+    merge_.directLight = settings_.directLight;
     merge_.radius = settings_.radiusFraction * geometry.scene().sceneSize();
     if (!(merge_.radius > 0)) throw std::invalid_argument("merge radius must be positive");
     accumulators_.reset(pixelCount);
@@ -110,14 +111,17 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
                 const Ray primary = camera_.generateRay((pixel % width) + jitterX, (pixel / width) + jitterY);
                 double pathSum;
                 if (observer) {
-                    pathSum = traceCameraPath(geometry_, grid_, merge_, primary, rng, tally.camera,
-                                              [&](uint32_t lightPath, double value) {
-                                                  observer->addContribution(thread, lightPath, value);
-                                              });
+                    pathSum = traceCameraPath(
+                        geometry_, grid_, merge_, primary, rng, tally.camera, lightPathCount,
+                        [&](uint32_t lightPath, double value) {
+                            observer->addContribution(thread, lightPath, value);
+                        },
+                        [&](double value) { observer->addToCameraPath(thread, value); });
                     observer->endCameraPath(thread);
                 } else {
-                    pathSum = traceCameraPath(geometry_, grid_, merge_, primary, rng, tally.camera,
-                                              [](uint32_t, double) {});
+                    pathSum = traceCameraPath(
+                        geometry_, grid_, merge_, primary, rng, tally.camera, lightPathCount,
+                        [](uint32_t, double) {}, [](double) {});
                 }
                 // L(c) = (1/N_L) sum_i F(l_i, c).
                 pixelSum += pathSum * inverseLightPaths;
@@ -150,6 +154,7 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
         record.photons += tally.light.photons;
         record.cameraPaths += tally.cameraPaths;
         record.cameraRays += tally.camera.rays;
+        record.shadowRays += tally.camera.shadowRays;
         record.queries += tally.camera.queries;
         record.photonsTested += tally.camera.photonsTested;
         record.photonsFound += tally.camera.photonsFound;

@@ -17,9 +17,10 @@
 namespace bdpm {
 
 struct RenderSettings {
-    uint32_t lightPathCount = 10000;  // N_L
-    double radiusFraction = 0.0083;   // R as a fraction of the scene size
-    int diffuseDepth = 1;             // BDD
+    uint32_t lightPathCount = 10000;                 // N_L
+    double radiusFraction = 0.0083;                  // R as a fraction of the scene size
+    int diffuseDepth = 1;                            // BDD
+    DirectLight directLight = DirectLight::Photons;  // direct light at x_1..x_BDD
     uint64_t seed = 1;
     // Real camera rays per pixel N_C(p) (one value per pixel), turned into integers by rounding.
     std::vector<double> cameraRays;
@@ -35,7 +36,8 @@ struct IterationRecord {
     double mergeSeconds = 0;   // T_M: grid queries and merging
     double wallSeconds = 0;
     uint64_t lightRays = 0, photons = 0;
-    uint64_t cameraPaths = 0, cameraRays = 0, queries = 0, photonsTested = 0, photonsFound = 0;
+    uint64_t cameraPaths = 0, cameraRays = 0, shadowRays = 0, queries = 0, photonsTested = 0,
+             photonsFound = 0;
 };
 
 // Receives the nonzero F(l_i, c_j) of every pixel, for the variance decomposition.
@@ -45,6 +47,8 @@ public:
     virtual ~ContributionObserver() = default;
     virtual void beginPixel(int threadIndex, int pixelIndex, int cameraPathCount) = 0;
     virtual void addContribution(int threadIndex, uint32_t lightPathIndex, double value) = 0;
+    // A part of F(l_i, c_j) that is the same for every light path i (direct light by a shadow ray).
+    virtual void addToCameraPath(int threadIndex, double value) = 0;
     virtual void endCameraPath(int threadIndex) = 0;
     virtual void endPixel(int threadIndex, int pixelIndex) = 0;
 };

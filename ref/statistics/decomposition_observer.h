@@ -17,6 +17,9 @@ public:
     void addContribution(int threadIndex, uint32_t lightPathIndex, double value) override {
         collectors_[threadIndex].addContribution(lightPathIndex, value);
     }
+    void addToCameraPath(int threadIndex, double value) override {
+        collectors_[threadIndex].addToCameraPath(value);
+    }
     void endCameraPath(int threadIndex) override { collectors_[threadIndex].endCameraPath(); }
     void endPixel(int threadIndex, int pixelIndex) override;
 

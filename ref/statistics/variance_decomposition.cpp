@@ -21,10 +21,13 @@ void PixelPairCollector::reserve(size_t contributionCapacity, size_t cameraPathC
     entries_.reserve(contributionCapacity);
     cameraPathSums_.reserve(cameraPathCapacity);
     cameraPathCells_.reserve(cameraPathCapacity);
+    cameraPathConstants_.reserve(cameraPathCapacity);
+    columnShift_.reserve(cameraPathCapacity);
 }
 
 void PixelPairCollector::beginPixel() {
     entries_.clear();
+    cameraPathConstants_.clear();
     currentCameraPath_ = 0;
 }
 
@@ -48,6 +51,7 @@ PixelIterationSums PixelPairCollector::finishPixel(int64_t lightPathCount, int64
     // First pass: the pixel's own mean; its rounding is removed again by the T' terms of the estimators.
     double total = 0;
     for (const Entry& entry : entries_) total += entry.value;
+    for (double constant : cameraPathConstants_) total += static_cast<double>(lightPathCount) * constant;
     const double cellCount = static_cast<double>(lightPathCount) * static_cast<double>(cameraPathCount);
     return reduce(lightPathCount, cameraPathCount, cellCount > 0 ? total / cellCount : 0.0);
 }
@@ -60,7 +64,6 @@ PixelIterationSums PixelPairCollector::finishPixel(int64_t lightPathCount, int64
 
 PixelIterationSums PixelPairCollector::reduce(int64_t lightPathCount, int64_t cameraPathCount, double shift) {
     const double lightCount = static_cast<double>(lightPathCount);
-    const double cameraCount = static_cast<double>(cameraPathCount);
 
     // Group by cell (i, j), i major: in place, so no allocation.
     std::sort(entries_.begin(), entries_.end(), [](const Entry& a, const Entry& b) {
@@ -69,6 +72,11 @@ PixelIterationSums PixelPairCollector::reduce(int64_t lightPathCount, int64_t ca
     });
     cameraPathSums_.assign(static_cast<size_t>(cameraPathCount), 0.0);
     cameraPathCells_.assign(static_cast<size_t>(cameraPathCount), 0);
+    // G_ij = F'_ij + a_j - m = F'_ij - m_j: the constants a_j become per-column shifts m_j = m - a_j.
+    columnShift_.assign(static_cast<size_t>(cameraPathCount), shift);
+    for (size_t j = 0; j < cameraPathConstants_.size(); ++j) columnShift_[j] -= cameraPathConstants_[j];
+    double columnShiftSum = 0;  // M = sum_j m_j, the row sum of G over an empty row
+    for (double columnShift : columnShift_) columnShiftSum += columnShift;
 
     PixelIterationSums sums;
     sums.lightPathCount = lightPathCount;
@@ -78,7 +86,7 @@ PixelIterationSums PixelPairCollector::reduce(int64_t lightPathCount, int64_t ca
     while (k < entries_.size()) {
         // One light path i: its cells, each the sum of the contributions with the same (i, j).
         const uint32_t lightPath = entries_[k].lightPathIndex;
-        double rowSum = 0;
+        double rowSum = 0, rowCellShifts = 0;
         int64_t rowCells = 0;
         while (k < entries_.size() && entries_[k].lightPathIndex == lightPath) {
             const uint32_t cameraPath = entries_[k].cameraPathIndex;
@@ -87,27 +95,29 @@ PixelIterationSums PixelPairCollector::reduce(int64_t lightPathCount, int64_t ca
                    entries_[k].cameraPathIndex == cameraPath;
                  ++k)
                 cell += entries_[k].value;
-            const double shifted = cell - shift;
+            const double shifted = cell - columnShift_[cameraPath];
             sums.sumSquares += shifted * shifted;
             rowSum += shifted;
+            rowCellShifts += columnShift_[cameraPath];
             ++rowCells;
             cameraPathSums_[cameraPath] += shifted;
             ++cameraPathCells_[cameraPath];
         }
-        // The row's empty cells are G = -m each.
-        const double rowShifted = rowSum - (cameraCount - static_cast<double>(rowCells)) * shift;
+        // The row's empty cells are G = -m_j each.
+        const double rowShifted = rowSum - (columnShiftSum - rowCellShifts);
         sums.lightPathSquares += rowShifted * rowShifted;
         sums.nonzeroCells += rowCells;
         ++sums.lightPathsWithCells;
     }
-    // Empty cells and empty rows: Q' += (N_L N_C - nnz) m^2, R2' += (N_L - rows) (N_C m)^2.
-    sums.sumSquares += (lightCount * cameraCount - static_cast<double>(sums.nonzeroCells)) * shift * shift;
-    sums.lightPathSquares += (lightCount - static_cast<double>(sums.lightPathsWithCells)) *
-                             (cameraCount * shift) * (cameraCount * shift);
-    // Columns: s'_j = sum over cells of G - (N_L - cells_j) m; T' = sum_j s'_j stays a sum of small terms.
+    // Empty rows: R2' += (N_L - rows) M^2.
+    sums.lightPathSquares +=
+        (lightCount - static_cast<double>(sums.lightPathsWithCells)) * columnShiftSum * columnShiftSum;
+    // Columns: Q' += (N_L - cells_j) m_j^2 for the empty cells; s'_j = sum over cells of G - (N_L - cells_j)
+    // m_j; T' = sum_j s'_j stays a sum of small terms.
     for (size_t j = 0; j < cameraPathSums_.size(); ++j) {
-        const double columnShifted =
-            cameraPathSums_[j] - (lightCount - static_cast<double>(cameraPathCells_[j])) * shift;
+        const double emptyCells = lightCount - static_cast<double>(cameraPathCells_[j]);
+        sums.sumSquares += emptyCells * columnShift_[j] * columnShift_[j];
+        const double columnShifted = cameraPathSums_[j] - emptyCells * columnShift_[j];
         sums.cameraPathSquares += columnShifted * columnShifted;
         sums.sum += columnShifted;
     }

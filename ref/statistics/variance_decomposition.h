@@ -39,6 +39,13 @@ public:
     void addContribution(uint32_t lightPathIndex, double value) {
         entries_.push_back({lightPathIndex, currentCameraPath_, value});
     }
+    // Adds a to every F_ij of the current camera path j, i = 0..N_L-1: a term that does not depend on the
+    // light path, such as direct light by a shadow ray. The column stays sparse: a_j enters as a per-column
+    // shift.
+    void addToCameraPath(double value) {
+        cameraPathConstants_.resize(currentCameraPath_ + 1, 0.0);
+        cameraPathConstants_[currentCameraPath_] += value;
+    }
     // Closes camera path j (also one without contributions: its column of zeros counts).
     void endCameraPath() { ++currentCameraPath_; }
 
@@ -64,8 +71,10 @@ private:
     PixelIterationSums reduce(int64_t lightPathCount, int64_t cameraPathCount, double shift);
 
     std::vector<Entry> entries_;
-    std::vector<double> cameraPathSums_;    // sum_i G_ij over the cells of column j
-    std::vector<int64_t> cameraPathCells_;  // cells of column j that received a contribution
+    std::vector<double> cameraPathSums_;       // sum_i G_ij over the cells of column j
+    std::vector<int64_t> cameraPathCells_;     // cells of column j that received a contribution
+    std::vector<double> cameraPathConstants_;  // a_j added to every cell of column j
+    std::vector<double> columnShift_;          // m_j = m - a_j
     uint32_t currentCameraPath_ = 0;
 };
 

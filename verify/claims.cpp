@@ -1,0 +1,506 @@
+// The seven claims of METHOD.md section 10, judged from bdpm's EXR + JSON only.
+#include "verify/verify.h"
+
+#include "ref/core/error.h"
+#include "ref/optimiser/paper_formulas.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <stdexcept>
+
+namespace bdpm {
+namespace verify {
+
+const std::vector<Threshold>& thresholdTable() {
+    static const std::vector<Threshold> table = {
+        {"family_alpha", 0.01,
+         "false-alarm probability of each statistical claim; Bonferroni-divided over its tests"},
+        {"homogeneity_min_rays", 3, "METHOD.md section 8: rounding makes the noise deviate where N_C(p) < 3"},
+        {"homogeneity_map_tolerance", 1e-3,
+         "N_C_target must equal (5) recomputed from coeffs.exr; 1e-3 relative covers float storage"},
+        {"homogeneity_region_spread", 1.5,
+         "max/min of region means of sqrt(sigma); the paper's own large-n_C regions differ by ~1.03, "
+         "its small-n_C ones by 2.3 including N_C < 3 pixels, which are excluded here"},
+        {"homogeneity_cv_ratio", 0.7,
+         "'clearly more homogeneous': CV of the smoothed sigma map at most 0.7 of the uniform baseline's"},
+        {"monotone_limit_excess", 0.25,
+         "fit sigma = s_inf + c/n_C; the excess c/(n_max s_inf) at the largest n_C must be below 25 %"},
+        {"wide_optimum_factor", 2.0,
+         "(S) gives at most 5/3 for a threefold change of N_L when its constant terms vanish; 2 leaves room "
+         "for the neglected C/N_L term and rounding"},
+        {"timing_relative_error", 0.25,
+         "(9) against the measured T_L+T_C+T_M for n_C >= 10; the time sums come from a few iterations on "
+         "a shared 2-core machine whose load changes between the timing run and the renders"},
+        {"timing_min_camera_rays", 10, "the claim is for large n_C only (METHOD.md section 10.4)"},
+        {"light_paths_ratio", 1.0, "N_L*(n_C) at R = 0.0015 over N_L*(n_C) at R = 0.0083 must exceed 1"},
+    };
+    return table;
+}
+
+double thresholdValue(const char* name) {
+    for (const Threshold& t : thresholdTable())
+        if (std::string(t.name) == name) return t.value;
+    throw std::logic_error(std::string("no threshold ") + name);
+}
+
+namespace {
+
+std::string fmt(const char* format, double a, double b = 0, double c = 0, double d = 0) {
+    char text[512];
+    std::snprintf(text, sizeof text, format, a, b, c, d);
+    return text;
+}
+
+std::vector<double> toDouble(const std::vector<float>& values) { return {values.begin(), values.end()}; }
+
+struct RadiusData {
+    double radius = 0;
+    std::string dir;
+    ExrImage coeffs;       // the estimate the optimal map was built from
+    ExrImage checkCoeffs;  // an independent estimate, for the predictions
+    std::vector<std::string> objects;
+    TimingSums sums;
+    std::vector<double> tC, tM;
+    Json optimal;
+    std::map<std::string, RenderRun> renders;
+};
+
+TimingSums readSums(const std::string& path) {
+    const Json json = loadJsonChecked(path);
+    TimingSums s;
+    try {
+        s.tL = json.at("t_L").number();
+        s.Abar = json.at("Abar").number();
+        s.Bbar = json.at("Bbar").number();
+        s.hatAtC = json.at("hat_A_tC").number();
+        s.hatAtM = json.at("hat_A_tM").number();
+        s.hatBtC = json.at("hat_B_tC").number();
+        s.hatBtM = json.at("hat_B_tM").number();
+    } catch (const std::runtime_error& e) {
+        throw InputError(path, 0, e.what());
+    }
+    validateTimingSums(s);
+    return s;
+}
+
+RadiusData loadRadius(const std::string& out, double radius, const std::vector<double>& sweep) {
+    RadiusData data;
+    data.radius = radius;
+    data.dir = radiusFolder(out, radius);
+    const std::string coeffs = data.dir + "/estimate/coeffs.exr";
+    data.coeffs = loadExrChecked(coeffs, {"V", "B", "C", "V_stderr", "B_stderr", "C_stderr", "object_id"});
+    data.checkCoeffs = loadExrChecked(data.dir + "/estimate_check/coeffs.exr",
+                                      {"V", "B", "C", "V_stderr", "B_stderr", "C_stderr"});
+    data.sums = readSums(data.dir + "/timing/timing.json");
+    const std::string timingExr = data.dir + "/timing/timing.exr";
+    const ExrImage timing = loadExrChecked(timingExr, {"t_C", "t_M"});
+    data.tC = toDouble(timing.channel("t_C", timingExr));
+    data.tM = toDouble(timing.channel("t_M", timingExr));
+    data.optimal = loadJsonChecked(data.dir + "/optimal/optimal.json");
+    for (const char* key : {"n_C", "light_paths", "light_paths_real"})
+        if (!data.optimal.contains(key) || !data.optimal.at(key).isNumber())
+            throw InputError(data.dir + "/optimal/optimal.json", 0, std::string("missing '") + key + "'");
+    std::vector<std::string> names = {"render_optimal", "render_uniform", "render_nl_third", "render_nl_triple"};
+    for (double n : sweep) {
+        names.push_back("render_" + sweepName(n));
+        loadJsonChecked(data.dir + "/opt_" + sweepName(n) + "/optimal.json");
+    }
+    for (const std::string& name : names) data.renders[name] = loadRender(data.dir + "/" + name);
+    const RenderRun& first = data.renders.begin()->second;
+    for (const auto& entry : data.renders)
+        if (entry.second.width != data.coeffs.width || entry.second.height != data.coeffs.height)
+            throw InputError(entry.second.folder + "/render.exr", 0, "size differs from coeffs.exr");
+    if (data.tC.size() != first.mean.size()) throw InputError(timingExr, 0, "size differs from the renders");
+    data.objects = first.objects;
+    return data;
+}
+
+std::vector<char> validMask(const RenderRun& run) {
+    std::vector<char> mask(run.mean.size());
+    for (size_t i = 0; i < mask.size(); ++i) mask[i] = run.objectId[i] >= 0 && run.cameraPaths[i] > 0;
+    return mask;
+}
+
+// Mean sigma = mean measured variance * mean wall time, with its relative standard error.
+struct Sigma {
+    double value = 0;
+    double stderr_ = 0;
+};
+Sigma meanSigma(const RenderRun& run) {
+    const std::vector<char> mask = validMask(run);
+    const RatioEstimate mean = blockRatio(toDouble(run.variance), std::vector<double>(mask.size(), 1.0), mask,
+                                          run.width, run.height, blockSize(run.width));
+    Sigma s;
+    s.value = mean.ratio * run.wallMean;  // [Eq. (1)]
+    const double relative = std::hypot(mean.ratio > 0 ? mean.stderr_ / mean.ratio : 0,
+                                       run.wallMean > 0 ? run.wallStderr / run.wallMean : 0);
+    s.stderr_ = s.value * relative;
+    return s;
+}
+
+// Block means of sigma over masked pixels (blocks with at least half their pixels masked).
+std::vector<double> smoothedSigma(const RenderRun& run, const std::vector<char>& mask) {
+    const int b = blockSize(run.width);
+    std::vector<double> values;
+    for (int by = 0; by < run.height; by += b)
+        for (int bx = 0; bx < run.width; bx += b) {
+            double sum = 0;
+            int count = 0, total = 0;
+            for (int y = by; y < std::min(run.height, by + b); ++y)
+                for (int x = bx; x < std::min(run.width, bx + b); ++x) {
+                    ++total;
+                    const int i = y * run.width + x;
+                    if (!mask[i]) continue;
+                    sum += run.variance[i] * run.wallMean;
+                    ++count;
+                }
+            if (count * 2 >= total && count > 0) values.push_back(sum / count);
+        }
+    return values;
+}
+
+double coefficientOfVariation(const std::vector<double>& values) {
+    if (values.size() < 2) return 0;
+    double sum = 0, squares = 0;
+    for (double v : values) {
+        sum += v;
+        squares += v * v;
+    }
+    const double n = values.size(), mean = sum / n;
+    return std::sqrt(std::max(0.0, squares / n - mean * mean)) / mean;
+}
+
+ClaimResult claimPrediction(const std::vector<RadiusData>& radii) {
+    ClaimResult c;
+    c.name = "1 prediction";
+    int tests = 0;
+    for (const RadiusData& d : radii) tests += 2 * 2 * static_cast<int>(d.objects.size());
+    const double z = bonferroniZ(thresholdValue("family_alpha"), tests, true);
+    double worst = 0, worstRatio = 1;
+    std::string where;
+    for (const RadiusData& d : radii) {
+        const ExrImage& k = d.checkCoeffs;
+        const std::vector<float>& V = k.channel("V", ""), &B = k.channel("B", ""), &C = k.channel("C", "");
+        const std::vector<float>& sV = k.channel("V_stderr", ""), &sB = k.channel("B_stderr", ""),
+                                  &sC = k.channel("C_stderr", "");
+        for (const char* name : {"render_optimal", "render_uniform"}) {
+            const RenderRun& run = d.renders.at(name);
+            const std::vector<char> valid = validMask(run);
+            for (int formula = 0; formula < 2; ++formula) {
+                std::vector<double> predicted(run.mean.size(), 0.0), predictedSe(run.mean.size(), 0.0);
+                for (size_t i = 0; i < predicted.size(); ++i) {
+                    if (!valid[i]) continue;
+                    const double nl = run.lightPaths, nc = run.cameraPaths[i];
+                    // [Eq. (D)] and [Eq. (4)]; the error bound adds the coefficient errors linearly.
+                    predicted[i] = formula == 0 ? varianceExact(V[i], B[i], C[i], nl, nc)
+                                                : varianceNoLightTerm(V[i], B[i], nl, nc);
+                    predictedSe[i] = formula == 0
+                                         ? sV[i] / (nl * nc) + (1 - 1 / nl) * sB[i] / nc + (1 - 1 / nc) * sC[i] / nl
+                                         : sV[i] / (nl * nc) + sB[i] / nc;
+                }
+                for (size_t region = 0; region < d.objects.size(); ++region) {
+                    std::vector<char> mask(valid.size());
+                    double sum = 0, squares = 0;
+                    int count = 0;
+                    for (size_t i = 0; i < mask.size(); ++i) {
+                        mask[i] = valid[i] && static_cast<int>(run.objectId[i]) == static_cast<int>(region);
+                        if (!mask[i]) continue;
+                        sum += predicted[i];
+                        squares += predictedSe[i] * predictedSe[i];
+                        ++count;
+                    }
+                    if (count < 16 || sum <= 0) continue;
+                    const RatioEstimate r = blockRatio(toDouble(run.variance), predicted, mask, run.width,
+                                                       run.height, blockSize(run.width));
+                    const double se = std::hypot(r.stderr_, std::sqrt(squares) / sum);
+                    const double score = se > 0 ? std::fabs(r.ratio - 1) / se : (r.ratio == 1 ? 0 : INFINITY);
+                    if (score >= worst) {
+                        worst = score;
+                        worstRatio = r.ratio;
+                        where = fmt("R=%g ", d.radius) + name + " " + d.objects[region] +
+                                (formula == 0 ? " (D)" : " (4)");
+                    }
+                }
+            }
+        }
+    }
+    c.statistic = fmt("max |measured/predicted - 1|/se = %.2f (ratio %.3f", worst, worstRatio) + " at " + where + ")";
+    c.threshold = fmt("<= %.2f (two-sided, alpha 0.01 Bonferroni over %g tests)", z, tests);
+    c.pass = worst <= z;
+    c.why = c.pass ? "every region's measured variance agrees with (D) and (4) within the combined errors"
+                   : "measured variance differs from its prediction at " + where;
+    return c;
+}
+
+ClaimResult claimHomogeneity(const std::vector<RadiusData>& radii) {
+    ClaimResult c;
+    c.name = "2 homogeneity";
+    const double minRays = thresholdValue("homogeneity_min_rays");
+    double worstMap = 0, worstSpread = 1, worstCvRatio = 0;
+    std::string statistic;
+    for (const RadiusData& d : radii) {
+        const RenderRun& opt = d.renders.at("render_optimal");
+        const RenderRun& uni = d.renders.at("render_uniform");
+        const CameraRayMap expected = cameraRayMap(toDouble(d.coeffs.channel("V", "")),
+                                                   toDouble(d.coeffs.channel("B", "")), opt.lightPaths,
+                                                   d.optimal.at("n_C").number());  // [Eq. (5)]
+        for (size_t i = 0; i < expected.rays.size(); ++i)
+            worstMap = std::max(worstMap, std::fabs(opt.cameraPathsTarget[i] - expected.rays[i]) /
+                                              std::max(1.0, expected.rays[i]));
+        std::vector<char> mask = validMask(opt);
+        for (size_t i = 0; i < mask.size(); ++i) mask[i] = mask[i] && opt.cameraPaths[i] >= minRays;
+        double lowest = INFINITY, highest = 0;
+        for (size_t region = 0; region < d.objects.size(); ++region) {
+            double sum = 0;
+            int count = 0;
+            for (size_t i = 0; i < mask.size(); ++i)
+                if (mask[i] && static_cast<int>(opt.objectId[i]) == static_cast<int>(region)) {
+                    sum += std::sqrt(opt.variance[i] * opt.wallMean);
+                    ++count;
+                }
+            if (count < 16) continue;
+            lowest = std::min(lowest, sum / count);
+            highest = std::max(highest, sum / count);
+        }
+        const double spread = highest > 0 ? highest / lowest : 1;
+        const double cvOpt = coefficientOfVariation(smoothedSigma(opt, mask));
+        const double cvUni = coefficientOfVariation(smoothedSigma(uni, mask));
+        const double cvRatio = cvUni > 0 ? cvOpt / cvUni : INFINITY;
+        worstSpread = std::max(worstSpread, spread);
+        worstCvRatio = std::max(worstCvRatio, cvRatio);
+        statistic += fmt("R=%g: region spread of sqrt(sigma) %.3f, CV smoothed sigma %.3f vs uniform %.3f; ",
+                         d.radius, spread, cvOpt, cvUni);
+    }
+    const double tol = thresholdValue("homogeneity_map_tolerance");
+    c.statistic = statistic + fmt("N_C map deviation from (5) %.2g", worstMap);
+    c.threshold = fmt("map deviation <= %g, spread <= %g, CV ratio <= %g (pixels N_C >= %g)", tol,
+                      thresholdValue("homogeneity_region_spread"), thresholdValue("homogeneity_cv_ratio"), minRays);
+    const bool mapOk = worstMap <= tol;
+    const bool spreadOk = worstSpread <= thresholdValue("homogeneity_region_spread");
+    const bool cvOk = worstCvRatio <= thresholdValue("homogeneity_cv_ratio");
+    c.pass = mapOk && spreadOk && cvOk;
+    c.why = !mapOk     ? "the N_C(p) of render_optimal is not the map (5) of coeffs.exr"
+            : !spreadOk ? "region means of sqrt(sigma) differ too much"
+            : !cvOk     ? "the optimal map is not clearly more homogeneous than the uniform baseline"
+                        : "sqrt(sigma) is homogeneous and more so than the uniform baseline";
+    return c;
+}
+
+ClaimResult claimMonotone(const std::vector<RadiusData>& radii, const std::vector<double>& sweep) {
+    ClaimResult c;
+    c.name = "3 monotone";
+    const int tests = static_cast<int>(radii.size() * (sweep.size() - 1));
+    const double z = bonferroniZ(thresholdValue("family_alpha"), tests, false);
+    double worstRise = -INFINITY, worstExcess = 0;
+    std::string statistic;
+    for (const RadiusData& d : radii) {
+        std::vector<Sigma> s;
+        for (double n : sweep) s.push_back(meanSigma(d.renders.at("render_" + sweepName(n))));
+        statistic += fmt("R=%g sigma(n_C):", d.radius);
+        for (size_t k = 0; k < s.size(); ++k) {
+            statistic += fmt(" %.3g", s[k].value);
+            if (k == 0) continue;
+            const double se = std::hypot(s[k].stderr_, s[k - 1].stderr_);
+            worstRise = std::max(worstRise, se > 0 ? (s[k].value - s[k - 1].value) / se : 0);
+        }
+        // Weighted least squares of sigma = s_inf + c/n_C.
+        double w = 0, wx = 0, wy = 0, wxx = 0, wxy = 0;
+        for (size_t k = 0; k < s.size(); ++k) {
+            const double weight = 1 / std::max(1e-300, s[k].stderr_ * s[k].stderr_), x = 1 / sweep[k];
+            w += weight;
+            wx += weight * x;
+            wy += weight * s[k].value;
+            wxx += weight * x * x;
+            wxy += weight * x * s[k].value;
+        }
+        const double slope = (w * wxy - wx * wy) / (w * wxx - wx * wx);
+        const double limit = (wy - slope * wx) / w;
+        const double excess = limit > 0 ? slope / (sweep.back() * limit) : INFINITY;
+        worstExcess = std::max(worstExcess, excess);
+        statistic += fmt("; fit s_inf %.3g, excess at n_max %.3f; ", limit, excess);
+    }
+    c.statistic = statistic + fmt("max rise/se %.2f", worstRise);
+    c.threshold = fmt("rise/se <= %.2f (one-sided, alpha 0.01 Bonferroni over %g), excess <= %g", z, tests,
+                      thresholdValue("monotone_limit_excess"));
+    const bool flat = worstExcess <= thresholdValue("monotone_limit_excess");
+    c.pass = worstRise <= z && flat;
+    c.why = worstRise > z ? "the measured sigma rises with n_C beyond its errors"
+            : !flat      ? "the measured sigma does not approach a limit by the largest n_C"
+                         : "sigma falls with n_C and flattens";
+    return c;
+}
+
+ClaimResult claimWideOptimum(const std::vector<RadiusData>& radii) {
+    ClaimResult c;
+    c.name = "4 wide optimum";
+    const int tests = static_cast<int>(2 * radii.size());
+    const double z = bonferroniZ(thresholdValue("family_alpha"), tests, false);
+    const double factor = thresholdValue("wide_optimum_factor");
+    double worstRatio = 0, worstBelow = -INFINITY;
+    std::string statistic;
+    for (const RadiusData& d : radii) {
+        const Sigma opt = meanSigma(d.renders.at("render_optimal"));
+        for (const char* name : {"render_nl_third", "render_nl_triple"}) {
+            const Sigma s = meanSigma(d.renders.at(name));
+            const double ratio = s.value / opt.value;
+            const double se = std::hypot(s.stderr_, opt.stderr_);
+            worstRatio = std::max(worstRatio, ratio);
+            worstBelow = std::max(worstBelow, se > 0 ? (opt.value - s.value) / se : 0);
+            statistic += fmt("R=%g ", d.radius) + name + fmt(" sigma/sigma* %.3f; ", ratio);
+        }
+    }
+    c.statistic = statistic + fmt("max (sigma* - sigma)/se %.2f", worstBelow);
+    c.threshold = fmt("ratio <= %g and (sigma* - sigma)/se <= %.2f (one-sided, Bonferroni over %g)", factor, z,
+                      tests);
+    c.pass = worstRatio <= factor && worstBelow <= z;
+    c.why = worstRatio > factor ? "a threefold change of N_L changes sigma by more than the stated factor"
+            : worstBelow > z    ? "sigma at N_L*/3 or 3 N_L* is below sigma at N_L* beyond errors"
+                                : "the optimum in N_L is wide";
+    return c;
+}
+
+ClaimResult claimTiming(const std::vector<RadiusData>& radii, const std::vector<double>& sweep) {
+    ClaimResult c;
+    c.name = "5 timing model";
+    const double limit = thresholdValue("timing_relative_error");
+    double worst = 0;
+    bool integerBetter = true;
+    std::string statistic;
+    for (const RadiusData& d : radii) {
+        for (double n : sweep) {
+            if (n < thresholdValue("timing_min_camera_rays")) continue;
+            const RenderRun& run = d.renders.at("render_" + sweepName(n));
+            const double predicted = iterationTime(d.sums, run.lightPaths, n);  // [Eq. (9)]
+            const double error = run.cpuMean / predicted - 1;
+            worst = std::max(worst, std::fabs(error));
+            statistic += fmt("R=%g n_C=%g: measured %.4g s, (9) %.4g s; ", d.radius, n, run.cpuMean, predicted);
+        }
+        const RenderRun& small = d.renders.at("render_" + sweepName(sweep.front()));
+        // [Eq. (2)] with the direct per-pixel times, once with the integer and once with the real N_C(p).
+        const double integer = partialTimes(d.sums.tL, small.lightPaths, d.tC, d.tM, toDouble(small.cameraPaths))
+                                   .total();
+        const double real =
+            partialTimes(d.sums.tL, small.lightPaths, d.tC, d.tM, toDouble(small.cameraPathsTarget)).total();
+        const bool better = std::fabs(small.cpuMean - integer) < std::fabs(small.cpuMean - real);
+        integerBetter = integerBetter && better;
+        statistic += fmt("n_C=%g: measured %.4g s, integer N_C %.4g s, real N_C %.4g s; ", sweep.front(),
+                         small.cpuMean, integer, real);
+    }
+    c.statistic = statistic + fmt("max |relative error| %.3f", worst);
+    c.threshold = fmt("|measured/(9) - 1| <= %g for n_C >= %g; integer model closer at the smallest n_C", limit,
+                      thresholdValue("timing_min_camera_rays"));
+    c.pass = worst <= limit && integerBetter;
+    c.why = worst > limit     ? "the measured iteration time departs from (9) by more than the stated error"
+            : !integerBetter ? "the model with the integer N_C(p) is not closer than the continuous one"
+                             : "(9) predicts the iteration time; rounding explains the small-n_C excess";
+    return c;
+}
+
+ClaimResult claimSmallRadius(const std::vector<RadiusData>& radii, const std::vector<double>& sweep,
+                             const std::string& out) {
+    ClaimResult c;
+    c.name = "6 small radius needs more light paths";
+    c.threshold = fmt("N_L*(small R)/N_L*(large R) > %g at every n_C", thresholdValue("light_paths_ratio"));
+    if (radii.size() < 2) {
+        c.skipped = c.pass = true;
+        c.statistic = "one radius in this profile";
+        c.why = "needs both radii (default and paper profiles)";
+        return c;
+    }
+    const RadiusData* large = &radii[0];
+    const RadiusData* small = &radii[1];
+    if (small->radius > large->radius) std::swap(large, small);
+    double worst = INFINITY;
+    for (double n : sweep) {
+        auto lightPaths = [&](const RadiusData& d) {
+            return loadJsonChecked(radiusFolder(out, d.radius) + "/opt_" + sweepName(n) + "/optimal.json")
+                .at("light_paths_real")
+                .number();
+        };
+        const double ratio = lightPaths(*small) / lightPaths(*large);
+        worst = std::min(worst, ratio);
+        c.statistic += fmt("n_C=%g: %.3g; ", n, ratio);
+    }
+    c.statistic += fmt("min ratio %.3f", worst);
+    c.pass = worst > thresholdValue("light_paths_ratio");
+    c.why = c.pass ? "the smaller radius needs more light paths" : "the smaller radius does not need more light paths";
+    return c;
+}
+
+// The worst region: the largest region mean of sigma, with its block standard error.
+Sigma worstRegion(const RenderRun& run, const std::vector<char>& valid, std::string& region) {
+    Sigma worst;
+    for (size_t r = 0; r < run.objects.size(); ++r) {
+        std::vector<char> mask(valid.size());
+        int count = 0;
+        for (size_t i = 0; i < mask.size(); ++i) {
+            mask[i] = valid[i] && static_cast<int>(run.objectId[i]) == static_cast<int>(r);
+            count += mask[i];
+        }
+        if (count < 16) continue;
+        const RatioEstimate mean = blockRatio(toDouble(run.variance), std::vector<double>(mask.size(), 1.0), mask,
+                                              run.width, run.height, blockSize(run.width));
+        const double value = mean.ratio * run.wallMean;  // [Eq. (1)]
+        if (value > worst.value) {
+            worst.value = value;
+            worst.stderr_ = value * std::hypot(mean.ratio > 0 ? mean.stderr_ / mean.ratio : 0,
+                                               run.wallMean > 0 ? run.wallStderr / run.wallMean : 0);
+            region = run.objects[r];
+        }
+    }
+    return worst;
+}
+
+ClaimResult claimBeatsUniform(const std::vector<RadiusData>& radii) {
+    ClaimResult c;
+    c.name = "7 optimal beats uniform";
+    const double z = bonferroniZ(thresholdValue("family_alpha"), static_cast<int>(radii.size()), false);
+    double worstScore = INFINITY;
+    for (const RadiusData& d : radii) {
+        const RenderRun& opt = d.renders.at("render_optimal");
+        const RenderRun& uni = d.renders.at("render_uniform");
+        std::vector<char> mask = validMask(opt);
+        const std::vector<char> uniMask = validMask(uni);
+        for (size_t i = 0; i < mask.size(); ++i) mask[i] = mask[i] && uniMask[i];
+        std::string regionOpt, regionUni;
+        const Sigma worstOpt = worstRegion(opt, mask, regionOpt);
+        const Sigma worstUni = worstRegion(uni, mask, regionUni);
+        const double se = std::hypot(worstOpt.stderr_, worstUni.stderr_);
+        const double score = se > 0 ? (worstUni.value - worstOpt.value) / se : 0;
+        worstScore = std::min(worstScore, score);
+        c.statistic += fmt("R=%g: worst region sigma uniform %.3g (", d.radius, worstUni.value) + regionUni +
+                       fmt(") / optimal %.3g (", worstOpt.value) + regionOpt +
+                       fmt(") = %.3f, (uniform - optimal)/se %.2f; ", worstUni.value / worstOpt.value, score);
+    }
+    c.threshold = fmt("(uniform - optimal)/se > %.2f (one-sided, alpha 0.01 Bonferroni over %g radii)", z,
+                      double(radii.size()));
+    c.pass = worstScore > z;
+    c.why = c.pass ? "the optimal rays give lower worst-region noise in the same time"
+                   : "the uniform baseline's worst-region noise is not higher than the optimal rays' beyond errors";
+    return c;
+}
+
+}  // namespace
+
+std::vector<ClaimResult> evaluateClaims(const std::string& out) {
+    const std::string manifestPath = out + "/profile.json";
+    const Json manifest = loadJsonChecked(manifestPath);
+    std::vector<double> radiiList, sweep;
+    try {
+        for (const Json& r : manifest.at("radii").items()) radiiList.push_back(r.number());
+        for (const Json& n : manifest.at("sweep").items()) sweep.push_back(n.number());
+    } catch (const std::runtime_error& e) {
+        throw InputError(manifestPath, 0, e.what());
+    }
+    if (radiiList.empty() || sweep.size() < 2) throw InputError(manifestPath, 0, "needs radii and a sweep");
+    std::vector<RadiusData> radii;
+    for (double r : radiiList) radii.push_back(loadRadius(out, r, sweep));
+    return {claimPrediction(radii),      claimHomogeneity(radii),  claimMonotone(radii, sweep),
+            claimWideOptimum(radii),     claimTiming(radii, sweep), claimSmallRadius(radii, sweep, out),
+            claimBeatsUniform(radii)};
+}
+
+}  // namespace verify
+}  // namespace bdpm

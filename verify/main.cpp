@@ -1,0 +1,88 @@
+// bdpm-verify run | check | report: the experiment, the verdicts, the report.
+#include "verify/verify.h"
+
+#include "ref/core/error.h"
+
+#include <climits>
+#include <cstdlib>
+#include <iostream>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+namespace {
+
+const char* kUsage =
+    "usage: bdpm-verify run --profile {ci,default,paper} SCENE OUT [--seed S] [--bdpm PATH] [--direct shadow|photons]\n"
+    "       bdpm-verify check OUT\n"
+    "       bdpm-verify report OUT\n"
+    "check exits 0 when every claim passes, 1 when one fails, 2 when an input is missing or malformed.\n";
+
+// bdpm next to this executable unless --bdpm is given.
+std::string defaultBdpm() {
+    char path[PATH_MAX];
+    const ssize_t length = readlink("/proc/self/exe", path, sizeof path - 1);
+    if (length <= 0) return "bdpm";
+    std::string self(path, static_cast<size_t>(length));
+    return self.substr(0, self.rfind('/') + 1) + "bdpm";
+}
+
+int check(const std::string& out) {
+    const std::vector<bdpm::verify::ClaimResult> claims = bdpm::verify::evaluateClaims(out);
+    bool allPass = true;
+    for (const bdpm::verify::ClaimResult& c : claims) {
+        const char* verdict = c.skipped ? "SKIP" : c.pass ? "PASS" : "FAIL";
+        std::cout << verdict << "  " << c.name << " | " << c.statistic << " | threshold: " << c.threshold
+                  << " | " << c.why << "\n";
+        allPass = allPass && c.pass;
+    }
+    std::cout << (allPass ? "all claims pass" : "some claims FAIL") << std::endl;
+    return allPass ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    try {
+        std::vector<std::string> args(argv + 1, argv + argc);
+        if (args.empty() || args[0] == "--help" || args[0] == "-h") {
+            std::cout << kUsage;
+            return args.empty() ? bdpm::kExitInputError : 0;
+        }
+        const std::string command = args[0];
+        std::string profile = "ci", bdpmPath = defaultBdpm(), direct;
+        unsigned seed = 1;
+        std::vector<std::string> positional;
+        for (size_t i = 1; i < args.size(); ++i) {
+            auto value = [&]() {
+                if (i + 1 >= args.size()) throw bdpm::InputError("command line", 0, args[i] + " needs a value");
+                return args[++i];
+            };
+            if (args[i] == "--profile") profile = value();
+            else if (args[i] == "--bdpm") bdpmPath = value();
+            else if (args[i] == "--direct") direct = value();
+            else if (args[i] == "--seed") seed = static_cast<unsigned>(std::stoul(value()));
+            else if (args[i].rfind("--", 0) == 0) throw bdpm::InputError("command line", 0, "unknown option " + args[i]);
+            else positional.push_back(args[i]);
+        }
+        if (command == "run" && positional.size() == 2) {
+            bdpm::verify::Profile chosen = bdpm::verify::profileByName(profile);
+            if (!direct.empty()) chosen.direct = direct;
+            return bdpm::verify::runExperiment(chosen, positional[0], positional[1], bdpmPath, seed);
+        }
+        if (command == "check" && positional.size() == 1) return check(positional[0]);
+        if (command == "report" && positional.size() == 1) {
+            bdpm::verify::writeReport(positional[0]);
+            std::cout << "bdpm-verify: wrote " << positional[0] << "/report.html" << std::endl;
+            return 0;
+        }
+        std::cerr << kUsage;
+        return bdpm::kExitInputError;
+    } catch (const bdpm::InputError& e) {
+        std::cerr << "bdpm-verify: input error: " << e.what() << std::endl;
+        return bdpm::kExitInputError;
+    } catch (const std::exception& e) {
+        std::cerr << "bdpm-verify: " << e.what() << std::endl;
+        return bdpm::kExitInputError;
+    }
+}

@@ -1,0 +1,200 @@
+// Reading a run folder (only bdpm's EXR + JSON), the profiles, and the statistics helpers.
+#include "verify/verify.h"
+
+#include "ref/core/error.h"
+
+#include <cmath>
+#include <cstdio>
+#include <sys/stat.h>
+
+namespace bdpm {
+namespace verify {
+
+Profile profileByName(const std::string& name) {
+    Profile p;
+    p.name = name;
+    p.sweep = {5, 10, 20, 50};
+    if (name == "ci") {
+        p.width = p.height = 64;
+        p.estimateIterations = 160;
+        p.estimateCameraPaths = 16;
+        p.radii = {0.0083};
+        return p;
+    }
+    if (name == "default") {
+        p.width = p.height = 128;
+        p.radii = {0.0083, 0.0015};
+        p.estimateIterations = 48;
+        p.renderBudgetSeconds = 14;
+        p.minIterations = 48;
+        p.maxIterations = 1024;
+        p.referenceSamples = 2048;
+        p.convergedBudgetSeconds = 40;
+        return p;
+    }
+    if (name == "paper") {
+        p.width = p.height = 256;
+        p.radii = {0.0083, 0.0015};
+        p.estimateIterations = 256;
+        p.timingIterations = 8;
+        p.renderBudgetSeconds = 120;
+        p.minIterations = 64;
+        p.maxIterations = 10000;
+        p.referenceSamples = 8192;
+        p.convergedBudgetSeconds = 600;
+        return p;
+    }
+    throw InputError("--profile", 0, "unknown profile '" + name + "' (ci, default, paper)");
+}
+
+std::string radiusFolder(const std::string& out, double radius) {
+    char text[64];
+    std::snprintf(text, sizeof text, "/R%.4f", radius);
+    return out + text;
+}
+
+std::string sweepName(double meanCameraRays) {
+    char text[32];
+    std::snprintf(text, sizeof text, "nc%g", meanCameraRays);
+    return text;
+}
+
+namespace {
+
+bool fileExists(const std::string& path) {
+    struct stat info;
+    return stat(path.c_str(), &info) == 0;
+}
+
+double numberAt(const Json& json, const std::string& key, const std::string& path) {
+    if (!json.contains(key) || !json.at(key).isNumber())
+        throw InputError(path, 0, "missing or non-numeric '" + key + "'");
+    const double value = json.at(key).number();
+    if (!std::isfinite(value)) throw InputError(path, 0, "'" + key + "' is not finite");
+    return value;
+}
+
+}  // namespace
+
+Json loadJsonChecked(const std::string& path) {
+    if (!fileExists(path)) throw InputError(path, 0, "missing file");
+    return readJsonFile(path);
+}
+
+ExrImage loadExrChecked(const std::string& path, const std::vector<std::string>& channels) {
+    if (!fileExists(path)) throw InputError(path, 0, "missing file");
+    ExrImage image = readExr(path);
+    for (const std::string& name : channels) {
+        const std::vector<float>& values = image.channel(name, path);
+        for (size_t i = 0; i < values.size(); ++i)
+            if (!std::isfinite(values[i]))
+                throw InputError(path, 0, "channel " + name + " has a non-finite value at pixel (" +
+                                              std::to_string(i % image.width) + ", " +
+                                              std::to_string(i / image.width) + ")");
+    }
+    return image;
+}
+
+RenderRun loadRender(const std::string& folder) {
+    RenderRun run;
+    run.folder = folder;
+    const std::string exrPath = folder + "/render.exr";
+    const std::string jsonPath = folder + "/render.json";
+    const ExrImage image =
+        loadExrChecked(exrPath, {"mean", "variance", "N_C", "N_C_target", "object_id"});
+    const Json json = loadJsonChecked(jsonPath);
+    run.width = image.width;
+    run.height = image.height;
+    run.mean = image.channel("mean", exrPath);
+    run.variance = image.channel("variance", exrPath);
+    run.cameraPaths = image.channel("N_C", exrPath);
+    run.cameraPathsTarget = image.channel("N_C_target", exrPath);
+    run.objectId = image.channel("object_id", exrPath);
+    for (float v : run.variance)
+        if (v < 0) throw InputError(exrPath, 0, "negative variance");
+    if (!json.contains("objects") || !json.at("objects").isArray())
+        throw InputError(jsonPath, 0, "missing 'objects'");
+    for (const Json& name : json.at("objects").items()) run.objects.push_back(name.string());
+    if (!json.contains("parameters")) throw InputError(jsonPath, 0, "missing 'parameters'");
+    run.lightPaths = numberAt(json.at("parameters"), "light_paths", jsonPath);
+    run.meanCameraRaysUsed = json.contains("mean_camera_rays_used")
+                                 ? numberAt(json, "mean_camera_rays_used", jsonPath)
+                                 : 0.0;
+    if (!json.contains("iterations") || !json.at("iterations").isArray() || json.at("iterations").size() < 2)
+        throw InputError(jsonPath, 0, "needs at least 2 recorded iterations");
+    double wallSum = 0, wallSquares = 0, cpuSum = 0, cpuSquares = 0;
+    for (const Json& it : json.at("iterations").items()) {
+        const double wall = numberAt(it, "wall", jsonPath);
+        const double cpu = numberAt(it, "T_L", jsonPath) + numberAt(it, "T_C", jsonPath) +
+                           numberAt(it, "T_M", jsonPath);
+        wallSum += wall;
+        wallSquares += wall * wall;
+        cpuSum += cpu;
+        cpuSquares += cpu * cpu;
+    }
+    const double k = static_cast<double>(json.at("iterations").size());
+    run.iterations = static_cast<int>(k);
+    run.wallMean = wallSum / k;
+    run.cpuMean = cpuSum / k;
+    run.wallStderr = std::sqrt(std::max(0.0, (wallSquares - wallSum * wallSum / k) / (k - 1)) / k);
+    run.cpuStderr = std::sqrt(std::max(0.0, (cpuSquares - cpuSum * cpuSum / k) / (k - 1)) / k);
+    for (size_t i = 0; i < run.mean.size(); ++i) {
+        const int id = static_cast<int>(run.objectId[i]);
+        if (id >= static_cast<int>(run.objects.size()))
+            throw InputError(exrPath, 0, "object_id " + std::to_string(id) + " beyond 'objects'");
+    }
+    return run;
+}
+
+double normalQuantile(double probability) {
+    // Bisection on the exact CDF 0.5 erfc(-z / sqrt 2): slow but exact to 1e-12.
+    double low = -40, high = 40;
+    for (int i = 0; i < 200; ++i) {
+        const double mid = 0.5 * (low + high);
+        if (0.5 * std::erfc(-mid / std::sqrt(2.0)) < probability) low = mid; else high = mid;
+    }
+    return 0.5 * (low + high);
+}
+
+double bonferroniZ(double familyAlpha, int testCount, bool twoSided) {
+    const double alpha = familyAlpha / std::max(1, testCount);
+    return normalQuantile(1.0 - (twoSided ? alpha / 2 : alpha));
+}
+
+int blockSize(int width) { return std::max(2, width / 16); }
+
+RatioEstimate blockRatio(const std::vector<double>& num, const std::vector<double>& den,
+                         const std::vector<char>& mask, int width, int height, int block) {
+    const int bx = (width + block - 1) / block, by = (height + block - 1) / block;
+    std::vector<double> blockNum(bx * by, 0.0), blockDen(bx * by, 0.0);
+    std::vector<char> used(bx * by, 0);
+    double totalNum = 0, totalDen = 0;
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+            const int i = y * width + x;
+            if (!mask[i]) continue;
+            const int b = (y / block) * bx + x / block;
+            blockNum[b] += num[i];
+            blockDen[b] += den[i];
+            used[b] = 1;
+            totalNum += num[i];
+            totalDen += den[i];
+        }
+    RatioEstimate estimate;
+    if (totalDen <= 0) return estimate;
+    estimate.ratio = totalNum / totalDen;
+    double squares = 0;
+    for (size_t b = 0; b < used.size(); ++b) {
+        if (!used[b]) continue;
+        ++estimate.blocks;
+        const double residual = blockNum[b] - estimate.ratio * blockDen[b];
+        squares += residual * residual;
+    }
+    // Delta-method variance of a ratio estimator over n independent blocks.
+    const double n = estimate.blocks;
+    if (n >= 2) estimate.stderr_ = std::sqrt(n / (n - 1) * squares) / totalDen;
+    return estimate;
+}
+
+}  // namespace verify
+}  // namespace bdpm

@@ -1,0 +1,109 @@
+// bdpm-verify: runs the paper's experiment by calling bdpm, then judges only what bdpm wrote to disk.
+// Links the formula functions of ref/optimiser and the readers of ref/io, none of the renderer.
+#pragma once
+
+#include "ref/io/exr_io.h"
+#include "ref/io/json.h"
+
+#include <string>
+#include <vector>
+
+namespace bdpm {
+namespace verify {
+
+// One experiment's sizes; every number is chosen before any run is seen.
+struct Profile {
+    std::string name;
+    int width = 64;
+    int height = 64;
+    std::vector<double> radii;          // fractions of the scene size
+    std::vector<double> sweep;          // n_C values of the sweep (>= 4 over 10x)
+    int estimateIterations = 32;
+    int estimateLightPaths = 10000;
+    int estimateCameraPaths = 8;
+    int timingIterations = 4;
+    double renderBudgetSeconds = 4;     // wall time aimed at per measurement render
+    int minIterations = 32;
+    int maxIterations = 256;
+    int referenceSamples = 2048;
+    double convergedBudgetSeconds = 20; // the converged BDPM image of each radius
+    int threads = 2;
+    // Direct light at the camera vertices before the last (bdpm --direct): "shadow" by default, where the
+    // paper's premise that C/N_L is negligible holds; "photons" (METHOD.md's reading) on request.
+    std::string direct = "shadow";
+};
+
+// Throws InputError for an unknown name.
+Profile profileByName(const std::string& name);
+
+// Folder names inside OUT (one sub-folder per radius): the contract between run, check and report.
+std::string radiusFolder(const std::string& out, double radius);
+std::string sweepName(double meanCameraRays);  // "nc5"
+
+// `bdpm-verify run`: every bdpm call of the experiment; returns bdpm's exit status on the first failure.
+int runExperiment(const Profile& profile, const std::string& scene, const std::string& out,
+                  const std::string& bdpmPath, unsigned seed);
+
+// What one measurement render wrote (render.exr + render.json), checked for NaN and sizes.
+struct RenderRun {
+    std::string folder;
+    int width = 0;
+    int height = 0;
+    std::vector<float> mean, variance, cameraPaths, cameraPathsTarget, objectId;
+    std::vector<std::string> objects;
+    double lightPaths = 0;
+    int iterations = 0;
+    double wallMean = 0;     // mean wall time per iteration, s
+    double wallStderr = 0;
+    double cpuMean = 0;      // mean of T_L + T_C + T_M (per-thread timers summed), s
+    double cpuStderr = 0;
+    double meanCameraRaysUsed = 0;
+};
+RenderRun loadRender(const std::string& folder);
+
+// Reads an EXR and checks that the named channels exist and hold only finite values (InputError otherwise).
+ExrImage loadExrChecked(const std::string& path, const std::vector<std::string>& channels);
+Json loadJsonChecked(const std::string& path);
+
+// One claim of METHOD.md section 10.
+struct ClaimResult {
+    std::string name;
+    std::string statistic;   // the measured number(s)
+    std::string threshold;   // what it must satisfy
+    bool pass = false;
+    bool skipped = false;    // not applicable to this profile (counts as pass, printed as SKIP)
+    std::string why;         // one sentence: why it passed or failed
+};
+
+// Evaluates claims 1-7 on OUT; throws InputError naming the file when an input is missing or malformed.
+std::vector<ClaimResult> evaluateClaims(const std::string& out);
+
+// The threshold table (one place): name, value, reason.
+struct Threshold {
+    const char* name;
+    double value;
+    const char* reason;
+};
+const std::vector<Threshold>& thresholdTable();
+double thresholdValue(const char* name);
+
+// Standard normal quantile; z for a Bonferroni-corrected family: two-sided (alpha/(2m)) or one-sided.
+double normalQuantile(double probability);
+double bonferroniZ(double familyAlpha, int testCount, bool twoSided);
+
+// Ratio estimator sum(num)/sum(den) over masked pixels with its standard error from b x b pixel blocks
+// (batch means: pixels closer than a block are correlated through shared photons).
+struct RatioEstimate {
+    double ratio = 0;
+    double stderr_ = 0;
+    int blocks = 0;
+};
+RatioEstimate blockRatio(const std::vector<double>& num, const std::vector<double>& den,
+                         const std::vector<char>& mask, int width, int height, int block);
+int blockSize(int width);
+
+// `bdpm-verify report`: OUT/report.html and OUT/error_vs_time.json.
+void writeReport(const std::string& out);
+
+}  // namespace verify
+}  // namespace bdpm
