@@ -81,6 +81,12 @@ void writeRender(const std::string& dir, const Model& m, double lightPaths, cons
     image.channels = {{"mean", mean},   {"variance", variance}, {"mean_stderr", mean}, {"N_C", used},
                       {"N_C_target", wanted}, {"iterations", std::vector<float>(kPixels, 64)},
                       {"object_id", m.objectId}};
+    // Eight independent batch estimates of the variance, as bdpm writes them.
+    for (int batch = 0; batch < 8; ++batch) {
+        std::vector<float> batchVariance(kPixels);
+        for (int i = 0; i < kPixels; ++i) batchVariance[i] = float(variance[i] * (1 + noise(rng)));
+        image.channels["variance_batch" + std::to_string(batch)] = batchVariance;
+    }
     bdpm::writeExr(dir + "/render.exr", image);
     const bdpm::PartialTimes tau = bdpm::partialTimes(m.sums.tL, lightPaths, m.tC, m.tM, integer);
     bdpm::Json json = bdpm::Json::object();
@@ -151,6 +157,7 @@ void writeRadius(const std::string& dir, const Model& m, unsigned seed) {
     timing["hat_A_tM"] = m.sums.hatAtM;
     timing["hat_B_tC"] = m.sums.hatBtC;
     timing["hat_B_tM"] = m.sums.hatBtM;
+    timing["smooth"] = 0;
     bdpm::writeFileAtomic(dir + "/timing/timing.json", timing.dump());
     bdpm::ExrImage timingImage;
     timingImage.width = timingImage.height = kSize;
@@ -212,9 +219,10 @@ Verdict check(const std::string& folder) {
 
 void scaleVariance(const std::string& exrPath, double factor, bool makeNaN = false) {
     bdpm::ExrImage image = bdpm::readExr(exrPath);
-    std::vector<float>& variance = image.channels.at("variance");
-    for (float& v : variance) v = float(v * factor);
-    if (makeNaN) variance[kPixels / 2 + 3] = NAN;
+    for (auto& [name, values] : image.channels)
+        if (name.rfind("variance", 0) == 0)
+            for (float& v : values) v = float(v * factor);
+    if (makeNaN) image.channels.at("variance")[kPixels / 2 + 3] = NAN;
     bdpm::writeExr(exrPath, image);
 }
 

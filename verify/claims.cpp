@@ -1,14 +1,13 @@
 // The seven claims of METHOD.md section 10, judged from bdpm's EXR + JSON only.
-#include "verify/verify.h"
-
-#include "ref/core/error.h"
-#include "ref/optimiser/paper_formulas.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
 #include <stdexcept>
+
+#include "ref/core/error.h"
+#include "ref/optimiser/paper_formulas.h"
+#include "verify/verify.h"
 
 namespace bdpm {
 namespace verify {
@@ -21,10 +20,15 @@ const std::vector<Threshold>& thresholdTable() {
         {"homogeneity_map_tolerance", 1e-3,
          "N_C_target must equal (5) recomputed from coeffs.exr; 1e-3 relative covers float storage"},
         {"homogeneity_region_spread", 1.5,
-         "max/min of region means of sqrt(sigma); the paper's own large-n_C regions differ by ~1.03, "
-         "its small-n_C ones by 2.3 including N_C < 3 pixels, which are excluded here"},
+         "max/min of region means of sqrt(sigma) at the largest n_C of the sweep, pixels N_C >= 3: the "
+         "paper's "
+         "walls and ceiling differ by 1.03 at n_C = 50 (its small box, mostly N_C < 3, stays lower) and by "
+         "2.3 "
+         "at n_C = 5 (reported here, not judged)"},
         {"homogeneity_cv_ratio", 0.7,
-         "'clearly more homogeneous': CV of the smoothed sigma map at most 0.7 of the uniform baseline's"},
+         "'clearly more homogeneous': the relative spread (q90 - q10)/q50 of the block-smoothed sigma map at "
+         "most "
+         "0.7 of the uniform baseline's"},
         {"monotone_limit_excess", 0.25,
          "fit sigma = s_inf + c/n_C; the excess c/(n_max s_inf) at the largest n_C must be below 25 %"},
         {"wide_optimum_factor", 2.0,
@@ -58,8 +62,9 @@ std::vector<double> toDouble(const std::vector<float>& values) { return {values.
 struct RadiusData {
     double radius = 0;
     std::string dir;
-    ExrImage coeffs;       // the estimate the optimal map was built from
-    ExrImage checkCoeffs;  // an independent estimate, for the predictions
+    ExrImage coeffs;            // the estimate the optimal map was built from
+    ExrImage checkCoeffs;       // an independent estimate, for the predictions
+    ChosenCoefficients chosen;  // the A, B that chose the rays (coeffs smoothed as timing.json says)
     std::vector<std::string> objects;
     TimingSums sums;
     std::vector<double> tC, tM;
@@ -94,6 +99,7 @@ RadiusData loadRadius(const std::string& out, double radius, const std::vector<d
     data.checkCoeffs = loadExrChecked(data.dir + "/estimate_check/coeffs.exr",
                                       {"V", "B", "C", "V_stderr", "B_stderr", "C_stderr"});
     data.sums = readSums(data.dir + "/timing/timing.json");
+    data.chosen = chosenCoefficients(data.coeffs, loadJsonChecked(data.dir + "/timing/timing.json"));
     const std::string timingExr = data.dir + "/timing/timing.exr";
     const ExrImage timing = loadExrChecked(timingExr, {"t_C", "t_M"});
     data.tC = toDouble(timing.channel("t_C", timingExr));
@@ -102,7 +108,8 @@ RadiusData loadRadius(const std::string& out, double radius, const std::vector<d
     for (const char* key : {"n_C", "light_paths", "light_paths_real"})
         if (!data.optimal.contains(key) || !data.optimal.at(key).isNumber())
             throw InputError(data.dir + "/optimal/optimal.json", 0, std::string("missing '") + key + "'");
-    std::vector<std::string> names = {"render_optimal", "render_uniform", "render_nl_third", "render_nl_triple"};
+    std::vector<std::string> names = {"render_optimal", "render_uniform", "render_nl_third",
+                                      "render_nl_triple"};
     for (double n : sweep) {
         names.push_back("render_" + sweepName(n));
         loadJsonChecked(data.dir + "/opt_" + sweepName(n) + "/optimal.json");
@@ -128,17 +135,39 @@ struct Sigma {
     double value = 0;
     double stderr_ = 0;
 };
-Sigma meanSigma(const RenderRun& run) {
-    const std::vector<char> mask = validMask(run);
-    const RatioEstimate mean = blockRatio(toDouble(run.variance), std::vector<double>(mask.size(), 1.0), mask,
-                                          run.width, run.height, blockSize(run.width));
+// Mean sigma over the masked pixels [Eq. (1)], with its standard error from the spread of the same mean over
+// the variance batches (independent estimates: t with kBatchDof degrees of freedom). The blocks of blockRatio
+// would count the spatial variation of sigma inside the region as noise.
+constexpr int kBatchDof = 7;
+
+Sigma batchSigma(const RenderRun& run, const std::vector<char>& mask) {
+    double sum = 0;
+    int count = 0;
+    for (size_t i = 0; i < mask.size(); ++i)
+        if (mask[i]) sum += run.variance[i], ++count;
     Sigma s;
-    s.value = mean.ratio * run.wallMean;  // [Eq. (1)]
-    const double relative = std::hypot(mean.ratio > 0 ? mean.stderr_ / mean.ratio : 0,
-                                       run.wallMean > 0 ? run.wallStderr / run.wallMean : 0);
+    if (count == 0) return s;
+    std::vector<double> batchMeans;
+    for (const std::vector<float>& batch : run.batchVariance) {
+        double batchSum = 0;
+        for (size_t i = 0; i < mask.size(); ++i)
+            if (mask[i]) batchSum += batch[i];
+        batchMeans.push_back(batchSum / count);
+    }
+    // Standard error of the mean of the batch means: two-pass sample variance over the batches.
+    double batchAverage = 0, squares = 0;
+    for (double m : batchMeans) batchAverage += m / batchMeans.size();
+    for (double m : batchMeans) squares += (m - batchAverage) * (m - batchAverage);
+    const double batchStderr = std::sqrt(squares / (batchMeans.size() - 1) / batchMeans.size());
+    const double mean = sum / count;
+    s.value = mean * run.wallMean;
+    const double relative =
+        std::hypot(mean > 0 ? batchStderr / mean : 0, run.wallMean > 0 ? run.wallStderr / run.wallMean : 0);
     s.stderr_ = s.value * relative;
     return s;
 }
+
+Sigma meanSigma(const RenderRun& run) { return batchSigma(run, validMask(run)); }
 
 // Block means of sigma over masked pixels (blocks with at least half their pixels masked).
 std::vector<double> smoothedSigma(const RenderRun& run, const std::vector<char>& mask) {
@@ -161,15 +190,20 @@ std::vector<double> smoothedSigma(const RenderRun& run, const std::vector<char>&
     return values;
 }
 
-double coefficientOfVariation(const std::vector<double>& values) {
+// Relative spread (q90 - q10) / q50 of the block-smoothed sigma map: quantiles, because with moments one
+// block under the light decides (the uniform baseline's coefficient of variation was 0.31 at one radius, 4.4
+// at the other).
+double relativeSpread(std::vector<double> values) {
     if (values.size() < 2) return 0;
-    double sum = 0, squares = 0;
-    for (double v : values) {
-        sum += v;
-        squares += v * v;
-    }
-    const double n = values.size(), mean = sum / n;
-    return std::sqrt(std::max(0.0, squares / n - mean * mean)) / mean;
+    std::sort(values.begin(), values.end());
+    const auto quantile = [&](double q) {
+        const double at = q * static_cast<double>(values.size() - 1);
+        const size_t low = static_cast<size_t>(at);
+        const size_t high = std::min(values.size() - 1, low + 1);
+        return values[low] + (at - static_cast<double>(low)) * (values[high] - values[low]);
+    };
+    const double median = quantile(0.5);
+    return median > 0 ? (quantile(0.9) - quantile(0.1)) / median : 0;
 }
 
 ClaimResult claimPrediction(const std::vector<RadiusData>& radii) {
@@ -182,9 +216,9 @@ ClaimResult claimPrediction(const std::vector<RadiusData>& radii) {
     std::string where;
     for (const RadiusData& d : radii) {
         const ExrImage& k = d.checkCoeffs;
-        const std::vector<float>& V = k.channel("V", ""), &B = k.channel("B", ""), &C = k.channel("C", "");
-        const std::vector<float>& sV = k.channel("V_stderr", ""), &sB = k.channel("B_stderr", ""),
-                                  &sC = k.channel("C_stderr", "");
+        const std::vector<float>&V = k.channel("V", ""), &B = k.channel("B", ""), &C = k.channel("C", "");
+        const std::vector<float>&sV = k.channel("V_stderr", ""), &sB = k.channel("B_stderr", ""),
+              &sC = k.channel("C_stderr", "");
         for (const char* name : {"render_optimal", "render_uniform"}) {
             const RenderRun& run = d.renders.at(name);
             const std::vector<char> valid = validMask(run);
@@ -196,9 +230,9 @@ ClaimResult claimPrediction(const std::vector<RadiusData>& radii) {
                     // [Eq. (D)] and [Eq. (4)]; the error bound adds the coefficient errors linearly.
                     predicted[i] = formula == 0 ? varianceExact(V[i], B[i], C[i], nl, nc)
                                                 : varianceNoLightTerm(V[i], B[i], nl, nc);
-                    predictedSe[i] = formula == 0
-                                         ? sV[i] / (nl * nc) + (1 - 1 / nl) * sB[i] / nc + (1 - 1 / nc) * sC[i] / nl
-                                         : sV[i] / (nl * nc) + sB[i] / nc;
+                    predictedSe[i] = formula == 0 ? sV[i] / (nl * nc) + (1 - 1 / nl) * sB[i] / nc +
+                                                        (1 - 1 / nc) * sC[i] / nl
+                                                  : sV[i] / (nl * nc) + sB[i] / nc;
                 }
                 for (size_t region = 0; region < d.objects.size(); ++region) {
                     std::vector<char> mask(valid.size());
@@ -226,7 +260,8 @@ ClaimResult claimPrediction(const std::vector<RadiusData>& radii) {
             }
         }
     }
-    c.statistic = fmt("max |measured/predicted - 1|/se = %.2f (ratio %.3f", worst, worstRatio) + " at " + where + ")";
+    c.statistic =
+        fmt("max |measured/predicted - 1|/se = %.2f (ratio %.3f", worst, worstRatio) + " at " + where + ")";
     c.threshold = fmt("<= %.2f (two-sided, alpha 0.01 Bonferroni over %g tests)", z, tests);
     c.pass = worst <= z;
     c.why = c.pass ? "every region's measured variance agrees with (D) and (4) within the combined errors"
@@ -234,7 +269,27 @@ ClaimResult claimPrediction(const std::vector<RadiusData>& radii) {
     return c;
 }
 
-ClaimResult claimHomogeneity(const std::vector<RadiusData>& radii) {
+// max/min over regions (>= 16 pixels with N_C(p) >= minRays) of the region mean of sqrt(sigma) [Eq. (1)].
+double regionSpread(const RenderRun& run, double minRays) {
+    const std::vector<char> valid = validMask(run);
+    double lowest = INFINITY, highest = 0;
+    for (size_t region = 0; region < run.objects.size(); ++region) {
+        double sum = 0;
+        int count = 0;
+        for (size_t i = 0; i < valid.size(); ++i)
+            if (valid[i] && run.cameraPaths[i] >= minRays &&
+                static_cast<int>(run.objectId[i]) == static_cast<int>(region)) {
+                sum += std::sqrt(run.variance[i] * run.wallMean);
+                ++count;
+            }
+        if (count < 16) continue;
+        lowest = std::min(lowest, sum / count);
+        highest = std::max(highest, sum / count);
+    }
+    return highest > 0 ? highest / lowest : 1;
+}
+
+ClaimResult claimHomogeneity(const std::vector<RadiusData>& radii, const std::vector<double>& sweep) {
     ClaimResult c;
     c.name = "2 homogeneity";
     const double minRays = thresholdValue("homogeneity_min_rays");
@@ -243,45 +298,40 @@ ClaimResult claimHomogeneity(const std::vector<RadiusData>& radii) {
     for (const RadiusData& d : radii) {
         const RenderRun& opt = d.renders.at("render_optimal");
         const RenderRun& uni = d.renders.at("render_uniform");
-        const CameraRayMap expected = cameraRayMap(toDouble(d.coeffs.channel("V", "")),
-                                                   toDouble(d.coeffs.channel("B", "")), opt.lightPaths,
-                                                   d.optimal.at("n_C").number());  // [Eq. (5)]
+        const CameraRayMap expected =
+            cameraRayMap(d.chosen.A, d.chosen.B, opt.lightPaths, d.optimal.at("n_C").number());  // [Eq. (5)]
         for (size_t i = 0; i < expected.rays.size(); ++i)
             worstMap = std::max(worstMap, std::fabs(opt.cameraPathsTarget[i] - expected.rays[i]) /
                                               std::max(1.0, expected.rays[i]));
         std::vector<char> mask = validMask(opt);
         for (size_t i = 0; i < mask.size(); ++i) mask[i] = mask[i] && opt.cameraPaths[i] >= minRays;
-        double lowest = INFINITY, highest = 0;
-        for (size_t region = 0; region < d.objects.size(); ++region) {
-            double sum = 0;
-            int count = 0;
-            for (size_t i = 0; i < mask.size(); ++i)
-                if (mask[i] && static_cast<int>(opt.objectId[i]) == static_cast<int>(region)) {
-                    sum += std::sqrt(opt.variance[i] * opt.wallMean);
-                    ++count;
-                }
-            if (count < 16) continue;
-            lowest = std::min(lowest, sum / count);
-            highest = std::max(highest, sum / count);
-        }
-        const double spread = highest > 0 ? highest / lowest : 1;
-        const double cvOpt = coefficientOfVariation(smoothedSigma(opt, mask));
-        const double cvUni = coefficientOfVariation(smoothedSigma(uni, mask));
-        const double cvRatio = cvUni > 0 ? cvOpt / cvUni : INFINITY;
+        // Region spread at the optimum and at the largest n_C of the sweep: the paper's regions come together
+        // as n_C grows (METHOD.md section 10.2); the threshold is for the largest n_C.
+        const double spreadAtOptimum = regionSpread(opt, minRays);
+        const double spread = regionSpread(d.renders.at("render_" + sweepName(sweep.back())), minRays);
+        const std::vector<double> blocksOpt = smoothedSigma(opt, mask), blocksUni = smoothedSigma(uni, mask);
+        const double cvOpt = relativeSpread(blocksOpt);
+        const double cvUni = relativeSpread(blocksUni);
+        // Fewer than two blocks with enough pixels of N_C >= 3: homogeneity cannot be shown, the claim fails.
+        const double cvRatio = blocksOpt.size() >= 2 && cvUni > 0 ? cvOpt / cvUni : INFINITY;
         worstSpread = std::max(worstSpread, spread);
         worstCvRatio = std::max(worstCvRatio, cvRatio);
-        statistic += fmt("R=%g: region spread of sqrt(sigma) %.3f, CV smoothed sigma %.3f vs uniform %.3f; ",
-                         d.radius, spread, cvOpt, cvUni);
+        statistic += fmt("R=%g: region spread of sqrt(sigma) %.3f at the optimum, %.3f at n_C = ", d.radius,
+                         spreadAtOptimum, spread) +
+                     fmt("%g; relative spread (q90-q10)/q50 of smoothed sigma %.3f vs uniform %.3f",
+                         sweep.back(), cvOpt, cvUni) +
+                     fmt(" (%g blocks); ", static_cast<double>(blocksOpt.size()));
     }
     const double tol = thresholdValue("homogeneity_map_tolerance");
     c.statistic = statistic + fmt("N_C map deviation from (5) %.2g", worstMap);
-    c.threshold = fmt("map deviation <= %g, spread <= %g, CV ratio <= %g (pixels N_C >= %g)", tol,
-                      thresholdValue("homogeneity_region_spread"), thresholdValue("homogeneity_cv_ratio"), minRays);
+    c.threshold =
+        fmt("map deviation <= %g, region spread <= %g, relative-spread ratio <= %g (pixels N_C >= %g)", tol,
+            thresholdValue("homogeneity_region_spread"), thresholdValue("homogeneity_cv_ratio"), minRays);
     const bool mapOk = worstMap <= tol;
     const bool spreadOk = worstSpread <= thresholdValue("homogeneity_region_spread");
     const bool cvOk = worstCvRatio <= thresholdValue("homogeneity_cv_ratio");
     c.pass = mapOk && spreadOk && cvOk;
-    c.why = !mapOk     ? "the N_C(p) of render_optimal is not the map (5) of coeffs.exr"
+    c.why = !mapOk      ? "the N_C(p) of render_optimal is not the map (5) of coeffs.exr"
             : !spreadOk ? "region means of sqrt(sigma) differ too much"
             : !cvOk     ? "the optimal map is not clearly more homogeneous than the uniform baseline"
                         : "sqrt(sigma) is homogeneous and more so than the uniform baseline";
@@ -292,7 +342,7 @@ ClaimResult claimMonotone(const std::vector<RadiusData>& radii, const std::vecto
     ClaimResult c;
     c.name = "3 monotone";
     const int tests = static_cast<int>(radii.size() * (sweep.size() - 1));
-    const double z = bonferroniZ(thresholdValue("family_alpha"), tests, false);
+    const double z = bonferroniT(thresholdValue("family_alpha"), tests, false, kBatchDof);
     double worstRise = -INFINITY, worstExcess = 0;
     std::string statistic;
     for (const RadiusData& d : radii) {
@@ -322,13 +372,13 @@ ClaimResult claimMonotone(const std::vector<RadiusData>& radii, const std::vecto
         statistic += fmt("; fit s_inf %.3g, excess at n_max %.3f; ", limit, excess);
     }
     c.statistic = statistic + fmt("max rise/se %.2f", worstRise);
-    c.threshold = fmt("rise/se <= %.2f (one-sided, alpha 0.01 Bonferroni over %g), excess <= %g", z, tests,
-                      thresholdValue("monotone_limit_excess"));
+    c.threshold = fmt("rise/se <= %.2f (one-sided t, 7 dof, alpha 0.01 Bonferroni over %g), excess <= %g", z,
+                      tests, thresholdValue("monotone_limit_excess"));
     const bool flat = worstExcess <= thresholdValue("monotone_limit_excess");
     c.pass = worstRise <= z && flat;
     c.why = worstRise > z ? "the measured sigma rises with n_C beyond its errors"
-            : !flat      ? "the measured sigma does not approach a limit by the largest n_C"
-                         : "sigma falls with n_C and flattens";
+            : !flat       ? "the measured sigma does not approach a limit by the largest n_C"
+                          : "sigma falls with n_C and flattens";
     return c;
 }
 
@@ -336,7 +386,7 @@ ClaimResult claimWideOptimum(const std::vector<RadiusData>& radii) {
     ClaimResult c;
     c.name = "4 wide optimum";
     const int tests = static_cast<int>(2 * radii.size());
-    const double z = bonferroniZ(thresholdValue("family_alpha"), tests, false);
+    const double z = bonferroniT(thresholdValue("family_alpha"), tests, false, kBatchDof);
     const double factor = thresholdValue("wide_optimum_factor");
     double worstRatio = 0, worstBelow = -INFINITY;
     std::string statistic;
@@ -352,8 +402,8 @@ ClaimResult claimWideOptimum(const std::vector<RadiusData>& radii) {
         }
     }
     c.statistic = statistic + fmt("max (sigma* - sigma)/se %.2f", worstBelow);
-    c.threshold = fmt("ratio <= %g and (sigma* - sigma)/se <= %.2f (one-sided, Bonferroni over %g)", factor, z,
-                      tests);
+    c.threshold = fmt("ratio <= %g and (sigma* - sigma)/se <= %.2f (one-sided t, 7 dof, Bonferroni over %g)",
+                      factor, z, tests);
     c.pass = worstRatio <= factor && worstBelow <= z;
     c.why = worstRatio > factor ? "a threefold change of N_L changes sigma by more than the stated factor"
             : worstBelow > z    ? "sigma at N_L*/3 or 3 N_L* is below sigma at N_L* beyond errors"
@@ -375,12 +425,13 @@ ClaimResult claimTiming(const std::vector<RadiusData>& radii, const std::vector<
             const double predicted = iterationTime(d.sums, run.lightPaths, n);  // [Eq. (9)]
             const double error = run.cpuMean / predicted - 1;
             worst = std::max(worst, std::fabs(error));
-            statistic += fmt("R=%g n_C=%g: measured %.4g s, (9) %.4g s; ", d.radius, n, run.cpuMean, predicted);
+            statistic +=
+                fmt("R=%g n_C=%g: measured %.4g s, (9) %.4g s; ", d.radius, n, run.cpuMean, predicted);
         }
         const RenderRun& small = d.renders.at("render_" + sweepName(sweep.front()));
         // [Eq. (2)] with the direct per-pixel times, once with the integer and once with the real N_C(p).
-        const double integer = partialTimes(d.sums.tL, small.lightPaths, d.tC, d.tM, toDouble(small.cameraPaths))
-                                   .total();
+        const double integer =
+            partialTimes(d.sums.tL, small.lightPaths, d.tC, d.tM, toDouble(small.cameraPaths)).total();
         const double real =
             partialTimes(d.sums.tL, small.lightPaths, d.tC, d.tM, toDouble(small.cameraPathsTarget)).total();
         const bool better = std::fabs(small.cpuMean - integer) < std::fabs(small.cpuMean - real);
@@ -389,10 +440,10 @@ ClaimResult claimTiming(const std::vector<RadiusData>& radii, const std::vector<
                          small.cpuMean, integer, real);
     }
     c.statistic = statistic + fmt("max |relative error| %.3f", worst);
-    c.threshold = fmt("|measured/(9) - 1| <= %g for n_C >= %g; integer model closer at the smallest n_C", limit,
-                      thresholdValue("timing_min_camera_rays"));
+    c.threshold = fmt("|measured/(9) - 1| <= %g for n_C >= %g; integer model closer at the smallest n_C",
+                      limit, thresholdValue("timing_min_camera_rays"));
     c.pass = worst <= limit && integerBetter;
-    c.why = worst > limit     ? "the measured iteration time departs from (9) by more than the stated error"
+    c.why = worst > limit    ? "the measured iteration time departs from (9) by more than the stated error"
             : !integerBetter ? "the model with the integer N_C(p) is not closer than the continuous one"
                              : "(9) predicts the iteration time; rounding explains the small-n_C excess";
     return c;
@@ -425,7 +476,8 @@ ClaimResult claimSmallRadius(const std::vector<RadiusData>& radii, const std::ve
     }
     c.statistic += fmt("min ratio %.3f", worst);
     c.pass = worst > thresholdValue("light_paths_ratio");
-    c.why = c.pass ? "the smaller radius needs more light paths" : "the smaller radius does not need more light paths";
+    c.why = c.pass ? "the smaller radius needs more light paths"
+                   : "the smaller radius does not need more light paths";
     return c;
 }
 
@@ -440,13 +492,9 @@ Sigma worstRegion(const RenderRun& run, const std::vector<char>& valid, std::str
             count += mask[i];
         }
         if (count < 16) continue;
-        const RatioEstimate mean = blockRatio(toDouble(run.variance), std::vector<double>(mask.size(), 1.0), mask,
-                                              run.width, run.height, blockSize(run.width));
-        const double value = mean.ratio * run.wallMean;  // [Eq. (1)]
-        if (value > worst.value) {
-            worst.value = value;
-            worst.stderr_ = value * std::hypot(mean.ratio > 0 ? mean.stderr_ / mean.ratio : 0,
-                                               run.wallMean > 0 ? run.wallStderr / run.wallMean : 0);
+        const Sigma sigma = batchSigma(run, mask);
+        if (sigma.value > worst.value) {
+            worst = sigma;
             region = run.objects[r];
         }
     }
@@ -456,7 +504,8 @@ Sigma worstRegion(const RenderRun& run, const std::vector<char>& valid, std::str
 ClaimResult claimBeatsUniform(const std::vector<RadiusData>& radii) {
     ClaimResult c;
     c.name = "7 optimal beats uniform";
-    const double z = bonferroniZ(thresholdValue("family_alpha"), static_cast<int>(radii.size()), false);
+    const double z =
+        bonferroniT(thresholdValue("family_alpha"), static_cast<int>(radii.size()), false, kBatchDof);
     double worstScore = INFINITY;
     for (const RadiusData& d : radii) {
         const RenderRun& opt = d.renders.at("render_optimal");
@@ -474,11 +523,14 @@ ClaimResult claimBeatsUniform(const std::vector<RadiusData>& radii) {
                        fmt(") / optimal %.3g (", worstOpt.value) + regionOpt +
                        fmt(") = %.3f, (uniform - optimal)/se %.2f; ", worstUni.value / worstOpt.value, score);
     }
-    c.threshold = fmt("(uniform - optimal)/se > %.2f (one-sided, alpha 0.01 Bonferroni over %g radii)", z,
-                      double(radii.size()));
+    c.threshold =
+        fmt("(uniform - optimal)/se > %.2f (one-sided t, 7 dof, alpha 0.01 Bonferroni over %g radii)", z,
+            double(radii.size()));
     c.pass = worstScore > z;
-    c.why = c.pass ? "the optimal rays give lower worst-region noise in the same time"
-                   : "the uniform baseline's worst-region noise is not higher than the optimal rays' beyond errors";
+    c.why =
+        c.pass
+            ? "the optimal rays give lower worst-region noise in the same time"
+            : "the uniform baseline's worst-region noise is not higher than the optimal rays' beyond errors";
     return c;
 }
 
@@ -497,8 +549,8 @@ std::vector<ClaimResult> evaluateClaims(const std::string& out) {
     if (radiiList.empty() || sweep.size() < 2) throw InputError(manifestPath, 0, "needs radii and a sweep");
     std::vector<RadiusData> radii;
     for (double r : radiiList) radii.push_back(loadRadius(out, r, sweep));
-    return {claimPrediction(radii),      claimHomogeneity(radii),  claimMonotone(radii, sweep),
-            claimWideOptimum(radii),     claimTiming(radii, sweep), claimSmallRadius(radii, sweep, out),
+    return {claimPrediction(radii),  claimHomogeneity(radii, sweep), claimMonotone(radii, sweep),
+            claimWideOptimum(radii), claimTiming(radii, sweep),      claimSmallRadius(radii, sweep, out),
             claimBeatsUniform(radii)};
 }
 

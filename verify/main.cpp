@@ -1,19 +1,20 @@
 // bdpm-verify run | check | report: the experiment, the verdicts, the report.
-#include "verify/verify.h"
-
-#include "ref/core/error.h"
+#include <unistd.h>
 
 #include <climits>
 #include <cstdlib>
 #include <iostream>
 #include <string>
-#include <unistd.h>
 #include <vector>
+
+#include "ref/core/error.h"
+#include "verify/verify.h"
 
 namespace {
 
 const char* kUsage =
-    "usage: bdpm-verify run --profile {ci,default,paper} SCENE OUT [--seed S] [--bdpm PATH] [--direct shadow|photons]\n"
+    "usage: bdpm-verify run --profile {ci,default,paper} SCENE OUT [--seed S] [--bdpm PATH] [--direct "
+    "shadow|photons]\n"
     "       bdpm-verify check OUT\n"
     "       bdpm-verify report OUT\n"
     "check exits 0 when every claim passes, 1 when one fails, 2 when an input is missing or malformed.\n";
@@ -55,15 +56,22 @@ int main(int argc, char** argv) {
         std::vector<std::string> positional;
         for (size_t i = 1; i < args.size(); ++i) {
             auto value = [&]() {
-                if (i + 1 >= args.size()) throw bdpm::InputError("command line", 0, args[i] + " needs a value");
+                if (i + 1 >= args.size())
+                    throw bdpm::InputError("command line", 0, args[i] + " needs a value");
                 return args[++i];
             };
-            if (args[i] == "--profile") profile = value();
-            else if (args[i] == "--bdpm") bdpmPath = value();
-            else if (args[i] == "--direct") direct = value();
-            else if (args[i] == "--seed") seed = static_cast<unsigned>(std::stoul(value()));
-            else if (args[i].rfind("--", 0) == 0) throw bdpm::InputError("command line", 0, "unknown option " + args[i]);
-            else positional.push_back(args[i]);
+            if (args[i] == "--profile")
+                profile = value();
+            else if (args[i] == "--bdpm")
+                bdpmPath = value();
+            else if (args[i] == "--direct")
+                direct = value();
+            else if (args[i] == "--seed")
+                seed = static_cast<unsigned>(std::stoul(value()));
+            else if (args[i].rfind("--", 0) == 0)
+                throw bdpm::InputError("command line", 0, "unknown option " + args[i]);
+            else
+                positional.push_back(args[i]);
         }
         if (command == "run" && positional.size() == 2) {
             bdpm::verify::Profile chosen = bdpm::verify::profileByName(profile);

@@ -1,8 +1,5 @@
 // `bdpm-verify run`: the experiment of METHOD.md section 10 as a sequence of bdpm calls.
-#include "verify/verify.h"
-
-#include "ref/core/error.h"
-#include "ref/optimiser/paper_formulas.h"
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <cmath>
@@ -11,7 +8,10 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
-#include <sys/stat.h>
+
+#include "ref/core/error.h"
+#include "ref/optimiser/paper_formulas.h"
+#include "verify/verify.h"
 
 namespace bdpm {
 namespace verify {
@@ -123,14 +123,15 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
     manifest["radii"] = Json(profile.radii);
     manifest["sweep"] = Json(profile.sweep);
     manifest["direct"] = profile.direct;
+    manifest["smooth"] = profile.smoothRadius;
     const double pixels = double(profile.width) * profile.height;
 
     for (double radius : profile.radii) {
         const std::string dir = radiusFolder(out, radius);
         makeFolder(dir);
         const std::string r = number(radius);
-        const std::vector<std::string> common = {"--radius", r,       "--bdd",     "1",
-                                                 "--direct", profile.direct, "--threads", threads};
+        const std::vector<std::string> common = {"--radius",     r,           "--bdd", "1", "--direct",
+                                                 profile.direct, "--threads", threads};
         auto with = [&](std::vector<std::string> args) {
             args.insert(args.end(), common.begin(), common.end());
             return args;
@@ -147,13 +148,14 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
                             std::to_string(profile.estimateLightPaths), "--camera-paths",
                             std::to_string(profile.estimateCameraPaths), "--seed", seedArg()})))
             return 1;
-        if (bdpm.call(with({"timing", scenePath, "--coeffs", dir + "/estimate/coeffs.exr", "--out",
-                            dir + "/timing", "--iterations", std::to_string(profile.timingIterations),
-                            "--light-paths", "10000", "--seed", seedArg()})))
+        if (bdpm.call(
+                with({"timing", scenePath, "--coeffs", dir + "/estimate/coeffs.exr", "--out", dir + "/timing",
+                      "--iterations", std::to_string(profile.timingIterations), "--light-paths", "10000",
+                      "--smooth", std::to_string(profile.smoothRadius), "--seed", seedArg()})))
             return 1;
         const std::string coeffs = dir + "/estimate/coeffs.exr", timingJson = dir + "/timing/timing.json";
-        if (bdpm.call({"optimize", "--coeffs", coeffs, "--timing", timingJson, "--eps", "0.1", "--nc-min", "5",
-                       "--nc-max", "50", "--out", dir + "/optimal"}))
+        if (bdpm.call({"optimize", "--coeffs", coeffs, "--timing", timingJson, "--eps", "0.1", "--nc-min",
+                       "5", "--nc-max", "50", "--out", dir + "/optimal"}))
             return 1;
         const TimingSums sums = sumsFrom(loadJsonChecked(timingJson));
         const ExrImage timingExr = loadExrChecked(dir + "/timing/timing.exr", {"t_C", "t_M"});
@@ -167,9 +169,10 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
         auto render = [&](const std::string& name, double nl, const std::vector<std::string>& rays,
                           const std::vector<double>& raysForTime, double budget) {
             const int k = iterationsFor(profile, budget, sums, timingExr, nl, raysForTime);
-            std::vector<std::string> args = {"render", scenePath, "--out", dir + "/" + name, "--iterations",
-                                             std::to_string(k), "--light-paths", number(std::round(nl)),
-                                             "--seed", seedArg()};
+            std::vector<std::string> args = {
+                "render",       scenePath,         "--out",         dir + "/" + name,
+                "--iterations", std::to_string(k), "--light-paths", number(std::round(nl)),
+                "--seed",       seedArg()};
             args.insert(args.end(), rays.begin(), rays.end());
             return bdpm.call(with(args));
         };
@@ -189,13 +192,11 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
                 return 1;
         }
         // N_L at a third and three times N_L*, each with the map (5) for that N_L and the same n_C.
-        const std::vector<float>& V = coeffImage.channel("V", coeffs);
-        const std::vector<float>& B = coeffImage.channel("B", coeffs);
+        const ChosenCoefficients chosen = chosenCoefficients(coeffImage, loadJsonChecked(timingJson));
         for (const auto& variant : {std::make_pair(std::string("nl_third"), 1.0 / 3.0),
                                     std::make_pair(std::string("nl_triple"), 3.0)}) {
             const double nl = std::max(1.0, std::round(lightPaths * variant.second));
-            const CameraRayMap map = cameraRayMap(std::vector<double>(V.begin(), V.end()),
-                                                  std::vector<double>(B.begin(), B.end()), nl, meanRays);
+            const CameraRayMap map = cameraRayMap(chosen.A, chosen.B, nl, meanRays);
             ExrImage mapImage;
             mapImage.width = coeffImage.width;
             mapImage.height = coeffImage.height;
@@ -208,21 +209,23 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
                        profile.renderBudgetSeconds))
                 return 1;
         }
-        // The uniform baseline with the same mean rays and N_L; the common default 1 path/pixel, N_L = pixels.
+        // The uniform baseline with the same mean rays and N_L; the common default 1 path/pixel, N_L =
+        // pixels.
         const double meanUsed = optimal.at("mean_N_C_paper_rounding").number();
         const double uniform = std::max(1.0, std::round(meanUsed));
         if (render("render_uniform", lightPaths, {"--camera-paths", number(uniform)},
                    std::vector<double>(optimalRays.size(), uniform), profile.renderBudgetSeconds))
             return 1;
-        if (render("render_default", pixels, {"--camera-paths", "1"}, std::vector<double>(optimalRays.size(), 1.0),
-                   profile.renderBudgetSeconds))
+        if (render("render_default", pixels, {"--camera-paths", "1"},
+                   std::vector<double>(optimalRays.size(), 1.0), profile.renderBudgetSeconds))
             return 1;
-        if (render("render_converged", lightPaths, {"--camera-map", dir + "/optimal/optimal.exr"}, optimalRays,
-                   profile.convergedBudgetSeconds))
+        if (render("render_converged", lightPaths, {"--camera-map", dir + "/optimal/optimal.exr"},
+                   optimalRays, profile.convergedBudgetSeconds))
             return 1;
     }
     if (bdpm.call({"reference", scenePath, "--out", out + "/reference", "--samples",
-                   std::to_string(profile.referenceSamples), "--seed", std::to_string(seed), "--threads", threads}))
+                   std::to_string(profile.referenceSamples), "--seed", std::to_string(seed), "--threads",
+                   threads}))
         return 1;
     writeFileAtomic(out + "/profile.json", manifest.dump() + "\n");
     std::cout << "bdpm-verify: run complete in " << out << std::endl;

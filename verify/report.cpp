@@ -1,9 +1,6 @@
-// `bdpm-verify report`: OUT/report.html (images as base64 PNG, plots as inline SVG) and OUT/error_vs_time.json.
-#include "verify/verify.h"
-
-#include "ref/core/error.h"
-#include "ref/io/png_writer.h"
-#include "ref/optimiser/paper_formulas.h"
+// `bdpm-verify report`: OUT/report.html (images as base64 PNG, plots as inline SVG) and
+// OUT/error_vs_time.json.
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <cmath>
@@ -11,7 +8,11 @@
 #include <fstream>
 #include <iterator>
 #include <sstream>
-#include <sys/stat.h>
+
+#include "ref/core/error.h"
+#include "ref/io/png_writer.h"
+#include "ref/optimiser/paper_formulas.h"
+#include "verify/verify.h"
 
 namespace bdpm {
 namespace verify {
@@ -26,10 +27,14 @@ std::string fmt(const char* format, double a, double b = 0, double c = 0) {
 std::string escape(const std::string& text) {
     std::string out;
     for (char ch : text) {
-        if (ch == '<') out += "&lt;";
-        else if (ch == '>') out += "&gt;";
-        else if (ch == '&') out += "&amp;";
-        else out += ch;
+        if (ch == '<')
+            out += "&lt;";
+        else if (ch == '>')
+            out += "&gt;";
+        else if (ch == '&')
+            out += "&amp;";
+        else
+            out += ch;
     }
     return out;
 }
@@ -104,16 +109,17 @@ std::string plot(const std::string& title, const std::string& xLabel, const std:
     auto px = [&](double v) { return L + (tx(v) - x0) / (x1 - x0) * (W - L - 10); };
     auto py = [&](double v) { return H - B - (tx(v) - y0) / (y1 - y0) * (H - B - T); };
     std::ostringstream svg;
-    svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H + 16 * series.size()
-        << "\" style=\"font:11px sans-serif\"><text x=\"" << W / 2 << "\" y=\"14\" text-anchor=\"middle\">"
-        << escape(title) << "</text><rect x=\"" << L << "\" y=\"" << T << "\" width=\"" << W - L - 10
-        << "\" height=\"" << H - B - T << "\" fill=\"none\" stroke=\"#888\"/>";
+    svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\""
+        << H + 16 * series.size() << "\" style=\"font:11px sans-serif\"><text x=\"" << W / 2
+        << "\" y=\"14\" text-anchor=\"middle\">" << escape(title) << "</text><rect x=\"" << L << "\" y=\""
+        << T << "\" width=\"" << W - L - 10 << "\" height=\"" << H - B - T
+        << "\" fill=\"none\" stroke=\"#888\"/>";
     auto label = [&](double v) { return fmt("%.3g", logScale ? std::pow(10, v) : v); };
     for (int k = 0; k <= 4; ++k) {
         const double vx = x0 + (x1 - x0) * k / 4, vy = y0 + (y1 - y0) * k / 4;
-        svg << "<text x=\"" << L + (W - L - 10) * k / 4 << "\" y=\"" << H - B + 14 << "\" text-anchor=\"middle\">"
-            << label(vx) << "</text><text x=\"" << L - 4 << "\" y=\"" << H - B - (H - B - T) * k / 4 + 4
-            << "\" text-anchor=\"end\">" << label(vy) << "</text>";
+        svg << "<text x=\"" << L + (W - L - 10) * k / 4 << "\" y=\"" << H - B + 14
+            << "\" text-anchor=\"middle\">" << label(vx) << "</text><text x=\"" << L - 4 << "\" y=\""
+            << H - B - (H - B - T) * k / 4 + 4 << "\" text-anchor=\"end\">" << label(vy) << "</text>";
     }
     svg << "<text x=\"" << W / 2 << "\" y=\"" << H - 8 << "\" text-anchor=\"middle\">" << escape(xLabel)
         << (logScale ? " (log)" : "") << "</text><text x=\"12\" y=\"" << H / 2
@@ -126,12 +132,12 @@ std::string plot(const std::string& title, const std::string& xLabel, const std:
             if (!(s.x[i] > 0 && s.y[i] > 0) || !std::isfinite(s.y[i])) continue;
             points += fmt("%.1f,%.1f ", px(s.x[i]), py(s.y[i]));
             if (!s.line)
-                svg << "<circle cx=\"" << px(s.x[i]) << "\" cy=\"" << py(s.y[i]) << "\" r=\"3\" fill=\"" << s.colour
-                    << "\"/>";
+                svg << "<circle cx=\"" << px(s.x[i]) << "\" cy=\"" << py(s.y[i]) << "\" r=\"3\" fill=\""
+                    << s.colour << "\"/>";
         }
         if (s.line)
-            svg << "<polyline fill=\"none\" stroke-width=\"1.5\" stroke=\"" << s.colour << "\" points=\"" << points
-                << "\"/>";
+            svg << "<polyline fill=\"none\" stroke-width=\"1.5\" stroke=\"" << s.colour << "\" points=\""
+                << points << "\"/>";
         svg << "<text x=\"" << L << "\" y=\"" << H + 12 + 16 * k << "\" fill=\"" << s.colour << "\">"
             << escape(s.label) << "</text>";
     }
@@ -191,8 +197,8 @@ Json errorVsTime(const std::string& dir, const ExrImage& reference, std::string&
         convergedNoise[i] = converged.variance[i] / std::max(1, converged.iterations);
         refNoise[i] = double(refStderr[i]) * refStderr[i];
     }
-    const double biasSquared =
-        std::max(0.0, maskedMean(bias2, mask) - maskedMean(convergedNoise, mask) - maskedMean(refNoise, mask));
+    const double biasSquared = std::max(
+        0.0, maskedMean(bias2, mask) - maskedMean(convergedNoise, mask) - maskedMean(refNoise, mask));
     const double meanLuminance = maskedMean(toDouble(converged.mean), mask);
     const double target = 0.03 * meanLuminance;
     Json result = Json::object();
@@ -231,7 +237,8 @@ Json errorVsTime(const std::string& dir, const ExrImage& reference, std::string&
         entry["sigma_mean"] = sigma;
         entry["light_paths"] = run.lightPaths;
         entry["mean_camera_rays"] = maskedMean(toDouble(run.cameraPaths), mask);
-        // The measured point: this render's own RMS difference to the converged image, less that image's noise.
+        // The measured point: this render's own RMS difference to the converged image, less that image's
+        // noise.
         const double measuredTime = run.wallMean * run.iterations;
         entry["measured_time"] = measuredTime;
         entry["measured_rms_noise"] =
@@ -242,30 +249,36 @@ Json errorVsTime(const std::string& dir, const ExrImage& reference, std::string&
         runs[name] = entry;
         noiseSeries.push_back(noise);
         totalSeries.push_back(total);
-        noiseSeries.push_back(Series{std::string(name) + " (measured)", colours[k], {measuredTime},
-                                     {entry["measured_rms_noise"].number()}, false});
+        noiseSeries.push_back(Series{std::string(name) + " (measured)",
+                                     colours[k],
+                                     {measuredTime},
+                                     {entry["measured_rms_noise"].number()},
+                                     false});
         ++k;
     }
     result["runs"] = runs;
     const double tOpt = runs.at("render_optimal").at("time_to_target_noise").number();
-    result["ratio_uniform_over_optimal"] = runs.at("render_uniform").at("time_to_target_noise").number() / tOpt;
-    result["ratio_default_over_optimal"] = runs.at("render_default").at("time_to_target_noise").number() / tOpt;
+    result["ratio_uniform_over_optimal"] =
+        runs.at("render_uniform").at("time_to_target_noise").number() / tOpt;
+    result["ratio_default_over_optimal"] =
+        runs.at("render_default").at("time_to_target_noise").number() / tOpt;
     html += plot("RMS error against the converged BDPM image (noise only)", "render time, s", "RMS error",
                  noiseSeries, true);
     html += plot("RMS error against the path-traced reference (bias included)", "render time, s", "RMS error",
                  totalSeries, true);
-    html += "<p>Target RMS error " + fmt("%.3g", target) + " (3 % of the mean luminance); bias RMS " +
-            fmt("%.3g", std::sqrt(biasSquared)) + ". Time to reach it (noise only): optimal " +
-            fmt("%.3g s", tOpt) + ", uniform " +
-            fmt("%.3g s", runs.at("render_uniform").at("time_to_target_noise").number()) + ", 1 path/pixel " +
-            fmt("%.3g s", runs.at("render_default").at("time_to_target_noise").number()) +
-            fmt("; ratios uniform/optimal %.2f, default/optimal %.2f.", result["ratio_uniform_over_optimal"].number(),
-                result["ratio_default_over_optimal"].number()) +
-            " With bias: optimal " +
-            fmt("%.3g s", runs.at("render_optimal").at("time_to_target_total").number()) + ", uniform " +
-            fmt("%.3g s", runs.at("render_uniform").at("time_to_target_total").number()) + ", 1 path/pixel " +
-            fmt("%.3g s", runs.at("render_default").at("time_to_target_total").number()) +
-            " (inf: the bias alone exceeds the target).</p>";
+    html +=
+        "<p>Target RMS error " + fmt("%.3g", target) + " (3 % of the mean luminance); bias RMS " +
+        fmt("%.3g", std::sqrt(biasSquared)) + ". Time to reach it (noise only): optimal " +
+        fmt("%.3g s", tOpt) + ", uniform " +
+        fmt("%.3g s", runs.at("render_uniform").at("time_to_target_noise").number()) + ", 1 path/pixel " +
+        fmt("%.3g s", runs.at("render_default").at("time_to_target_noise").number()) +
+        fmt("; ratios uniform/optimal %.2f, default/optimal %.2f.",
+            result["ratio_uniform_over_optimal"].number(), result["ratio_default_over_optimal"].number()) +
+        " With bias: optimal " +
+        fmt("%.3g s", runs.at("render_optimal").at("time_to_target_total").number()) + ", uniform " +
+        fmt("%.3g s", runs.at("render_uniform").at("time_to_target_total").number()) + ", 1 path/pixel " +
+        fmt("%.3g s", runs.at("render_default").at("time_to_target_total").number()) +
+        " (inf: the bias alone exceeds the target).</p>";
     return result;
 }
 
@@ -279,25 +292,29 @@ void writeReport(const std::string& out) {
     const ExrImage reference = loadExrChecked(out + "/reference/reference.exr", {"mean", "mean_stderr"});
     std::string html =
         "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>bdpm-verify report</title><style>"
-        "body{font-family:sans-serif;max-width:1100px;margin:auto;line-height:1.4}figure{display:inline-block;"
+        "body{font-family:sans-serif;max-width:1100px;margin:auto;line-height:1.4}figure{display:inline-"
+        "block;"
         "margin:6px}table{border-collapse:collapse}td,th{border:1px solid #aaa;padding:3px 6px}"
         ".PASS{color:#070}.FAIL{color:#b00}.SKIP{color:#777}</style></head><body>"
         "<h1>Optimal number of rays in bidirectional photon mapping: verification report</h1>"
-        "<p>Profile <b>" + escape(manifest.at("profile").string()) + "</b>, scene " +
-        escape(manifest.at("scene").string()) +
+        "<p>Profile <b>" +
+        escape(manifest.at("profile").string()) + "</b>, scene " + escape(manifest.at("scene").string()) +
         ". Every number below is read from the EXR and JSON files that <code>bdpm</code> wrote; the "
-        "formulas are those of Ershov &amp; Voloboy (GraphiCon 2021), METHOD.md sections 3-8. sigma(p) = D(p) tau "
-        "[Eq. (1)] is the variance reached in a fixed time: lower is better, and homogeneous sigma is the paper's "
+        "formulas are those of Ershov &amp; Voloboy (GraphiCon 2021), METHOD.md sections 3-8. sigma(p) = "
+        "D(p) tau "
+        "[Eq. (1)] is the variance reached in a fixed time: lower is better, and homogeneous sigma is the "
+        "paper's "
         "optimum.</p>";
 
-    html += "<h2>Claims</h2><table><tr><th>claim</th><th>verdict</th><th>statistic</th><th>threshold</th>"
-            "<th>why</th></tr>";
+    html +=
+        "<h2>Claims</h2><table><tr><th>claim</th><th>verdict</th><th>statistic</th><th>threshold</th>"
+        "<th>why</th></tr>";
     try {
         for (const ClaimResult& c : evaluateClaims(out)) {
             const std::string verdict = c.skipped ? "SKIP" : c.pass ? "PASS" : "FAIL";
-            html += "<tr><td>" + escape(c.name) + "</td><td class=\"" + verdict + "\">" + verdict + "</td><td>" +
-                    escape(c.statistic) + "</td><td>" + escape(c.threshold) + "</td><td>" + escape(c.why) +
-                    "</td></tr>";
+            html += "<tr><td>" + escape(c.name) + "</td><td class=\"" + verdict + "\">" + verdict +
+                    "</td><td>" + escape(c.statistic) + "</td><td>" + escape(c.threshold) + "</td><td>" +
+                    escape(c.why) + "</td></tr>";
         }
     } catch (const std::exception& e) {
         html += "<tr><td colspan=\"5\">inputs missing or malformed: " + escape(e.what()) + "</td></tr>";
@@ -320,24 +337,33 @@ void writeReport(const std::string& out) {
         const TimingSums sums = sumsOf(timing);
         const Json optimal = loadJsonChecked(dir + "/optimal/optimal.json");
         const int w = opt.width, h = opt.height;
-        html += "<p>Optimal rays: N_L* = " + fmt("%g", optimal.at("light_paths").number()) + ", n_C = " +
-                fmt("%g", optimal.at("n_C").number()) + " (mean after rounding " + fmt("%.3g", opt.meanCameraRaysUsed) +
-                "), predicted sigma " + fmt("%.3g", optimal.at("sigma_predicted").number()) + ", sigma_inf " +
+        html += "<p>Optimal rays: N_L* = " + fmt("%g", optimal.at("light_paths").number()) +
+                ", n_C = " + fmt("%g", optimal.at("n_C").number()) + " (mean after rounding " +
+                fmt("%.3g", opt.meanCameraRaysUsed) + "), predicted sigma " +
+                fmt("%.3g", optimal.at("sigma_predicted").number()) + ", sigma_inf " +
                 fmt("%.3g", optimal.at("sigma_inf").number()) + " (per-thread seconds).</p>";
         html += image(out, tag + "_render", w, h, 1, toneMapPreview(converged.mean), "converged BDPM image");
-        double maxRays = 0;
-        for (float v : opt.cameraPathsTarget) maxRays = std::max(maxRays, double(v));
-        html += image(out, tag + "_nc", w, h, 3, falseColour(opt.cameraPathsTarget, 0, maxRays),
-                      fmt("N_C(p) from (5), 0 to %.3g", maxRays));
+        // N_C(p) on a scale that ends at its 99th percentile: a few pixels under the light take far more
+        // rays.
+        std::vector<float> rays(opt.cameraPathsTarget);
+        std::sort(rays.begin(), rays.end());
+        const double raysUpper = rays.empty() ? 1 : std::max(1.0f, rays[size_t(0.99 * (rays.size() - 1))]);
+        html += image(out, tag + "_nc", w, h, 3, falseColour(opt.cameraPathsTarget, 0, raysUpper),
+                      fmt("N_C(p) from (5), 0 to %.3g (99th percentile; max ", raysUpper) +
+                          fmt("%.3g)", rays.empty() ? 0.0 : rays.back()));
+        html += colourBar(out, tag + "_nc_bar", 0, raysUpper);
         // Predicted and measured sqrt(sigma) on one colour scale (the paper's Figure 3).
         std::vector<float> predicted(w * h), measured(w * h);
-        const std::vector<float>& V = coeffs.channel("V", ""), &B = coeffs.channel("B", ""), &C = coeffs.channel("C", "");
+        const std::vector<float>&V = coeffs.channel("V", ""), &B = coeffs.channel("B", ""),
+              &C = coeffs.channel("C", "");
         std::vector<double> sorted;
         for (int i = 0; i < w * h; ++i) {
             const bool valid = opt.objectId[i] >= 0 && opt.cameraPaths[i] > 0;
-            predicted[i] = valid ? float(std::sqrt(std::max(0.0, varianceExact(V[i], B[i], C[i], opt.lightPaths,
-                                                                            opt.cameraPaths[i])) * opt.wallMean))
-                                 : NAN;
+            predicted[i] = valid
+                               ? float(std::sqrt(std::max(0.0, varianceExact(V[i], B[i], C[i], opt.lightPaths,
+                                                                             opt.cameraPaths[i])) *
+                                                 opt.wallMean))
+                               : NAN;
             measured[i] = valid ? float(std::sqrt(opt.variance[i] * opt.wallMean)) : NAN;
             if (valid) sorted.push_back(measured[i]);
         }
@@ -398,14 +424,17 @@ void writeReport(const std::string& out) {
             modelNl.y.push_back(sigmaOfRays(sums, nl, nC) * opt.wallMean / opt.cpuMean);
         }
         html += plot("sigma against N_L at the optimal n_C", "N_L", "sigma", {measuredNl, modelNl}, true);
-        html += plot("measured against modelled iteration time (9)", "(9), s", "measured, s", {timeMeasured, timeLine},
-                     true);
+        html += plot("measured against modelled iteration time (9)", "(9), s", "measured, s",
+                     {timeMeasured, timeLine}, true);
         html += "<h3>Region means of sqrt(sigma)</h3><table><tr><th>n_C</th>";
         for (const std::string& name : opt.objects) html += "<th>" + escape(name) + "</th>";
-        html += "</tr>" + regionRows +
-                "</table><p>The paper (its own units; only the pattern carries over): R = 0.0083: walls 1.6, ceiling "
-                "0.7, small box 0.22 at n_C = 5; 1.45 / 1.5 / 0.6 at n_C = 50. R = 0.0015: 1.8 / 0.9 / 0.3, then "
-                "1.47 / 1.46 / 0.75. The regions should come closer together as n_C grows, the small box below.</p>";
+        html +=
+            "</tr>" + regionRows +
+            "</table><p>The paper (its own units; only the pattern carries over): R = 0.0083: walls 1.6, "
+            "ceiling "
+            "0.7, small box 0.22 at n_C = 5; 1.45 / 1.5 / 0.6 at n_C = 50. R = 0.0015: 1.8 / 0.9 / 0.3, then "
+            "1.47 / 1.46 / 0.75. The regions should come closer together as n_C grows, the small box "
+            "below.</p>";
         html += "<h3>Speed against error</h3>";
         errorJson[tag] = errorVsTime(dir, reference, html);
     }

@@ -1,11 +1,12 @@
 // Reading a run folder (only bdpm's EXR + JSON), the profiles, and the statistics helpers.
-#include "verify/verify.h"
-
-#include "ref/core/error.h"
+#include <sys/stat.h>
 
 #include <cmath>
 #include <cstdio>
-#include <sys/stat.h>
+
+#include "ref/core/error.h"
+#include "ref/optimiser/coefficient_smoothing.h"
+#include "verify/verify.h"
 
 namespace bdpm {
 namespace verify {
@@ -45,6 +46,16 @@ Profile profileByName(const std::string& name) {
         return p;
     }
     throw InputError("--profile", 0, "unknown profile '" + name + "' (ci, default, paper)");
+}
+
+ChosenCoefficients chosenCoefficients(const ExrImage& coeffs, const Json& timing) {
+    const std::vector<float>& V = coeffs.channel("V", "coeffs.exr");
+    const std::vector<float>& B = coeffs.channel("B", "coeffs.exr");
+    const std::vector<float>& objects = coeffs.channel("object_id", "coeffs.exr");
+    const std::vector<int> objectIds(objects.begin(), objects.end());
+    const int radius = static_cast<int>(timing.at("smooth").number());
+    return {smoothWithinObjects({V.begin(), V.end()}, objectIds, coeffs.width, coeffs.height, radius),
+            smoothWithinObjects({B.begin(), B.end()}, objectIds, coeffs.width, coeffs.height, radius)};
 }
 
 std::string radiusFolder(const std::string& out, double radius) {
@@ -88,9 +99,10 @@ ExrImage loadExrChecked(const std::string& path, const std::vector<std::string>&
         const std::vector<float>& values = image.channel(name, path);
         for (size_t i = 0; i < values.size(); ++i)
             if (!std::isfinite(values[i]))
-                throw InputError(path, 0, "channel " + name + " has a non-finite value at pixel (" +
-                                              std::to_string(i % image.width) + ", " +
-                                              std::to_string(i / image.width) + ")");
+                throw InputError(path, 0,
+                                 "channel " + name + " has a non-finite value at pixel (" +
+                                     std::to_string(i % image.width) + ", " +
+                                     std::to_string(i / image.width) + ")");
     }
     return image;
 }
@@ -100,8 +112,9 @@ RenderRun loadRender(const std::string& folder) {
     run.folder = folder;
     const std::string exrPath = folder + "/render.exr";
     const std::string jsonPath = folder + "/render.json";
-    const ExrImage image =
-        loadExrChecked(exrPath, {"mean", "variance", "N_C", "N_C_target", "object_id"});
+    std::vector<std::string> channels = {"mean", "variance", "N_C", "N_C_target", "object_id"};
+    for (int batch = 0; batch < 8; ++batch) channels.push_back("variance_batch" + std::to_string(batch));
+    const ExrImage image = loadExrChecked(exrPath, channels);
     const Json json = loadJsonChecked(jsonPath);
     run.width = image.width;
     run.height = image.height;
@@ -110,6 +123,8 @@ RenderRun loadRender(const std::string& folder) {
     run.cameraPaths = image.channel("N_C", exrPath);
     run.cameraPathsTarget = image.channel("N_C_target", exrPath);
     run.objectId = image.channel("object_id", exrPath);
+    for (int batch = 0; batch < 8; ++batch)
+        run.batchVariance.push_back(image.channel("variance_batch" + std::to_string(batch), exrPath));
     for (float v : run.variance)
         if (v < 0) throw InputError(exrPath, 0, "negative variance");
     if (!json.contains("objects") || !json.at("objects").isArray())
@@ -117,16 +132,15 @@ RenderRun loadRender(const std::string& folder) {
     for (const Json& name : json.at("objects").items()) run.objects.push_back(name.string());
     if (!json.contains("parameters")) throw InputError(jsonPath, 0, "missing 'parameters'");
     run.lightPaths = numberAt(json.at("parameters"), "light_paths", jsonPath);
-    run.meanCameraRaysUsed = json.contains("mean_camera_rays_used")
-                                 ? numberAt(json, "mean_camera_rays_used", jsonPath)
-                                 : 0.0;
+    run.meanCameraRaysUsed =
+        json.contains("mean_camera_rays_used") ? numberAt(json, "mean_camera_rays_used", jsonPath) : 0.0;
     if (!json.contains("iterations") || !json.at("iterations").isArray() || json.at("iterations").size() < 2)
         throw InputError(jsonPath, 0, "needs at least 2 recorded iterations");
     double wallSum = 0, wallSquares = 0, cpuSum = 0, cpuSquares = 0;
     for (const Json& it : json.at("iterations").items()) {
         const double wall = numberAt(it, "wall", jsonPath);
-        const double cpu = numberAt(it, "T_L", jsonPath) + numberAt(it, "T_C", jsonPath) +
-                           numberAt(it, "T_M", jsonPath);
+        const double cpu =
+            numberAt(it, "T_L", jsonPath) + numberAt(it, "T_C", jsonPath) + numberAt(it, "T_M", jsonPath);
         wallSum += wall;
         wallSquares += wall * wall;
         cpuSum += cpu;
@@ -151,9 +165,28 @@ double normalQuantile(double probability) {
     double low = -40, high = 40;
     for (int i = 0; i < 200; ++i) {
         const double mid = 0.5 * (low + high);
-        if (0.5 * std::erfc(-mid / std::sqrt(2.0)) < probability) low = mid; else high = mid;
+        if (0.5 * std::erfc(-mid / std::sqrt(2.0)) < probability)
+            low = mid;
+        else
+            high = mid;
     }
     return 0.5 * (low + high);
+}
+
+double studentQuantile(double probability, int dof) {
+    // Abramowitz & Stegun 26.7.5: t = z + g1/nu + g2/nu^2 + g3/nu^3 + g4/nu^4.
+    const double z = normalQuantile(probability), nu = dof;
+    const double z2 = z * z;
+    const double g1 = z * (z2 + 1) / 4;
+    const double g2 = z * ((5 * z2 + 16) * z2 + 3) / 96;
+    const double g3 = z * (((3 * z2 + 19) * z2 + 17) * z2 - 15) / 384;
+    const double g4 = z * ((((79 * z2 + 776) * z2 + 1482) * z2 - 1920) * z2 - 945) / 92160;
+    return z + g1 / nu + g2 / (nu * nu) + g3 / (nu * nu * nu) + g4 / (nu * nu * nu * nu);
+}
+
+double bonferroniT(double familyAlpha, int testCount, bool twoSided, int dof) {
+    const double alpha = familyAlpha / std::max(1, testCount);
+    return studentQuantile(1.0 - (twoSided ? alpha / 2 : alpha), dof);
 }
 
 double bonferroniZ(double familyAlpha, int testCount, bool twoSided) {

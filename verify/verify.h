@@ -2,11 +2,11 @@
 // Links the formula functions of ref/optimiser and the readers of ref/io, none of the renderer.
 #pragma once
 
-#include "ref/io/exr_io.h"
-#include "ref/io/json.h"
-
 #include <string>
 #include <vector>
+
+#include "ref/io/exr_io.h"
+#include "ref/io/json.h"
 
 namespace bdpm {
 namespace verify {
@@ -16,25 +16,35 @@ struct Profile {
     std::string name;
     int width = 64;
     int height = 64;
-    std::vector<double> radii;          // fractions of the scene size
-    std::vector<double> sweep;          // n_C values of the sweep (>= 4 over 10x)
+    std::vector<double> radii;  // fractions of the scene size
+    std::vector<double> sweep;  // n_C values of the sweep (>= 4 over 10x)
     int estimateIterations = 32;
     int estimateLightPaths = 10000;
     int estimateCameraPaths = 8;
     int timingIterations = 4;
-    double renderBudgetSeconds = 4;     // wall time aimed at per measurement render
+    double renderBudgetSeconds = 4;  // wall time aimed at per measurement render
     int minIterations = 32;
     int maxIterations = 256;
     int referenceSamples = 2048;
-    double convergedBudgetSeconds = 20; // the converged BDPM image of each radius
+    double convergedBudgetSeconds = 20;  // the converged BDPM image of each radius
     int threads = 2;
     // Direct light at the camera vertices before the last (bdpm --direct): "shadow" by default, where the
     // paper's premise that C/N_L is negligible holds; "photons" (METHOD.md's reading) on request.
     std::string direct = "shadow";
+    // bdpm timing --smooth: half-width of the box filter within objects applied to the coefficients before
+    // (5).
+    int smoothRadius = 2;
 };
 
 // Throws InputError for an unknown name.
 Profile profileByName(const std::string& name);
+
+// The A and B maps that chose the rays: coeffs.exr's V and B, box-filtered within objects as timing.json
+// says.
+struct ChosenCoefficients {
+    std::vector<double> A, B;
+};
+ChosenCoefficients chosenCoefficients(const ExrImage& coeffs, const Json& timing);
 
 // Folder names inside OUT (one sub-folder per radius): the contract between run, check and report.
 std::string radiusFolder(const std::string& out, double radius);
@@ -50,12 +60,13 @@ struct RenderRun {
     int width = 0;
     int height = 0;
     std::vector<float> mean, variance, cameraPaths, cameraPathsTarget, objectId;
+    std::vector<std::vector<float>> batchVariance;  // variance_batch0..7: independent estimates of variance
     std::vector<std::string> objects;
     double lightPaths = 0;
     int iterations = 0;
-    double wallMean = 0;     // mean wall time per iteration, s
+    double wallMean = 0;  // mean wall time per iteration, s
     double wallStderr = 0;
-    double cpuMean = 0;      // mean of T_L + T_C + T_M (per-thread timers summed), s
+    double cpuMean = 0;  // mean of T_L + T_C + T_M (per-thread timers summed), s
     double cpuStderr = 0;
     double meanCameraRaysUsed = 0;
 };
@@ -68,11 +79,11 @@ Json loadJsonChecked(const std::string& path);
 // One claim of METHOD.md section 10.
 struct ClaimResult {
     std::string name;
-    std::string statistic;   // the measured number(s)
-    std::string threshold;   // what it must satisfy
+    std::string statistic;  // the measured number(s)
+    std::string threshold;  // what it must satisfy
     bool pass = false;
-    bool skipped = false;    // not applicable to this profile (counts as pass, printed as SKIP)
-    std::string why;         // one sentence: why it passed or failed
+    bool skipped = false;  // not applicable to this profile (counts as pass, printed as SKIP)
+    std::string why;       // one sentence: why it passed or failed
 };
 
 // Evaluates claims 1-7 on OUT; throws InputError naming the file when an input is missing or malformed.
@@ -89,6 +100,10 @@ double thresholdValue(const char* name);
 
 // Standard normal quantile; z for a Bonferroni-corrected family: two-sided (alpha/(2m)) or one-sided.
 double normalQuantile(double probability);
+// Student t quantile with dof degrees of freedom (Cornish-Fisher expansion in 1/dof; within 1 % for dof >= 5
+// at the tail probabilities used here).
+double studentQuantile(double probability, int dof);
+double bonferroniT(double familyAlpha, int testCount, bool twoSided, int dof);
 double bonferroniZ(double familyAlpha, int testCount, bool twoSided);
 
 // Ratio estimator sum(num)/sum(den) over masked pixels with its standard error from b x b pixel blocks

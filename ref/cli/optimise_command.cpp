@@ -6,6 +6,7 @@
 #include "ref/cli/commands.h"
 #include "ref/cli/run_support.h"
 #include "ref/core/error.h"
+#include "ref/optimiser/coefficient_smoothing.h"
 #include "ref/optimiser/optimiser.h"
 #include "ref/optimiser/ray_rounding.h"
 #include "ref/scene/scene_parser.h"
@@ -19,9 +20,10 @@ struct CoefficientMaps {
     double Abar = 0, Bbar = 0;
 };
 
-// A is the paper's A: V by default [METHOD.md section 3, reading], or V - B - C (exact) on request.
+// A is the paper's A: V by default [METHOD.md section 3, reading], or V - B - C (exact) on request; with
+// smoothRadius > 0 each map is box-filtered within objects first (smoothWithinObjects).
 CoefficientMaps readCoefficientMaps(const std::string& path, const std::string& aDefinition,
-                                    int expectedWidth, int expectedHeight) {
+                                    int expectedWidth, int expectedHeight, int smoothRadius) {
     const ExrImage coeffs = readExr(path);
     if (expectedWidth > 0 && (coeffs.width != expectedWidth || coeffs.height != expectedHeight))
         throw InputError(path, 0,
@@ -40,6 +42,12 @@ CoefficientMaps readCoefficientMaps(const std::string& path, const std::string& 
         maps.A.push_back(A[p]);
         maps.B.push_back(B[p]);
         maps.C.push_back(C[p]);
+    }
+    if (smoothRadius > 0) {
+        const std::vector<float>& objects = coeffs.channel("object_id", path);
+        const std::vector<int> objectIds(objects.begin(), objects.end());
+        for (std::vector<double>* map : {&maps.A, &maps.B, &maps.C})
+            *map = smoothWithinObjects(*map, objectIds, coeffs.width, coeffs.height, smoothRadius);
     }
     return maps;
 }
@@ -107,9 +115,13 @@ int timingCommand(const std::vector<std::string>& argv) {
     options.push_back({"mean-rays", "10", "mean camera rays per pixel of the auxiliary runs"});
     options.push_back({"a-definition", "paper", "A of (D'): paper = V, exact = V - B - C"});
     options.push_back(
-        {"light-paths-low", "1000",
-         "N_L of a second pair of runs that separates the per-query merge cost (0 = the paper's "
-         "single pair of runs)"});
+        {"smooth", "0",
+         "half-width of a box filter within objects applied to A, B, C before use (0 = per pixel, "
+         "as the paper); bdpm optimize takes the same from timing.json"});
+    options.push_back(
+        {"light-paths-low", "",
+         "N_L of a second pair of runs that separates the per-query merge cost; default a tenth of "
+         "--light-paths, 0 = the paper's single pair of runs"});
     Arguments args("timing",
                    "bdpm timing SCENE --coeffs FILE --out DIR [--iterations K] [--light-paths N] "
                    "[--light-paths-low N]",
@@ -124,8 +136,9 @@ int timingCommand(const std::vector<std::string>& argv) {
         if (!args.given(required))
             throw InputError(std::string("command line: bdpm timing needs --") + required);
     const Scene scene = parseSceneFile(args.positional()[0]);
+    const int smoothRadius = static_cast<int>(args.integer("smooth", 0));
     const CoefficientMaps maps = readCoefficientMaps(args.text("coeffs"), args.text("a-definition"),
-                                                     scene.camera.width, scene.camera.height);
+                                                     scene.camera.width, scene.camera.height, smoothRadius);
     RenderSettings base;
     base.lightPathCount = static_cast<uint32_t>(args.integer("light-paths", 1));
     base.radiusFraction = args.positiveReal("radius");
@@ -198,6 +211,7 @@ int timingCommand(const std::vector<std::string>& argv) {
     summary["coeffs"] = args.text("coeffs");
     summary["scene"] = scene.sourcePath;
     summary["a_definition"] = args.text("a-definition");
+    summary["smooth"] = smoothRadius;
     summary["light_paths"] = static_cast<uint64_t>(base.lightPathCount);
     summary["iterations_per_run"] = iterations;
     summary["k_A"] = runA.run.rayScale;
@@ -258,8 +272,8 @@ int optimiseCommand(const std::vector<std::string>& argv) {
             throw InputError(std::string("command line: bdpm optimize needs --") + required);
     const std::string timingPath = args.text("timing");
     const Json timing = readJsonFile(timingPath);
-    const CoefficientMaps maps =
-        readCoefficientMaps(args.text("coeffs"), timing.at("a_definition").string(), 0, 0);
+    const CoefficientMaps maps = readCoefficientMaps(args.text("coeffs"), timing.at("a_definition").string(),
+                                                     0, 0, static_cast<int>(timing.at("smooth").number()));
     TimingSums sums;
     try {
         sums.tL = timing.at("t_L").number();
@@ -301,6 +315,7 @@ int optimiseCommand(const std::vector<std::string>& argv) {
     summary["nc_min"] = ncMin;
     summary["nc_max"] = ncMax;
     summary["a_definition"] = timing.at("a_definition");
+    summary["smooth"] = timing.at("smooth");
     summary["t_L"] = rays.sums.tL;
     summary["Abar"] = rays.sums.Abar;
     summary["Bbar"] = rays.sums.Bbar;

@@ -218,6 +218,12 @@ int renderCommand(const std::vector<std::string>& argv) {
     addChannel(image, "N_C", cameraRaysUsed);
     addChannel(image, "N_C_target", settings.cameraRays);
     addChannel(image, "iterations", iterationsCounted);
+    for (int batch = 0; batch < kVarianceBatches; ++batch) {
+        std::vector<double> batchVariance(pixelCount);
+        for (int p = 0; p < pixelCount; ++p)
+            batchVariance[p] = pixels.batchEstimate[static_cast<size_t>(batch) * pixelCount + p].variance();
+        addChannel(image, "variance_batch" + std::to_string(batch), batchVariance);
+    }
     if (settings.timePixels) {
         addChannel(image, "t_C", cameraTime);
         addChannel(image, "t_M", mergeTime);

@@ -29,6 +29,7 @@ void PixelAccumulators::reset(int pixelCount) {
     pathLuminanceSum.assign(pixelCount, 0.0);
     cameraPathCount.assign(pixelCount, 0);
     iterationEstimate.assign(pixelCount, RunningStats());
+    batchEstimate.assign(static_cast<size_t>(kVarianceBatches) * pixelCount, RunningStats());
     cameraSeconds.assign(pixelCount, 0.0);
     mergeSeconds.assign(pixelCount, 0.0);
 }
@@ -131,7 +132,12 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
             accumulators_.pathLuminanceSum[pixel] += pixelSum;
             accumulators_.cameraPathCount[pixel] += pathCount;
             // I(p) = (1/N_C(p)) sum_j L(c_j), recorded where the pixel had camera paths.
-            if (pathCount > 0) accumulators_.iterationEstimate[pixel].add(pixelSum / pathCount);
+            if (pathCount > 0) {
+                accumulators_.iterationEstimate[pixel].add(pixelSum / pathCount);
+                accumulators_
+                    .batchEstimate[static_cast<size_t>(iteration % kVarianceBatches) * pixelCount + pixel]
+                    .add(pixelSum / pathCount);
+            }
             if (settings_.timePixels) {
                 const double pixelMerge = tally.camera.mergeSeconds - pixelMergeBefore;
                 accumulators_.mergeSeconds[pixel] += pixelMerge;

@@ -53,11 +53,16 @@ public:
     virtual void endPixel(int threadIndex, int pixelIndex) = 0;
 };
 
+// Iteration k also goes into batch k mod kVarianceBatches: the batches' variances are independent estimates
+// of the same variance, so their spread gives the standard error of any statistic of the variance map.
+constexpr int kVarianceBatches = 8;
+
 // Per-pixel results accumulated over the iterations rendered so far.
 struct PixelAccumulators {
     std::vector<double> pathLuminanceSum;         // sum of L(c) over all camera paths
     std::vector<uint64_t> cameraPathCount;        // camera paths traced
     std::vector<RunningStats> iterationEstimate;  // I_k(p) across iterations (pixels with N_C > 0)
+    std::vector<RunningStats> batchEstimate;      // the same per batch: index batch * pixelCount + p
     std::vector<double> cameraSeconds;            // per-pixel T_C when timed
     std::vector<double> mergeSeconds;             // per-pixel T_M when timed
 

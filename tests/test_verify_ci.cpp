@@ -1,0 +1,120 @@
+// The verifier's ci profile on the paper's Cornell box, end to end: every claim is evaluated and the report
+// opens. Whether the claims pass is printed, not asserted here: see paper_notes.md section 5 for the claims
+// that do not yet hold on our renders (the gate of `make verify-ci`).
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+#include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+std::string readText(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+std::vector<uint8_t> decodeBase64(const std::string& text) {
+    std::vector<uint8_t> bytes;
+    uint32_t buffer = 0;
+    int bits = 0;
+    for (char c : text) {
+        int value;
+        if (c >= 'A' && c <= 'Z')
+            value = c - 'A';
+        else if (c >= 'a' && c <= 'z')
+            value = c - 'a' + 26;
+        else if (c >= '0' && c <= '9')
+            value = c - '0' + 52;
+        else if (c == '+')
+            value = 62;
+        else if (c == '/')
+            value = 63;
+        else
+            break;  // '=' padding ends the data
+        buffer = (buffer << 6) | static_cast<uint32_t>(value);
+        bits += 6;
+        if (bits >= 8) {
+            bits -= 8;
+            bytes.push_back(static_cast<uint8_t>((buffer >> bits) & 0xff));
+        }
+    }
+    return bytes;
+}
+
+uint32_t crc32(const uint8_t* data, size_t size) {
+    uint32_t crc = 0xffffffffu;
+    for (size_t k = 0; k < size; ++k) {
+        crc ^= data[k];
+        for (int bit = 0; bit < 8; ++bit) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+    }
+    return ~crc;
+}
+
+uint32_t bigEndian(const uint8_t* p) {
+    return (uint32_t(p[0]) << 24) | (uint32_t(p[1]) << 16) | (uint32_t(p[2]) << 8) | uint32_t(p[3]);
+}
+
+// A PNG decodes structurally: the signature, an IHDR first, every chunk's CRC, and an IEND last.
+bool pngIsWellFormed(const std::vector<uint8_t>& png) {
+    static const uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    if (png.size() < 8 || !std::equal(kSignature, kSignature + 8, png.begin())) return false;
+    size_t at = 8;
+    std::string first, last;
+    while (at + 12 <= png.size()) {
+        const uint32_t length = bigEndian(&png[at]);
+        if (at + 12 + length > png.size()) return false;
+        const std::string type(png.begin() + at + 4, png.begin() + at + 8);
+        if (crc32(&png[at + 4], length + 4) != bigEndian(&png[at + 8 + length])) return false;
+        if (first.empty()) first = type;
+        last = type;
+        at += 12 + length;
+    }
+    return at == png.size() && first == "IHDR" && last == "IEND";
+}
+
+}  // namespace
+
+TEST_CASE("verify: the ci profile runs end to end, judges every claim, and its report opens",
+          "[verify][ci]") {
+    const std::string out = std::string(BDPM_BINARY_DIR) + "/verify_ci_profile";
+    const std::string command = "bash '" + std::string(BDPM_SOURCE_DIR) + "/verify/ci_check.sh' '" +
+                                std::string(BDPM_BINARY_DIR) + "' '" + out + "' > '" + out + ".log' 2>&1";
+    const int status = std::system(command.c_str());
+    const std::string log = readText(out + ".log");
+    INFO(log);
+    REQUIRE(WIFEXITED(status));
+    // 0: every claim passes, 1: a claim fails; 2 would be a missing or malformed output of bdpm.
+    CHECK((WEXITSTATUS(status) == 0 || WEXITSTATUS(status) == 1));
+    int verdicts = 0;
+    for (const char* verdict : {"PASS  ", "FAIL  ", "SKIP  "})
+        for (size_t at = log.find(verdict); at != std::string::npos; at = log.find(verdict, at + 1))
+            ++verdicts;
+    CHECK(verdicts == 7);
+
+    // The report names every claim and every embedded image decodes.
+    const std::string html = readText(out + "/report.html");
+    REQUIRE(!html.empty());
+    for (const char* claim :
+         {"1 prediction", "2 homogeneity", "3 monotone", "4 wide optimum", "5 timing model",
+          "6 small radius needs more light paths", "7 optimal beats uniform"}) {
+        INFO(claim);
+        CHECK(html.find(claim) != std::string::npos);
+    }
+    const std::string marker = "data:image/png;base64,";
+    int images = 0;
+    for (size_t at = html.find(marker); at != std::string::npos; at = html.find(marker, at + 1)) {
+        const size_t begin = at + marker.size();
+        const std::vector<uint8_t> png = decodeBase64(html.substr(begin, html.find('"', begin) - begin));
+        INFO("image " << images);
+        CHECK(pngIsWellFormed(png));
+        ++images;
+    }
+    CHECK(images >= 5);
+}
