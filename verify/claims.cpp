@@ -309,7 +309,12 @@ ClaimResult claimHomogeneity(const std::vector<RadiusData>& radii, const std::ve
         // as n_C grows (METHOD.md section 10.2); the threshold is for the largest n_C.
         const double spreadAtOptimum = regionSpread(opt, minRays);
         const double spread = regionSpread(d.renders.at("render_" + sweepName(sweep.back())), minRays);
-        const std::vector<double> blocksOpt = smoothedSigma(opt, mask), blocksUni = smoothedSigma(uni, mask);
+        // Each render over its own pixels with N_C(p) >= 3: the optimal map's mask would drop the regions (small box,
+        // ceiling) where the uniform baseline is least homogeneous.
+        std::vector<char> uniformMask = validMask(uni);
+        for (size_t i = 0; i < uniformMask.size(); ++i)
+            uniformMask[i] = uniformMask[i] && uni.cameraPaths[i] >= minRays;
+        const std::vector<double> blocksOpt = smoothedSigma(opt, mask), blocksUni = smoothedSigma(uni, uniformMask);
         const double cvOpt = relativeSpread(blocksOpt);
         const double cvUni = relativeSpread(blocksUni);
         // Fewer than two blocks with enough pixels of N_C >= 3: homogeneity cannot be shown, the claim fails.
