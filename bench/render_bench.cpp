@@ -10,7 +10,7 @@ namespace {
 
 constexpr uint32_t kLightPaths = 10000;
 constexpr double kCameraRays = 4;
-constexpr int kIterationsPerRun = 2;
+constexpr int kIterationsPerRun = 3;  // measured, after one warm-up iteration (first allocations, cold caches)
 
 struct RunTotals {
     double wallSeconds = 0;
@@ -27,6 +27,7 @@ RunTotals renderRun(const SceneGeometry& geometry, int threads, int run) {
     ThreadPool pool(threads);
     BdpmRenderer renderer(geometry, settings, pool);
     RunTotals totals;
+    renderer.renderIteration(kIterationsPerRun);
     for (int k = 0; k < kIterationsPerRun; ++k) {
         const IterationRecord record = renderer.renderIteration(k);
         totals.wallSeconds += record.wallSeconds;
@@ -51,7 +52,7 @@ void benchRender(const BenchContext& context) {
     const SceneGeometry geometry(scene);
     std::printf(
         "\n== BDPM iteration: Cornell box 256x256, BDD = 1, R = 0.0083, N_L = %u, N_C = %.0f, "
-        "%d iterations per run, median of %d runs ==\n",
+        "%d iterations per run after a warm-up, median of %d runs ==\n",
         kLightPaths, kCameraRays, kIterationsPerRun, context.runs);
     std::vector<double> wall1, wall2, lightRate, cameraRate, rayRate, queryRate, testedPerQuery,
         foundPerQuery, shareL, shareC, shareM, speedup;
