@@ -578,9 +578,16 @@ TEST_CASE("cli: estimate -> timing -> optimize -> render -> predict runs end to 
                                folder.file("t") + " --iterations 2 --light-paths 1000" + common,
                            folder));
     const bdpm::Json timing = bdpm::readJsonFile(folder.file("t/timing.json"));
-    for (const char* key : {"t_L", "hat_A_tC", "hat_A_tM", "hat_B_tC", "hat_B_tM"}) {
+    for (const char* key : {"t_L", "hat_A_tC", "hat_B_tC"}) {
         INFO(key);
         CHECK(timing.at(key).number() > 0);
+    }
+    // The per-pair merge sums are slopes in N_L: at 24x24 pixels the per-query cost dominates, and noise may
+    // make a slope come out at its floor of 0 (splitQueryCost), never below.
+    for (const char* key : {"hat_A_tM", "hat_B_tM"}) {
+        INFO(key);
+        CHECK(timing.at(key).number() >= 0);
+        CHECK(timing.at("paper_single_level").at(key).number() > 0);
     }
     CHECK(bdpm::readExr(folder.file("t/timing.exr")).has("t_C"));
     const RunResult optimise =

@@ -72,24 +72,6 @@ struct RadiusData {
     std::map<std::string, RenderRun> renders;
 };
 
-TimingSums readSums(const std::string& path) {
-    const Json json = loadJsonChecked(path);
-    TimingSums s;
-    try {
-        s.tL = json.at("t_L").number();
-        s.Abar = json.at("Abar").number();
-        s.Bbar = json.at("Bbar").number();
-        s.hatAtC = json.at("hat_A_tC").number();
-        s.hatAtM = json.at("hat_A_tM").number();
-        s.hatBtC = json.at("hat_B_tC").number();
-        s.hatBtM = json.at("hat_B_tM").number();
-    } catch (const std::runtime_error& e) {
-        throw InputError(path, 0, e.what());
-    }
-    validateTimingSums(s);
-    return s;
-}
-
 RadiusData loadRadius(const std::string& out, double radius, const std::vector<double>& sweep) {
     RadiusData data;
     data.radius = radius;
@@ -309,12 +291,13 @@ ClaimResult claimHomogeneity(const std::vector<RadiusData>& radii, const std::ve
         // as n_C grows (METHOD.md section 10.2); the threshold is for the largest n_C.
         const double spreadAtOptimum = regionSpread(opt, minRays);
         const double spread = regionSpread(d.renders.at("render_" + sweepName(sweep.back())), minRays);
-        // Each render over its own pixels with N_C(p) >= 3: the optimal map's mask would drop the regions (small box,
-        // ceiling) where the uniform baseline is least homogeneous.
+        // Each render over its own pixels with N_C(p) >= 3: the optimal map's mask would drop the regions
+        // (small box, ceiling) where the uniform baseline is least homogeneous.
         std::vector<char> uniformMask = validMask(uni);
         for (size_t i = 0; i < uniformMask.size(); ++i)
             uniformMask[i] = uniformMask[i] && uni.cameraPaths[i] >= minRays;
-        const std::vector<double> blocksOpt = smoothedSigma(opt, mask), blocksUni = smoothedSigma(uni, uniformMask);
+        const std::vector<double> blocksOpt = smoothedSigma(opt, mask),
+                                  blocksUni = smoothedSigma(uni, uniformMask);
         const double cvOpt = relativeSpread(blocksOpt);
         const double cvUni = relativeSpread(blocksUni);
         // Fewer than two blocks with enough pixels of N_C >= 3: homogeneity cannot be shown, the claim fails.

@@ -74,18 +74,6 @@ void writeScene(const std::string& source, const std::string& target, int width,
     writeFileAtomic(target, text.str());
 }
 
-TimingSums sumsFrom(const Json& timing) {
-    TimingSums s;
-    s.tL = timing.at("t_L").number();
-    s.Abar = timing.at("Abar").number();
-    s.Bbar = timing.at("Bbar").number();
-    s.hatAtC = timing.at("hat_A_tC").number();
-    s.hatAtM = timing.at("hat_A_tM").number();
-    s.hatBtC = timing.at("hat_B_tC").number();
-    s.hatBtM = timing.at("hat_B_tM").number();
-    return s;
-}
-
 // Iterations so that a render takes about the budget: tau from (2) with the direct per-pixel times.
 int iterationsFor(const Profile& profile, double budget, const TimingSums& sums, const ExrImage& timing,
                   double lightPaths, const std::vector<double>& rays) {
@@ -157,7 +145,7 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
         if (bdpm.call({"optimize", "--coeffs", coeffs, "--timing", timingJson, "--eps", "0.1", "--nc-min",
                        "5", "--nc-max", "50", "--out", dir + "/optimal"}))
             return 1;
-        const TimingSums sums = sumsFrom(loadJsonChecked(timingJson));
+        const TimingSums sums = readSums(timingJson);
         const ExrImage timingExr = loadExrChecked(dir + "/timing/timing.exr", {"t_C", "t_M"});
         const ExrImage coeffImage = loadExrChecked(coeffs, {"V", "B"});
         const Json optimal = loadJsonChecked(dir + "/optimal/optimal.json");

@@ -169,18 +169,6 @@ double meanSigmaOf(const RenderRun& run) {
     return count ? sum / count * run.wallMean : 0;  // [Eq. (1)]
 }
 
-TimingSums sumsOf(const Json& t) {
-    TimingSums s;
-    s.tL = t.at("t_L").number();
-    s.Abar = t.at("Abar").number();
-    s.Bbar = t.at("Bbar").number();
-    s.hatAtC = t.at("hat_A_tC").number();
-    s.hatAtM = t.at("hat_A_tM").number();
-    s.hatBtC = t.at("hat_B_tC").number();
-    s.hatBtM = t.at("hat_B_tM").number();
-    return s;
-}
-
 // Speed against error for one radius: curves and the time each run needs to reach the stated error.
 Json errorVsTime(const std::string& dir, const ExrImage& reference, std::string& html) {
     const RenderRun converged = loadRender(dir + "/render_converged");
@@ -333,8 +321,7 @@ void writeReport(const std::string& out) {
         const RenderRun opt = loadRender(dir + "/render_optimal");
         const RenderRun converged = loadRender(dir + "/render_converged");
         const ExrImage coeffs = loadExrChecked(dir + "/estimate_check/coeffs.exr", {"V", "B", "C"});
-        const Json timing = loadJsonChecked(dir + "/timing/timing.json");
-        const TimingSums sums = sumsOf(timing);
+        const TimingSums sums = readSums(dir + "/timing/timing.json");
         const Json optimal = loadJsonChecked(dir + "/optimal/optimal.json");
         const int w = opt.width, h = opt.height;
         html += "<p>Optimal rays: N_L* = " + fmt("%g", optimal.at("light_paths").number()) +

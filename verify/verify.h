@@ -7,6 +7,7 @@
 
 #include "ref/io/exr_io.h"
 #include "ref/io/json.h"
+#include "ref/optimiser/paper_formulas.h"
 
 namespace bdpm {
 namespace verify {
@@ -38,6 +39,9 @@ struct Profile {
 
 // Throws InputError for an unknown name.
 Profile profileByName(const std::string& name);
+
+// t_L, Abar, Bbar and the four time sums of a timing.json, checked (InputError naming the file).
+TimingSums readSums(const std::string& path);
 
 // The A and B maps that chose the rays: coeffs.exr's V and B, box-filtered within objects as timing.json
 // says.

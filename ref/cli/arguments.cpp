@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <iostream>
 #include <sstream>
 
 #include "ref/core/error.h"
@@ -47,6 +48,23 @@ void Arguments::parse(const std::vector<std::string>& args) {
         if (k + 1 >= args.size()) throw InputError("command line: option '" + word + "' needs a value");
         values_[name] = args[++k];
     }
+}
+
+bool Arguments::parseOrPrintHelp(const std::vector<std::string>& args) {
+    parse(args);
+    if (helpRequested_) std::cout << helpText();
+    return !helpRequested_;
+}
+
+void Arguments::require(const std::vector<std::string>& names) const {
+    for (const std::string& name : names)
+        if (!given(name)) throw InputError("command line: bdpm " + command_ + " needs --" + name);
+}
+
+void Arguments::requireSceneAndOut() const {
+    if (positional_.size() != 1)
+        throw InputError("command line: bdpm " + command_ + " needs exactly one SCENE");
+    require({"out"});
 }
 
 std::string Arguments::helpText() const {

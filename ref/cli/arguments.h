@@ -20,6 +20,12 @@ public:
 
     // Parses args (after the command word); throws InputError naming the option and the value.
     void parse(const std::vector<std::string>& args);
+    // parse(), then the help on stdout if asked for: returns false when the command should stop there.
+    bool parseOrPrintHelp(const std::vector<std::string>& args);
+    // Checks that the given options were passed; throws InputError naming the first missing one.
+    void require(const std::vector<std::string>& names) const;
+    // Exactly one positional SCENE and an --out DIR, as most commands need.
+    void requireSceneAndOut() const;
     std::string helpText() const;
     bool helpRequested() const { return helpRequested_; }
 

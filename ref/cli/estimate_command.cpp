@@ -108,14 +108,8 @@ int estimateCommand(const std::vector<std::string>& argv) {
         "estimate",
         "bdpm estimate SCENE --out DIR [render options] [--resume]   (uniform N_C >= 2 camera paths)",
         options);
-    args.parse(argv);
-    if (args.helpRequested()) {
-        std::cout << args.helpText();
-        return 0;
-    }
-    if (args.positional().size() != 1)
-        throw InputError("command line: bdpm estimate needs exactly one SCENE");
-    if (!args.given("out")) throw InputError("command line: bdpm estimate needs --out DIR");
+    if (!args.parseOrPrintHelp(argv)) return 0;
+    args.requireSceneAndOut();
     if (args.given("camera-map"))
         throw InputError("command line: bdpm estimate takes a uniform --camera-paths");
     const Scene scene = parseSceneFile(args.positional()[0]);
@@ -170,14 +164,10 @@ int estimateCommand(const std::vector<std::string>& argv) {
 int mergeCommand(const std::vector<std::string>& argv) {
     Arguments args("merge", "bdpm merge DIR1 DIR2 [DIR...] --out DIR   (estimates with different seeds)",
                    {{"out", "", "output folder (required)"}});
-    args.parse(argv);
-    if (args.helpRequested()) {
-        std::cout << args.helpText();
-        return 0;
-    }
+    if (!args.parseOrPrintHelp(argv)) return 0;
     if (args.positional().size() < 2)
         throw InputError("command line: bdpm merge needs at least two estimate folders");
-    if (!args.given("out")) throw InputError("command line: bdpm merge needs --out DIR");
+    args.require({"out"});
     const std::string outDir = args.text("out");
     prepareOutputFolder(outDir);
 
@@ -223,14 +213,8 @@ int predictCommand(const std::vector<std::string>& argv) {
          {"light-paths", "", "N_L (required)"},
          {"camera-paths", "", "uniform N_C"},
          {"camera-map", "", "EXR with N_C(p) (channel N_C, else N_C_real): the integers actually used"}});
-    args.parse(argv);
-    if (args.helpRequested()) {
-        std::cout << args.helpText();
-        return 0;
-    }
-    for (const char* required : {"coeffs", "out", "light-paths"})
-        if (!args.given(required))
-            throw InputError(std::string("command line: bdpm predict needs --") + required);
+    if (!args.parseOrPrintHelp(argv)) return 0;
+    args.require({"coeffs", "out", "light-paths"});
     if (args.given("camera-paths") == args.given("camera-map"))
         throw InputError("command line: bdpm predict needs exactly one of --camera-paths and --camera-map");
     const std::string coeffsPath = args.text("coeffs");

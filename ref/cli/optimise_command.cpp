@@ -126,15 +126,9 @@ int timingCommand(const std::vector<std::string>& argv) {
                    "bdpm timing SCENE --coeffs FILE --out DIR [--iterations K] [--light-paths N] "
                    "[--light-paths-low N]",
                    options);
-    args.parse(argv);
-    if (args.helpRequested()) {
-        std::cout << args.helpText();
-        return 0;
-    }
-    if (args.positional().size() != 1) throw InputError("command line: bdpm timing needs exactly one SCENE");
-    for (const char* required : {"coeffs", "out"})
-        if (!args.given(required))
-            throw InputError(std::string("command line: bdpm timing needs --") + required);
+    if (!args.parseOrPrintHelp(argv)) return 0;
+    args.requireSceneAndOut();
+    args.require({"coeffs"});
     const Scene scene = parseSceneFile(args.positional()[0]);
     const int smoothRadius = static_cast<int>(args.integer("smooth", 0));
     const CoefficientMaps maps = readCoefficientMaps(args.text("coeffs"), args.text("a-definition"),
@@ -262,14 +256,8 @@ int optimiseCommand(const std::vector<std::string>& argv) {
          {"exact", "", "keep the light term C in (5) (METHOD.md section 5, exact variant)", true},
          {"seed", "1", "seed of the fractional allocation shown in N_C_fractional"},
          {"out", "", "output folder (required)"}});
-    args.parse(argv);
-    if (args.helpRequested()) {
-        std::cout << args.helpText();
-        return 0;
-    }
-    for (const char* required : {"coeffs", "timing", "out"})
-        if (!args.given(required))
-            throw InputError(std::string("command line: bdpm optimize needs --") + required);
+    if (!args.parseOrPrintHelp(argv)) return 0;
+    args.require({"coeffs", "timing", "out"});
     const std::string timingPath = args.text("timing");
     const Json timing = readJsonFile(timingPath);
     const CoefficientMaps maps = readCoefficientMaps(args.text("coeffs"), timing.at("a_definition").string(),

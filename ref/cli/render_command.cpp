@@ -171,13 +171,8 @@ int renderCommand(const std::vector<std::string>& argv) {
         "[--camera-paths N | --camera-map FILE.exr] [--radius F] [--bdd D] [--seed S] [--threads T] "
         "[--rounding paper|fractional|stochastic] [--time-pixels]",
         bdpmRenderOptions("16", "10000", "4"));
-    args.parse(argv);
-    if (args.helpRequested()) {
-        std::cout << args.helpText();
-        return 0;
-    }
-    if (args.positional().size() != 1) throw InputError("command line: bdpm render needs exactly one SCENE");
-    if (!args.given("out")) throw InputError("command line: bdpm render needs --out DIR");
+    if (!args.parseOrPrintHelp(argv)) return 0;
+    args.requireSceneAndOut();
     const Scene scene = parseSceneFile(args.positional()[0]);
     const RenderSettings settings = renderSettingsFrom(args, scene);
     const int iterations = static_cast<int>(args.integer("iterations", 1));
@@ -255,14 +250,8 @@ int referenceCommand(const std::vector<std::string>& argv) {
                     {"samples", "256", "paths per pixel"},
                     {"seed", "1", "random seed"},
                     {"threads", "0", "worker threads (0 = all cores)"}});
-    args.parse(argv);
-    if (args.helpRequested()) {
-        std::cout << args.helpText();
-        return 0;
-    }
-    if (args.positional().size() != 1)
-        throw InputError("command line: bdpm reference needs exactly one SCENE");
-    if (!args.given("out")) throw InputError("command line: bdpm reference needs --out DIR");
+    if (!args.parseOrPrintHelp(argv)) return 0;
+    args.requireSceneAndOut();
     const Scene scene = parseSceneFile(args.positional()[0]);
     const int samples = static_cast<int>(args.integer("samples", 1));
     const uint64_t seed = static_cast<uint64_t>(args.integer("seed", 0));
