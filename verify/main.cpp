@@ -13,8 +13,8 @@
 namespace {
 
 const char* kUsage =
-    "usage: bdpm-verify run --profile {ci,default,paper} SCENE OUT [--seed S] [--bdpm PATH] [--direct "
-    "shadow|photons]\n"
+    "usage: bdpm-verify run --profile {ci,default,paper} SCENE OUT [--seed S] [--bdpm PATH]\n"
+    "                       [--direct shadow|photons] [--smooth R]\n"
     "       bdpm-verify check OUT\n"
     "       bdpm-verify report OUT\n"
     "check exits 0 when every claim passes, 1 when one fails, 2 when an input is missing or malformed.\n";
@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
             return args.empty() ? bdpm::kExitInputError : 0;
         }
         const std::string command = args[0];
-        std::string profile = "ci", bdpmPath = defaultBdpm(), direct;
+        std::string profile = "ci", bdpmPath = defaultBdpm(), direct, smooth;
         unsigned seed = 1;
         std::vector<std::string> positional;
         for (size_t i = 1; i < args.size(); ++i) {
@@ -66,6 +66,8 @@ int main(int argc, char** argv) {
                 bdpmPath = value();
             else if (args[i] == "--direct")
                 direct = value();
+            else if (args[i] == "--smooth")
+                smooth = value();
             else if (args[i] == "--seed")
                 seed = static_cast<unsigned>(std::stoul(value()));
             else if (args[i].rfind("--", 0) == 0)
@@ -76,6 +78,7 @@ int main(int argc, char** argv) {
         if (command == "run" && positional.size() == 2) {
             bdpm::verify::Profile chosen = bdpm::verify::profileByName(profile);
             if (!direct.empty()) chosen.direct = direct;
+            if (!smooth.empty()) chosen.smoothRadius = std::stoi(smooth);
             return bdpm::verify::runExperiment(chosen, positional[0], positional[1], bdpmPath, seed);
         }
         if (command == "check" && positional.size() == 1) return check(positional[0]);
