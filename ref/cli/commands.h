@@ -23,12 +23,14 @@ int optimiseCommand(const std::vector<std::string>& args);
 std::vector<OptionSpec> bdpmRenderOptions(const std::string& defaultIterations,
                                           const std::string& defaultLightPaths,
                                           const std::string& defaultCameraPaths);
-// Reads the camera-ray map from --camera-map, or a uniform --camera-paths, and the other render options.
+// The render options other than the camera rays (N_L, R, BDD, direct light, seed, rounding, per-pixel
+// timers).
+RenderSettings renderSettingsFrom(const Arguments& args);
+// The same with the camera-ray map from --camera-map, or a uniform --camera-paths.
 RenderSettings renderSettingsFrom(const Arguments& args, const Scene& scene);
 // Reads a real N_C(p) map from an EXR (channel N_C_real, else N_C); checks its size against the scene.
 std::vector<double> readCameraRayMap(const std::string& path, const Scene& scene);
 int threadCountFrom(const Arguments& args);
-DirectLight parseDirectLight(const std::string& name);
 
 // Runs iterations [firstIteration, firstIteration + count) with progress and Ctrl-C; returns the records.
 std::vector<IterationRecord> runIterations(BdpmRenderer& renderer, int firstIteration, int count,

@@ -133,12 +133,7 @@ int timingCommand(const std::vector<std::string>& argv) {
     const int smoothRadius = static_cast<int>(args.integer("smooth", 0));
     const CoefficientMaps maps = readCoefficientMaps(args.text("coeffs"), args.text("a-definition"),
                                                      scene.camera.width, scene.camera.height, smoothRadius);
-    RenderSettings base;
-    base.lightPathCount = static_cast<uint32_t>(args.integer("light-paths", 1));
-    base.radiusFraction = args.positiveReal("radius");
-    base.diffuseDepth = static_cast<int>(args.integer("bdd", 0));
-    base.directLight = parseDirectLight(args.text("direct"));
-    base.seed = static_cast<uint64_t>(args.integer("seed", 0));
+    const RenderSettings base = renderSettingsFrom(args);
     const int iterations = static_cast<int>(args.integer("iterations", 1));
     const double meanRays = args.positiveReal("mean-rays");
     const long long lowLightPaths =

@@ -9,15 +9,12 @@
 #include "ref/scene/scene_parser.h"
 
 namespace bdpm::cli {
-namespace {}  // namespace
-
+namespace {
 DirectLight parseDirectLight(const std::string& name) {
     if (name == "photons") return DirectLight::Photons;
     if (name == "shadow") return DirectLight::NextEvent;
     throw InputError("command line: --direct '" + name + "': expected photons or shadow");
 }
-
-namespace {
 
 RoundingRule parseRounding(const std::string& name) {
     if (name == "paper") return RoundingRule::Paper;
@@ -91,7 +88,7 @@ std::vector<double> readCameraRayMap(const std::string& path, const Scene& scene
     return rays;
 }
 
-RenderSettings renderSettingsFrom(const Arguments& args, const Scene& scene) {
+RenderSettings renderSettingsFrom(const Arguments& args) {
     RenderSettings settings;
     settings.lightPathCount = static_cast<uint32_t>(args.integer("light-paths", 1));
     settings.radiusFraction = args.positiveReal("radius");
@@ -100,6 +97,11 @@ RenderSettings renderSettingsFrom(const Arguments& args, const Scene& scene) {
     settings.seed = static_cast<uint64_t>(args.integer("seed", 0));
     settings.rounding = parseRounding(args.text("rounding"));
     settings.timePixels = args.flag("time-pixels");
+    return settings;
+}
+
+RenderSettings renderSettingsFrom(const Arguments& args, const Scene& scene) {
+    RenderSettings settings = renderSettingsFrom(args);
     if (args.given("camera-map")) {
         settings.cameraRays = readCameraRayMap(args.text("camera-map"), scene);
     } else {
