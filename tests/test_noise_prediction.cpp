@@ -3,6 +3,7 @@
 #include <cmath>
 #include <map>
 
+#include "ref/camera/first_hit_objects.h"
 #include "ref/optimiser/paper_formulas.h"
 #include "ref/statistics/decomposition_observer.h"
 #include "tests/render_test_support.h"
@@ -14,19 +15,6 @@ namespace {
 
 constexpr double kRadius = 0.03;
 constexpr int kBatches = 6;
-
-std::vector<int> objectOfPixels(const SceneGeometry& geometry) {
-    const PinholeModel camera(geometry.scene().camera);
-    std::vector<int> objects;
-    for (int p = 0; p < geometry.scene().pixelCount(); ++p) {
-        SurfacePoint surface;
-        const int width = geometry.scene().camera.width;
-        objects.push_back(geometry.intersect(camera.generateRay(p % width + 0.5, p / width + 0.5), surface)
-                              ? static_cast<int>(surface.objectIndex)
-                              : -1);
-    }
-    return objects;
-}
 
 // Region averages of a per-pixel map.
 std::map<int, double> regionMeans(const std::vector<int>& objects, const std::vector<double>& values) {
@@ -47,7 +35,7 @@ TEST_CASE("The exact formula (D) predicts the measured one-iteration variance pe
           "[render][prediction]") {
     const Scene scene = loadScene("cornell_paper.scene", 16, 16);
     const SceneGeometry geometry(scene);
-    const std::vector<int> objects = objectOfPixels(geometry);
+    const std::vector<int> objects = firstHitObjects(geometry);
     ThreadPool pool(2);
 
     // One estimate of V, B, C (N_L = 2000, N_C = 4), in batches of different seeds so that the spread of the

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "ref/core/error.h"
+#include "ref/io/timing_sums_json.h"
 #include "ref/optimiser/coefficient_smoothing.h"
 #include "ref/optimiser/paper_formulas.h"
 #include "verify/verify.h"
@@ -49,23 +50,7 @@ Profile profileByName(const std::string& name) {
     throw InputError("--profile", 0, "unknown profile '" + name + "' (ci, default, paper)");
 }
 
-TimingSums readSums(const std::string& path) {
-    const Json json = loadJsonChecked(path);
-    TimingSums s;
-    try {
-        s.tL = json.at("t_L").number();
-        s.Abar = json.at("Abar").number();
-        s.Bbar = json.at("Bbar").number();
-        s.hatAtC = json.at("hat_A_tC").number();
-        s.hatAtM = json.at("hat_A_tM").number();
-        s.hatBtC = json.at("hat_B_tC").number();
-        s.hatBtM = json.at("hat_B_tM").number();
-    } catch (const std::runtime_error& e) {
-        throw InputError(path, 0, e.what());
-    }
-    validateTimingSums(s);
-    return s;
-}
+TimingSums readSums(const std::string& path) { return timingSumsFromJson(loadJsonChecked(path), path); }
 
 ChosenCoefficients chosenCoefficients(const ExrImage& coeffs, const Json& timing) {
     const std::vector<float>& V = coeffs.channel("V", "coeffs.exr");

@@ -6,6 +6,7 @@
 #include "ref/cli/commands.h"
 #include "ref/cli/run_support.h"
 #include "ref/core/error.h"
+#include "ref/io/timing_sums_json.h"
 #include "ref/optimiser/coefficient_smoothing.h"
 #include "ref/optimiser/optimiser.h"
 #include "ref/optimiser/ray_rounding.h"
@@ -205,21 +206,11 @@ int timingCommand(const std::vector<std::string>& argv) {
     summary["iterations_per_run"] = iterations;
     summary["k_A"] = runA.run.rayScale;
     summary["k_B"] = runB.run.rayScale;
-    summary["t_L"] = sums.tL;
-    summary["Abar"] = sums.Abar;
-    summary["Bbar"] = sums.Bbar;
-    summary["hat_A_tC"] = sums.hatAtC;
-    summary["hat_A_tM"] = sums.hatAtM;
-    summary["hat_B_tC"] = sums.hatBtC;
-    summary["hat_B_tM"] = sums.hatBtM;
+    addTimingSums(summary, sums);
     summary["light_paths_low"] = static_cast<int64_t>(lowLightPaths);
     summary["query_time"]["hat_A_q"] = queryTimeA;
     summary["query_time"]["hat_B_q"] = queryTimeB;
-    summary["paper_single_level"]["t_L"] = paperSums.tL;
-    summary["paper_single_level"]["hat_A_tC"] = paperSums.hatAtC;
-    summary["paper_single_level"]["hat_A_tM"] = paperSums.hatAtM;
-    summary["paper_single_level"]["hat_B_tC"] = paperSums.hatBtC;
-    summary["paper_single_level"]["hat_B_tM"] = paperSums.hatBtM;
+    addTimingSums(summary["paper_single_level"], paperSums);
     summary["spread"]["hat_A_tC"] = spreadJson(runA.cameraTimeSum);
     summary["spread"]["hat_A_tM"] = spreadJson(runA.mergeTimeSum);
     summary["spread"]["hat_B_tC"] = spreadJson(runB.cameraTimeSum);
@@ -257,16 +248,8 @@ int optimiseCommand(const std::vector<std::string>& argv) {
     const Json timing = readJsonFile(timingPath);
     const CoefficientMaps maps = readCoefficientMaps(args.text("coeffs"), timing.at("a_definition").string(),
                                                      0, 0, static_cast<int>(timing.at("smooth").number()));
-    TimingSums sums;
-    try {
-        sums.tL = timing.at("t_L").number();
-        sums.hatAtC = timing.at("hat_A_tC").number();
-        sums.hatAtM = timing.at("hat_A_tM").number();
-        sums.hatBtC = timing.at("hat_B_tC").number();
-        sums.hatBtM = timing.at("hat_B_tM").number();
-    } catch (const std::runtime_error& error) {
-        throw InputError(timingPath + ": " + error.what());
-    }
+    // Abar and Bbar are taken again from the clamped maps by optimise().
+    const TimingSums sums = timingSumsFromJson(timing, timingPath);
     const double eps = args.real("eps");
     const double ncMin = args.positiveReal("nc-min"), ncMax = args.positiveReal("nc-max");
     const std::string outDir = args.text("out");
@@ -299,13 +282,7 @@ int optimiseCommand(const std::vector<std::string>& argv) {
     summary["nc_max"] = ncMax;
     summary["a_definition"] = timing.at("a_definition");
     summary["smooth"] = timing.at("smooth");
-    summary["t_L"] = rays.sums.tL;
-    summary["Abar"] = rays.sums.Abar;
-    summary["Bbar"] = rays.sums.Bbar;
-    summary["hat_A_tC"] = rays.sums.hatAtC;
-    summary["hat_A_tM"] = rays.sums.hatAtM;
-    summary["hat_B_tC"] = rays.sums.hatBtC;
-    summary["hat_B_tM"] = rays.sums.hatBtM;
+    addTimingSums(summary, rays.sums);
     summary["sigma_inf"] = rays.sigmaInf;
     summary["light_paths_inf"] = rays.lightPathsInf;
     summary["camera_rays_for_tolerance"] = rays.cameraRaysForTolerance;

@@ -8,7 +8,6 @@
 #include <filesystem>
 #include <fstream>
 
-#include "ref/camera/pinhole.h"
 #include "ref/core/error.h"
 #include "ref/io/png_writer.h"
 
@@ -67,18 +66,6 @@ void Progress::finish(long long done) {
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     std::fprintf(stderr, "%s: %lld/%lld iterations in %s%s\n", label_.c_str(), done, total_,
                  formatSeconds(elapsed).c_str(), done < total_ ? " (interrupted)" : "");
-}
-
-std::vector<int> firstHitObjects(const SceneGeometry& geometry) {
-    const PinholeCamera& camera = geometry.scene().camera;
-    const PinholeModel model(camera);
-    std::vector<int> objects(geometry.scene().pixelCount(), -1);
-    for (int pixel = 0; pixel < geometry.scene().pixelCount(); ++pixel) {
-        SurfacePoint surface;
-        const Ray ray = model.generateRay(pixel % camera.width + 0.5, pixel / camera.width + 0.5);
-        if (geometry.intersect(ray, surface)) objects[pixel] = static_cast<int>(surface.objectIndex);
-    }
-    return objects;
 }
 
 Json regionMeans(const Scene& scene, const std::vector<int>& objectOfPixel,

@@ -7,7 +7,7 @@
 
 #include "ref/io/exr_io.h"
 #include "ref/io/json.h"
-#include "ref/scene/scene_geometry.h"
+#include "ref/camera/first_hit_objects.h"
 
 namespace bdpm::cli {
 
@@ -31,8 +31,6 @@ private:
     std::chrono::steady_clock::time_point start_, lastPrint_;
 };
 
-// Object index of the first surface seen through each pixel centre (-1 where the ray escapes).
-std::vector<int> firstHitObjects(const SceneGeometry& geometry);
 // JSON object: region name -> mean of values over the pixels whose first hit is that object.
 Json regionMeans(const Scene& scene, const std::vector<int>& objectOfPixel,
                  const std::vector<double>& values);
