@@ -90,7 +90,7 @@ QueryCostSplit splitQueryCost(const TimingRun& high, const TimingRun& low) {
     if (!(high.lightPathCount > low.lightPathCount))
         throw InputError("timing: N_L,high = " + std::to_string(high.lightPathCount) +
                          " must exceed N_L,low = " + std::to_string(low.lightPathCount));
-    // Per iteration and per unit of k: merge time m(N_L) = hat(X q) + N_L hat(X t_M).
+    // [Eq. (2), Sec. 5, extension] Per iteration and per unit of k: merge time m(N_L) = hat(X q) + N_L hat(X t_M).
     const double mergeHigh = high.mergeTime / (high.rayScale * high.iterationCount);
     const double mergeLow = low.mergeTime / (low.rayScale * low.iterationCount);
     QueryCostSplit split;
