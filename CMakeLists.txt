@@ -59,4 +59,8 @@ if(TARGET bdpm-verify)
   add_dependencies(bdpm_tests bdpm-verify)
 endif()
 include(Catch)
-catch_discover_tests(bdpm_tests)
+# The verifier's ci profile measures iteration times, so it runs alone (RUN_SERIAL): the CI gate.
+catch_discover_tests(bdpm_tests TEST_SPEC "~[ci]")
+add_test(NAME verify_ci_profile COMMAND bdpm_tests "[ci]")
+set_tests_properties(verify_ci_profile PROPERTIES RUN_SERIAL TRUE
+  TIMEOUT 900)

@@ -2,8 +2,10 @@
 // measured variance is (D) times small independent noise and whose times are (2)), then broken in known ways.
 #include <catch2/catch.hpp>
 
+#include "ref/io/coefficient_maps.h"
 #include "ref/io/exr_io.h"
 #include "ref/io/json.h"
+#include "ref/io/timing_sums_json.h"
 #include "ref/optimiser/paper_formulas.h"
 
 #include <cmath>
@@ -19,6 +21,8 @@ namespace {
 constexpr int kSize = 32;                      // 32x32 pixels: 256 blocks of 2x2 for the block errors
 constexpr int kPixels = kSize * kSize;
 const std::vector<double> kSweep = {5, 10, 20, 50};
+const char* const kComparedRenders[] = {"render_optimal", "render_nl_triple", "render_uniform", "render_nl_third",
+                                        "render_nc5",     "render_nc10",      "render_nc20",    "render_nc50"};
 
 struct Model {
     std::vector<double> V, B, C, tC, tM;
@@ -61,7 +65,8 @@ bdpm::Json objectsJson() {
     return objects;
 }
 
-// A render of the model: N_C = max(1, round(target)), variance = (D) * (1 + 5 % uniform noise), times from (2).
+// A render of the model: N_C = max(1, round(target)), eight batch variances = (D) * (1 + 5 % uniform noise)
+// and their mean, times from (2).
 void writeRender(const std::string& dir, const Model& m, double lightPaths, const std::vector<double>& target,
                  unsigned seed, double varianceScale = 1.0) {
     makeDir(dir);
@@ -75,18 +80,24 @@ void writeRender(const std::string& dir, const Model& m, double lightPaths, cons
         integer[i] = std::max(1.0, std::round(target[i]));
         used[i] = float(integer[i]);
         wanted[i] = float(target[i]);
-        variance[i] = float(varianceScale * bdpm::varianceExact(m.V[i], m.B[i], m.C[i], lightPaths, integer[i]) *
-                            (1 + noise(rng)));
+    }
+    // Eight independent batch estimates of the variance, as bdpm writes them, and their mean.
+    std::vector<std::vector<float>> batches(8, std::vector<float>(kPixels));
+    for (int i = 0; i < kPixels; ++i) {
+        const double exact =
+            varianceScale * bdpm::varianceExact(m.V[i], m.B[i], m.C[i], lightPaths, integer[i]);
+        double sum = 0;
+        for (std::vector<float>& batch : batches) {
+            batch[i] = float(exact * (1 + noise(rng)));
+            sum += batch[i];
+        }
+        variance[i] = float(sum / batches.size());
     }
     image.channels = {{"mean", mean},   {"variance", variance}, {"mean_stderr", mean}, {"N_C", used},
                       {"N_C_target", wanted}, {"iterations", std::vector<float>(kPixels, 64)},
                       {"object_id", m.objectId}};
-    // Eight independent batch estimates of the variance, as bdpm writes them.
-    for (int batch = 0; batch < 8; ++batch) {
-        std::vector<float> batchVariance(kPixels);
-        for (int i = 0; i < kPixels; ++i) batchVariance[i] = float(variance[i] * (1 + noise(rng)));
-        image.channels["variance_batch" + std::to_string(batch)] = batchVariance;
-    }
+    for (size_t batch = 0; batch < batches.size(); ++batch)
+        image.channels["variance_batch" + std::to_string(batch)] = batches[batch];
     bdpm::writeExr(dir + "/render.exr", image);
     const bdpm::PartialTimes tau = bdpm::partialTimes(m.sums.tL, lightPaths, m.tC, m.tM, integer);
     bdpm::Json json = bdpm::Json::object();
@@ -150,14 +161,8 @@ void writeRadius(const std::string& dir, const Model& m, unsigned seed) {
     }
     makeDir(dir + "/timing");
     bdpm::Json timing = bdpm::Json::object();
-    timing["t_L"] = m.sums.tL;
-    timing["Abar"] = m.sums.Abar;
-    timing["Bbar"] = m.sums.Bbar;
-    timing["hat_A_tC"] = m.sums.hatAtC;
-    timing["hat_A_tM"] = m.sums.hatAtM;
-    timing["hat_B_tC"] = m.sums.hatBtC;
-    timing["hat_B_tM"] = m.sums.hatBtM;
-    timing["smooth"] = 0;
+    bdpm::addTimingSums(timing, m.sums);
+    bdpm::addSmoothing(timing, bdpm::SmoothingSettings());
     bdpm::writeFileAtomic(dir + "/timing/timing.json", timing.dump());
     bdpm::ExrImage timingImage;
     timingImage.width = timingImage.height = kSize;
@@ -177,6 +182,13 @@ void writeRadius(const std::string& dir, const Model& m, unsigned seed) {
         writeOptimal(dir + "/opt_" + tag, m, n);
         const double nl = std::round(bdpm::optimalLightPaths(m.sums, n));
         writeRender(dir + "/render_" + tag, m, nl, mapFor(m, nl, n), seed + 10 + unsigned(n));
+    }
+    // The timing replicates of the time sums and of the compared renders: the same times (a machine that does
+    // not drift).
+    std::system(("cp -r '" + dir + "/timing' '" + dir + "/time_timing'").c_str());
+    for (const char* name : kComparedRenders) {
+        makeDir(dir + "/time_" + name);
+        std::system(("cp '" + dir + "/" + name + "/render.json' '" + dir + "/time_" + name + "/'").c_str());
     }
 }
 
@@ -226,6 +238,19 @@ void scaleVariance(const std::string& exrPath, double factor, bool makeNaN = fal
     bdpm::writeExr(exrPath, image);
 }
 
+// Multiplies every time of a render.json (a machine that ran that render faster or slower).
+void scaleTimes(const std::string& jsonPath, double factor) {
+    bdpm::Json json = bdpm::readJsonFile(jsonPath);
+    bdpm::Json iterations = bdpm::Json::array();
+    for (const bdpm::Json& it : json.at("iterations").items()) {
+        bdpm::Json scaled = it;
+        for (const char* key : {"T_L", "T_C", "T_M", "wall"}) scaled[key] = it.at(key).number() * factor;
+        iterations.push(scaled);
+    }
+    json["iterations"] = iterations;
+    bdpm::writeFileAtomic(jsonPath, json.dump());
+}
+
 }  // namespace
 
 TEST_CASE("the consistent synthetic experiment passes every claim", "[verify]") {
@@ -254,10 +279,12 @@ TEST_CASE("N_C(p) uniform but labelled optimal fails homogeneity and the baselin
 
 TEST_CASE("merge time left out of the timing sums fails the timing model only", "[verify]") {
     const std::string out = makeFolder("no_merge_time");
-    bdpm::Json timing = bdpm::readJsonFile(out + "/R0.0083/timing/timing.json");
-    timing["hat_A_tM"] = 0.0;
-    timing["hat_B_tM"] = 0.0;
-    bdpm::writeFileAtomic(out + "/R0.0083/timing/timing.json", timing.dump());
+    for (const char* folder : {"/R0.0083/timing", "/R0.0083/time_timing"}) {
+        bdpm::Json timing = bdpm::readJsonFile(out + folder + "/timing.json");
+        timing["hat_A_tM"] = 0.0;
+        timing["hat_B_tM"] = 0.0;
+        bdpm::writeFileAtomic(out + folder + "/timing.json", timing.dump());
+    }
     const Verdict v = check(out);
     INFO(v.output);
     CHECK(v.status == 1);
@@ -275,6 +302,44 @@ TEST_CASE("a sweep in which sigma rises with n_C fails monotone only", "[verify]
     CHECK(v.failed("3 monotone"));
     CHECK(v.output.find("rises with n_C") != std::string::npos);
     CHECK(v.failures() == 1);
+}
+
+TEST_CASE("sigma a third lower at 3 N_L* fails the wide optimum only", "[verify]") {
+    // The optimum misplaced: three times the light paths give clearly less noise in the same time. The
+    // renders keep the model's time, so the time scatter is the timers' 1 % and cannot excuse it.
+    const std::string out = makeFolder("misplaced_optimum");
+    scaleVariance(out + "/R0.0083/render_nl_triple/render.exr", 0.6);
+    const Verdict v = check(out);
+    INFO(v.output);
+    CHECK(v.status == 1);
+    CHECK(v.failed("4 wide optimum"));
+    CHECK(v.output.find("below sigma at N_L* beyond errors") != std::string::npos);
+    CHECK(v.failures() == 1);
+}
+
+TEST_CASE("a render timed during a burst of speed is corrected by its replicate and widens the errors",
+          "[verify]") {
+    // render_nl_triple ran twice as fast as the machine's usual speed, its replicate did not: alone, its
+    // sigma would seem a third lower than at N_L*, a misplaced optimum. The geometric mean of the two times
+    // halves the error (log 2 / 2), and the scatter of the log ratios over the 8 compared renders (half of
+    // their standard deviation, 0.12) enters the errors of claims 3, 4 and 7. (Claim 7's margin in this model,
+    // a ratio of 1.27, is within such errors, and is not asserted.)
+    const std::string out = makeFolder("speed_burst");
+    scaleTimes(out + "/R0.0083/render_nl_triple/render.json", 0.5);
+    const Verdict v = check(out);
+    INFO(v.output);
+    CHECK(v.output.find("time scatter 0.12") != std::string::npos);
+    for (const char* claim : {"1 prediction", "2 homogeneity", "3 monotone", "4 wide optimum", "5 timing model"})
+        CHECK(!v.failed(claim));
+}
+
+TEST_CASE("a missing timing replicate is an input error naming the file", "[verify]") {
+    const std::string out = makeFolder("missing_replicate");
+    std::remove((out + "/R0.0015/time_render_nc20/render.json").c_str());
+    const Verdict v = check(out);
+    INFO(v.output);
+    CHECK(v.status == 2);
+    CHECK(v.output.find("time_render_nc20/render.json: missing file") != std::string::npos);
 }
 
 TEST_CASE("a variance map scaled by 2 against its prediction fails prediction only", "[verify]") {

@@ -1,6 +1,6 @@
-// The verifier's ci profile on the paper's Cornell box, end to end: every claim is evaluated and the report
-// opens. Whether the claims pass is printed, not asserted here: see paper_notes.md section 5 for the claims
-// that do not yet hold on our renders (the gate of `make verify-ci`).
+// The CI gate: the verifier's ci profile on the paper's Cornell box, end to end, passes every claim of the
+// paper and its report opens. Registered in CMakeLists.txt as its own serial CTest (it measures iteration
+// times); `make verify-seeds` runs the same profile with five seeds.
 #include <sys/wait.h>
 
 #include <catch2/catch.hpp>
@@ -81,7 +81,7 @@ bool pngIsWellFormed(const std::vector<uint8_t>& png) {
 
 }  // namespace
 
-TEST_CASE("verify: the ci profile runs end to end, judges every claim, and its report opens",
+TEST_CASE("verify: the ci profile passes every claim, and its report opens",
           "[verify][ci]") {
     const std::string out = std::string(BDPM_BINARY_DIR) + "/verify_ci_profile";
     const std::string command = "bash '" + std::string(BDPM_SOURCE_DIR) + "/verify/ci_check.sh' '" +
@@ -90,8 +90,9 @@ TEST_CASE("verify: the ci profile runs end to end, judges every claim, and its r
     const std::string log = readText(out + ".log");
     INFO(log);
     REQUIRE(WIFEXITED(status));
-    // 0: every claim passes, 1: a claim fails; 2 would be a missing or malformed output of bdpm.
-    CHECK((WEXITSTATUS(status) == 0 || WEXITSTATUS(status) == 1));
+    // 0: every claim passes; 1: a claim fails (its line in the log says which and why); 2: a missing or
+    // malformed output of bdpm.
+    CHECK(WEXITSTATUS(status) == 0);
     int verdicts = 0;
     for (const char* verdict : {"PASS  ", "FAIL  ", "SKIP  "})
         for (size_t at = log.find(verdict); at != std::string::npos; at = log.find(verdict, at + 1))

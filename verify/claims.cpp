@@ -20,11 +20,9 @@ const std::vector<Threshold>& thresholdTable() {
         {"homogeneity_map_tolerance", 1e-3,
          "N_C_target must equal (5) recomputed from coeffs.exr; 1e-3 relative covers float storage"},
         {"homogeneity_region_spread", 1.5,
-         "max/min of region means of sqrt(sigma) at the largest n_C of the sweep, pixels N_C >= 3: the "
-         "paper's "
-         "walls and ceiling differ by 1.03 at n_C = 50 (its small box, mostly N_C < 3, stays lower) and by "
-         "2.3 "
-         "at n_C = 5 (reported here, not judged)"},
+         "max/min of region means of sqrt(sigma) at the largest n_C of the sweep, pixels N_C >= 3, the min over "
+         "regions where those are the majority: the paper's walls and ceiling differ by 1.03 at n_C = 50 (its "
+         "small box, mostly N_C < 3, stays lower) and by 2.3 at n_C = 5 (reported here, not judged)"},
         {"homogeneity_cv_ratio", 0.7,
          "'clearly more homogeneous': the relative spread (q90 - q10)/q50 of the block-smoothed sigma map at "
          "most "
@@ -66,10 +64,16 @@ struct RadiusData {
     ExrImage checkCoeffs;       // an independent estimate, for the predictions
     ChosenCoefficients chosen;  // the A, B that chose the rays (coeffs smoothed as timing.json says)
     std::vector<std::string> objects;
-    TimingSums sums;
+    TimingSums sums;  // measured twice (measuredTimeSums)
     std::vector<double> tC, tM;
     Json optimal;
     std::map<std::string, RenderRun> renders;
+    // Relative standard error of a compared render's iteration time from the machine's drift: half the
+    // sample standard deviation of log(wall / replicate wall) over the compared renders (each time is the
+    // geometric mean of two, whose drifts differ by that log ratio). Each render is its own process on a
+    // shared machine whose speed drifts by 10-20 % over a run; the within-render error of the wall time
+    // misses that, and a sigma compared across renders must carry it.
+    double timeScatter = 0;
 };
 
 RadiusData loadRadius(const std::string& out, double radius, const std::vector<double>& sweep) {
@@ -80,8 +84,8 @@ RadiusData loadRadius(const std::string& out, double radius, const std::vector<d
     data.coeffs = loadExrChecked(coeffs, {"V", "B", "C", "V_stderr", "B_stderr", "C_stderr", "object_id"});
     data.checkCoeffs = loadExrChecked(data.dir + "/estimate_check/coeffs.exr",
                                       {"V", "B", "C", "V_stderr", "B_stderr", "C_stderr"});
-    data.sums = readSums(data.dir + "/timing/timing.json");
-    data.chosen = chosenCoefficients(data.coeffs, loadJsonChecked(data.dir + "/timing/timing.json"));
+    data.sums = measuredTimeSums(data.dir);
+    data.chosen = chosenCoefficients(data.coeffs, coeffs, data.dir + "/timing/timing.json");
     const std::string timingExr = data.dir + "/timing/timing.exr";
     const ExrImage timing = loadExrChecked(timingExr, {"t_C", "t_M"});
     data.tC = toDouble(timing.channel("t_C", timingExr));
@@ -96,7 +100,13 @@ RadiusData loadRadius(const std::string& out, double radius, const std::vector<d
         names.push_back("render_" + sweepName(n));
         loadJsonChecked(data.dir + "/opt_" + sweepName(n) + "/optimal.json");
     }
-    for (const std::string& name : names) data.renders[name] = loadRender(data.dir + "/" + name);
+    std::vector<double> logRatios(names.size());
+    for (size_t k = 0; k < names.size(); ++k)
+        data.renders[names[k]] = loadComparedRender(data.dir, names[k], &logRatios[k]);
+    double meanLog = 0, squares = 0;
+    for (double r : logRatios) meanLog += r / logRatios.size();
+    for (double r : logRatios) squares += (r - meanLog) * (r - meanLog);
+    data.timeScatter = 0.5 * std::sqrt(squares / (logRatios.size() - 1));
     const RenderRun& first = data.renders.begin()->second;
     for (const auto& entry : data.renders)
         if (entry.second.width != data.coeffs.width || entry.second.height != data.coeffs.height)
@@ -112,17 +122,19 @@ std::vector<char> validMask(const RenderRun& run) {
     return mask;
 }
 
-// Mean sigma = mean measured variance * mean wall time, with its relative standard error.
+// A mean with its standard error.
 struct Sigma {
     double value = 0;
     double stderr_ = 0;
 };
-// Mean sigma over the masked pixels [Eq. (1)], with its standard error from the spread of the same mean over
-// the variance batches (independent estimates: t with kBatchDof degrees of freedom). The blocks of blockRatio
-// would count the spatial variation of sigma inside the region as noise.
+// The standard errors of the measured variance come from the spread of the same mean over the variance
+// batches (independent estimates: t with kBatchDof degrees of freedom). Blocks of neighbouring pixels would
+// count the spatial variation inside a region as noise, and where two pixels under the light hold 90 % of
+// the ceiling's variance (the uniform baseline) they would leave the error of those two pixels out.
 constexpr int kBatchDof = 7;
 
-Sigma batchSigma(const RenderRun& run, const std::vector<char>& mask) {
+// Mean measured variance over the masked pixels, with its batch standard error.
+Sigma batchVariance(const RenderRun& run, const std::vector<char>& mask) {
     double sum = 0;
     int count = 0;
     for (size_t i = 0; i < mask.size(); ++i)
@@ -140,16 +152,32 @@ Sigma batchSigma(const RenderRun& run, const std::vector<char>& mask) {
     double batchAverage = 0, squares = 0;
     for (double m : batchMeans) batchAverage += m / batchMeans.size();
     for (double m : batchMeans) squares += (m - batchAverage) * (m - batchAverage);
-    const double batchStderr = std::sqrt(squares / (batchMeans.size() - 1) / batchMeans.size());
-    const double mean = sum / count;
-    s.value = mean * run.wallMean;
-    const double relative =
-        std::hypot(mean > 0 ? batchStderr / mean : 0, run.wallMean > 0 ? run.wallStderr / run.wallMean : 0);
+    s.value = sum / count;
+    s.stderr_ = std::sqrt(squares / (batchMeans.size() - 1) / batchMeans.size());
+    return s;
+}
+
+// Mean sigma = mean measured variance * mean wall time over the masked pixels [Eq. (1)].
+Sigma batchSigma(const RenderRun& run, const std::vector<char>& mask) {
+    const Sigma variance = batchVariance(run, mask);
+    Sigma s;
+    s.value = variance.value * run.wallMean;
+    const double relative = std::hypot(variance.value > 0 ? variance.stderr_ / variance.value : 0,
+                                       run.wallMean > 0 ? run.wallStderr / run.wallMean : 0);
     s.stderr_ = s.value * relative;
     return s;
 }
 
-Sigma meanSigma(const RenderRun& run) { return batchSigma(run, validMask(run)); }
+// A sigma to be compared with another render's: its error also carries the between-render time scatter.
+Sigma acrossRenders(Sigma sigma, double scatter) {
+    sigma.stderr_ = std::hypot(sigma.stderr_, scatter * sigma.value);
+    return sigma;
+}
+
+Sigma meanSigma(const RadiusData& d, const std::string& name) {
+    const RenderRun& run = d.renders.at(name);
+    return acrossRenders(batchSigma(run, validMask(run)), d.timeScatter);
+}
 
 // Block means of sigma over masked pixels (blocks with at least half their pixels masked).
 std::vector<double> smoothedSigma(const RenderRun& run, const std::vector<char>& mask) {
@@ -193,8 +221,8 @@ ClaimResult claimPrediction(const std::vector<RadiusData>& radii) {
     c.name = "1 prediction";
     int tests = 0;
     for (const RadiusData& d : radii) tests += 2 * 2 * static_cast<int>(d.objects.size());
-    const double z = bonferroniZ(thresholdValue("family_alpha"), tests, true);
-    double worst = 0, worstRatio = 1;
+    const double alpha = thresholdValue("family_alpha");
+    double worstExcess = -INFINITY, worstScore = 0, worstLimit = 0, worstRatio = 1, worstDof = 0;
     std::string where;
     for (const RadiusData& d : radii) {
         const ExrImage& k = d.checkCoeffs;
@@ -228,13 +256,24 @@ ClaimResult claimPrediction(const std::vector<RadiusData>& radii) {
                         ++count;
                     }
                     if (count < 16 || sum <= 0) continue;
-                    const RatioEstimate r = blockRatio(toDouble(run.variance), predicted, mask, run.width,
-                                                       run.height, blockSize(run.width));
-                    const double se = std::hypot(r.stderr_, std::sqrt(squares) / sum);
-                    const double score = se > 0 ? std::fabs(r.ratio - 1) / se : (r.ratio == 1 ? 0 : INFINITY);
-                    if (score >= worst) {
-                        worst = score;
-                        worstRatio = r.ratio;
+                    const Sigma measured = batchVariance(run, mask);
+                    const double ratio = measured.value * count / sum;
+                    // Relative variances of the two sides; Welch-Satterthwaite degrees of freedom with the
+                    // batches' 7 and the long estimate's as infinite.
+                    const double measuredPart =
+                        measured.value > 0 ? std::pow(measured.stderr_ / measured.value, 2) : 0;
+                    const double predictedPart = squares / (sum * sum);
+                    const double se = ratio * std::sqrt(measuredPart + predictedPart);
+                    const double dof =
+                        measuredPart > 0 ? kBatchDof * std::pow(1 + predictedPart / measuredPart, 2) : 1e6;
+                    const double limit = bonferroniT(alpha, tests, true, std::min(dof, 1e6));
+                    const double score = se > 0 ? std::fabs(ratio - 1) / se : (ratio == 1 ? 0 : INFINITY);
+                    if (score - limit >= worstExcess) {
+                        worstExcess = score - limit;
+                        worstScore = score;
+                        worstLimit = limit;
+                        worstRatio = ratio;
+                        worstDof = dof;
                         where = fmt("R=%g ", d.radius) + name + " " + d.objects[region] +
                                 (formula == 0 ? " (D)" : " (4)");
                     }
@@ -242,33 +281,41 @@ ClaimResult claimPrediction(const std::vector<RadiusData>& radii) {
             }
         }
     }
-    c.statistic =
-        fmt("max |measured/predicted - 1|/se = %.2f (ratio %.3f", worst, worstRatio) + " at " + where + ")";
-    c.threshold = fmt("<= %.2f (two-sided, alpha 0.01 Bonferroni over %g tests)", z, tests);
-    c.pass = worst <= z;
+    c.statistic = fmt("closest to its limit: |measured/predicted - 1|/se = %.2f (ratio %.3f", worstScore,
+                      worstRatio) +
+                  " at " + where + fmt(", limit %.2f with %.3g dof)", worstLimit, worstDof);
+    c.threshold = fmt("<= two-sided t (Welch-Satterthwaite dof), alpha 0.01 Bonferroni over %g tests",
+                      static_cast<double>(tests));
+    c.pass = worstExcess <= 0;
     c.why = c.pass ? "every region's measured variance agrees with (D) and (4) within the combined errors"
                    : "measured variance differs from its prediction at " + where;
     return c;
 }
 
-// max/min over regions (>= 16 pixels with N_C(p) >= minRays) of the region mean of sqrt(sigma) [Eq. (1)].
+// Region means of sqrt(sigma) [Eq. (1)] over the pixels with N_C(p) >= minRays (regions with >= 16 of them):
+// the largest over the smallest, the smallest taken over the regions where such pixels are the majority. In a
+// region where most pixels have N_C(p) < 3 (the small box, and at the larger radius the ceiling), the pixels
+// with N_C(p) >= 3 are the fringe of what rounding dominates, and the paper's own small box "stays below"
+// (METHOD.md section 10.2): such a region may be lower than the others, never higher.
 double regionSpread(const RenderRun& run, double minRays) {
     const std::vector<char> valid = validMask(run);
     double lowest = INFINITY, highest = 0;
     for (size_t region = 0; region < run.objects.size(); ++region) {
         double sum = 0;
-        int count = 0;
-        for (size_t i = 0; i < valid.size(); ++i)
-            if (valid[i] && run.cameraPaths[i] >= minRays &&
-                static_cast<int>(run.objectId[i]) == static_cast<int>(region)) {
-                sum += std::sqrt(run.variance[i] * run.wallMean);
-                ++count;
-            }
+        int count = 0, pixels = 0;
+        for (size_t i = 0; i < valid.size(); ++i) {
+            if (!valid[i] || static_cast<int>(run.objectId[i]) != static_cast<int>(region)) continue;
+            ++pixels;
+            if (run.cameraPaths[i] < minRays) continue;
+            sum += std::sqrt(run.variance[i] * run.wallMean);
+            ++count;
+        }
         if (count < 16) continue;
-        lowest = std::min(lowest, sum / count);
+        if (2 * count >= pixels) lowest = std::min(lowest, sum / count);
         highest = std::max(highest, sum / count);
     }
-    return highest > 0 ? highest / lowest : 1;
+    // No region where the pixels with N_C(p) >= 3 are the majority: homogeneity cannot be shown.
+    return std::isfinite(lowest) ? highest / lowest : INFINITY;
 }
 
 ClaimResult claimHomogeneity(const std::vector<RadiusData>& radii, const std::vector<double>& sweep) {
@@ -335,8 +382,8 @@ ClaimResult claimMonotone(const std::vector<RadiusData>& radii, const std::vecto
     std::string statistic;
     for (const RadiusData& d : radii) {
         std::vector<Sigma> s;
-        for (double n : sweep) s.push_back(meanSigma(d.renders.at("render_" + sweepName(n))));
-        statistic += fmt("R=%g sigma(n_C):", d.radius);
+        for (double n : sweep) s.push_back(meanSigma(d, "render_" + sweepName(n)));
+        statistic += fmt("R=%g (time scatter %.3f) sigma(n_C):", d.radius, d.timeScatter);
         for (size_t k = 0; k < s.size(); ++k) {
             statistic += fmt(" %.3g", s[k].value);
             if (k == 0) continue;
@@ -379,14 +426,15 @@ ClaimResult claimWideOptimum(const std::vector<RadiusData>& radii) {
     double worstRatio = 0, worstBelow = -INFINITY;
     std::string statistic;
     for (const RadiusData& d : radii) {
-        const Sigma opt = meanSigma(d.renders.at("render_optimal"));
+        const Sigma opt = meanSigma(d, "render_optimal");
         for (const char* name : {"render_nl_third", "render_nl_triple"}) {
-            const Sigma s = meanSigma(d.renders.at(name));
+            const Sigma s = meanSigma(d, name);
             const double ratio = s.value / opt.value;
             const double se = std::hypot(s.stderr_, opt.stderr_);
             worstRatio = std::max(worstRatio, ratio);
             worstBelow = std::max(worstBelow, se > 0 ? (opt.value - s.value) / se : 0);
-            statistic += fmt("R=%g ", d.radius) + name + fmt(" sigma/sigma* %.3f; ", ratio);
+            statistic += fmt("R=%g ", d.radius) + name +
+                         fmt(" sigma/sigma* %.3f (time scatter %.3f); ", ratio, d.timeScatter);
         }
     }
     c.statistic = statistic + fmt("max (sigma* - sigma)/se %.2f", worstBelow);
@@ -502,8 +550,8 @@ ClaimResult claimBeatsUniform(const std::vector<RadiusData>& radii) {
         const std::vector<char> uniMask = validMask(uni);
         for (size_t i = 0; i < mask.size(); ++i) mask[i] = mask[i] && uniMask[i];
         std::string regionOpt, regionUni;
-        const Sigma worstOpt = worstRegion(opt, mask, regionOpt);
-        const Sigma worstUni = worstRegion(uni, mask, regionUni);
+        const Sigma worstOpt = acrossRenders(worstRegion(opt, mask, regionOpt), d.timeScatter);
+        const Sigma worstUni = acrossRenders(worstRegion(uni, mask, regionUni), d.timeScatter);
         const double se = std::hypot(worstOpt.stderr_, worstUni.stderr_);
         const double score = se > 0 ? (worstUni.value - worstOpt.value) / se : 0;
         worstScore = std::min(worstScore, score);

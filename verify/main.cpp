@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <climits>
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
 #include <string>
@@ -12,9 +13,18 @@
 
 namespace {
 
+// The whole of text as a finite number, or an InputError naming the option.
+double numberOption(const std::string& option, const std::string& text) {
+    char* end = nullptr;
+    const double value = std::strtod(text.c_str(), &end);
+    if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(value) || value < 0)
+        throw bdpm::InputError("command line", 0, option + " '" + text + "': expected a number >= 0");
+    return value;
+}
+
 const char* kUsage =
     "usage: bdpm-verify run --profile {ci,default,paper} SCENE OUT [--seed S] [--bdpm PATH]\n"
-    "                       [--direct shadow|photons] [--smooth R]\n"
+    "                       [--direct shadow|photons] [--smooth R] [--smooth-tolerance K]\n"
     "       bdpm-verify check OUT\n"
     "       bdpm-verify report OUT\n"
     "check exits 0 when every claim passes, 1 when one fails, 2 when an input is missing or malformed.\n";
@@ -51,7 +61,7 @@ int main(int argc, char** argv) {
             return args.empty() ? bdpm::kExitInputError : 0;
         }
         const std::string command = args[0];
-        std::string profile = "ci", bdpmPath = defaultBdpm(), direct, smooth;
+        std::string profile = "ci", bdpmPath = defaultBdpm(), direct, smooth, smoothTolerance;
         unsigned seed = 1;
         std::vector<std::string> positional;
         for (size_t i = 1; i < args.size(); ++i) {
@@ -68,8 +78,10 @@ int main(int argc, char** argv) {
                 direct = value();
             else if (args[i] == "--smooth")
                 smooth = value();
+            else if (args[i] == "--smooth-tolerance")
+                smoothTolerance = value();
             else if (args[i] == "--seed")
-                seed = static_cast<unsigned>(std::stoul(value()));
+                seed = static_cast<unsigned>(numberOption("--seed", value()));
             else if (args[i].rfind("--", 0) == 0)
                 throw bdpm::InputError("command line", 0, "unknown option " + args[i]);
             else
@@ -78,7 +90,9 @@ int main(int argc, char** argv) {
         if (command == "run" && positional.size() == 2) {
             bdpm::verify::Profile chosen = bdpm::verify::profileByName(profile);
             if (!direct.empty()) chosen.direct = direct;
-            if (!smooth.empty()) chosen.smoothRadius = std::stoi(smooth);
+            if (!smooth.empty()) chosen.smoothRadius = static_cast<int>(numberOption("--smooth", smooth));
+            if (!smoothTolerance.empty())
+                chosen.smoothTolerance = numberOption("--smooth-tolerance", smoothTolerance);
             return bdpm::verify::runExperiment(chosen, positional[0], positional[1], bdpmPath, seed);
         }
         if (command == "check" && positional.size() == 1) return check(positional[0]);

@@ -112,6 +112,7 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
     manifest["sweep"] = Json(profile.sweep);
     manifest["direct"] = profile.direct;
     manifest["smooth"] = profile.smoothRadius;
+    manifest["smooth_tolerance"] = profile.smoothTolerance;
     const double pixels = double(profile.width) * profile.height;
 
     for (double radius : profile.radii) {
@@ -136,11 +137,14 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
                             std::to_string(profile.estimateLightPaths), "--camera-paths",
                             std::to_string(profile.estimateCameraPaths), "--seed", seedArg()})))
             return 1;
-        if (bdpm.call(
-                with({"timing", scenePath, "--coeffs", dir + "/estimate/coeffs.exr", "--out", dir + "/timing",
+        auto timing = [&](const std::string& folder) {
+            return bdpm.call(
+                with({"timing", scenePath, "--coeffs", dir + "/estimate/coeffs.exr", "--out", dir + "/" + folder,
                       "--iterations", std::to_string(profile.timingIterations), "--light-paths", "10000",
-                      "--smooth", std::to_string(profile.smoothRadius), "--seed", seedArg()})))
-            return 1;
+                      "--smooth", std::to_string(profile.smoothRadius), "--smooth-tolerance",
+                      number(profile.smoothTolerance), "--seed", seedArg()}));
+        };
+        if (timing("timing")) return 1;
         const std::string coeffs = dir + "/estimate/coeffs.exr", timingJson = dir + "/timing/timing.json";
         if (bdpm.call({"optimize", "--coeffs", coeffs, "--timing", timingJson, "--eps", "0.1", "--nc-min",
                        "5", "--nc-max", "50", "--out", dir + "/optimal"}))
@@ -154,15 +158,27 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
         const ExrImage optimalMap = loadExrChecked(dir + "/optimal/optimal.exr", {"N_C_real"});
         const std::vector<double> optimalRays = paperRounded(optimalMap.channel("N_C_real", "optimal.exr"));
 
-        auto render = [&](const std::string& name, double nl, const std::vector<std::string>& rays,
-                          const std::vector<double>& raysForTime, double budget) {
-            const int k = iterationsFor(profile, budget, sums, timingExr, nl, raysForTime);
+        // The renders compared with each other, for their timing replicates (timeReplicateName).
+        struct Compared {
+            std::string name;
+            double lightPaths;
+            std::vector<std::string> rays;
+            int iterations;
+        };
+        std::vector<Compared> compared;
+        auto renderCall = [&](const std::string& folder, int k, double nl, const std::vector<std::string>& rays) {
             std::vector<std::string> args = {
-                "render",       scenePath,         "--out",         dir + "/" + name,
+                "render",       scenePath,         "--out",         dir + "/" + folder,
                 "--iterations", std::to_string(k), "--light-paths", number(std::round(nl)),
                 "--seed",       seedArg()};
             args.insert(args.end(), rays.begin(), rays.end());
             return bdpm.call(with(args));
+        };
+        auto render = [&](const std::string& name, double nl, const std::vector<std::string>& rays,
+                          const std::vector<double>& raysForTime, double budget) {
+            const int k = iterationsFor(profile, budget, sums, timingExr, nl, raysForTime);
+            if (name != "render_converged") compared.push_back({name, nl, rays, k});
+            return renderCall(name, k, nl, rays);
         };
         // The optimal rays, then the sweep of n_C, each with its own N_L*(n_C) and map (5).
         if (render("render_optimal", lightPaths, {"--camera-map", dir + "/optimal/optimal.exr"}, optimalRays,
@@ -180,7 +196,7 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
                 return 1;
         }
         // N_L at a third and three times N_L*, each with the map (5) for that N_L and the same n_C.
-        const ChosenCoefficients chosen = chosenCoefficients(coeffImage, loadJsonChecked(timingJson));
+        const ChosenCoefficients chosen = chosenCoefficients(coeffImage, coeffs, timingJson);
         for (const auto& variant : {std::make_pair(std::string("nl_third"), 1.0 / 3.0),
                                     std::make_pair(std::string("nl_triple"), 3.0)}) {
             const double nl = std::max(1.0, std::round(lightPaths * variant.second));
@@ -210,6 +226,11 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
         if (render("render_converged", lightPaths, {"--camera-map", dir + "/optimal/optimal.exr"},
                    optimalRays, profile.convergedBudgetSeconds))
             return 1;
+        // The timing replicates, in the reverse order, a quarter of the iterations each, then the time sums'.
+        for (auto c = compared.rbegin(); c != compared.rend(); ++c)
+            if (renderCall(timeReplicateName(c->name), std::max(8, c->iterations / 4), c->lightPaths, c->rays))
+                return 1;
+        if (timing(timeReplicateName("timing"))) return 1;
     }
     if (bdpm.call({"reference", scenePath, "--out", out + "/reference", "--samples",
                    std::to_string(profile.referenceSamples), "--seed", std::to_string(seed), "--threads",

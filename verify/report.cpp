@@ -198,7 +198,7 @@ Json errorVsTime(const std::string& dir, const ExrImage& reference, std::string&
     int k = 0;
     Json runs = Json::object();
     for (const char* name : {"render_optimal", "render_uniform", "render_default"}) {
-        const RenderRun run = loadRender(dir + "/" + name);
+        const RenderRun run = loadComparedRender(dir, name);
         std::vector<double> dTau(mask.size()), diff2(mask.size());
         for (size_t i = 0; i < mask.size(); ++i) {
             dTau[i] = run.variance[i] * run.wallMean;
@@ -318,10 +318,10 @@ void writeReport(const std::string& out) {
         const std::string dir = radiusFolder(out, radius);
         const std::string tag = fmt("R%.4f", radius);
         html += "<h2>Radius " + fmt("%g", radius) + " of the scene size</h2>";
-        const RenderRun opt = loadRender(dir + "/render_optimal");
+        const RenderRun opt = loadComparedRender(dir, "render_optimal");
         const RenderRun converged = loadRender(dir + "/render_converged");
         const ExrImage coeffs = loadExrChecked(dir + "/estimate_check/coeffs.exr", {"V", "B", "C"});
-        const TimingSums sums = readSums(dir + "/timing/timing.json");
+        const TimingSums sums = measuredTimeSums(dir);
         const Json optimal = loadJsonChecked(dir + "/optimal/optimal.json");
         const int w = opt.width, h = opt.height;
         html += "<p>Optimal rays: N_L* = " + fmt("%g", optimal.at("light_paths").number()) +
@@ -369,7 +369,7 @@ void writeReport(const std::string& out) {
         Series timeLine{"measured = (9)", "#888", {}, {}, true};
         std::string regionRows;
         for (double n : sweep) {
-            const RenderRun run = loadRender(dir + "/render_" + sweepName(n));
+            const RenderRun run = loadComparedRender(dir, "render_" + sweepName(n));
             measuredNc.x.push_back(n);
             measuredNc.y.push_back(meanSigmaOf(run));
             modelNc.x.push_back(n);
@@ -399,7 +399,7 @@ void writeReport(const std::string& out) {
         html += plot("sigma against n_C, N_L = N_L*(n_C)", "n_C", "sigma", {measuredNc, modelNc}, true);
         Series measuredNl{"measured mean sigma", "#d95f02", {}, {}, false};
         for (const char* name : {"render_nl_third", "render_optimal", "render_nl_triple"}) {
-            const RenderRun run = loadRender(dir + "/" + name);
+            const RenderRun run = loadComparedRender(dir, name);
             measuredNl.x.push_back(run.lightPaths);
             measuredNl.y.push_back(meanSigmaOf(run));
         }

@@ -5,8 +5,8 @@
 #include <cstdio>
 
 #include "ref/core/error.h"
+#include "ref/io/coefficient_maps.h"
 #include "ref/io/timing_sums_json.h"
-#include "ref/optimiser/coefficient_smoothing.h"
 #include "ref/optimiser/paper_formulas.h"
 #include "verify/verify.h"
 
@@ -19,15 +19,17 @@ Profile profileByName(const std::string& name) {
     p.sweep = {5, 10, 20, 50};
     if (name == "ci") {
         p.width = p.height = 64;
-        p.estimateIterations = 160;
+        p.estimateIterations = 640;
         p.estimateCameraPaths = 16;
+        p.timingIterations = 8;
         p.radii = {0.0083};
         return p;
     }
     if (name == "default") {
         p.width = p.height = 128;
         p.radii = {0.0083, 0.0015};
-        p.estimateIterations = 48;
+        p.estimateIterations = 480;
+        p.timingIterations = 16;
         p.renderBudgetSeconds = 14;
         p.minIterations = 48;
         p.maxIterations = 1024;
@@ -38,8 +40,8 @@ Profile profileByName(const std::string& name) {
     if (name == "paper") {
         p.width = p.height = 256;
         p.radii = {0.0083, 0.0015};
-        p.estimateIterations = 256;
-        p.timingIterations = 8;
+        p.estimateIterations = 2560;
+        p.timingIterations = 32;
         p.renderBudgetSeconds = 120;
         p.minIterations = 64;
         p.maxIterations = 10000;
@@ -52,14 +54,20 @@ Profile profileByName(const std::string& name) {
 
 TimingSums readSums(const std::string& path) { return timingSumsFromJson(loadJsonChecked(path), path); }
 
-ChosenCoefficients chosenCoefficients(const ExrImage& coeffs, const Json& timing) {
-    const std::vector<float>& V = coeffs.channel("V", "coeffs.exr");
-    const std::vector<float>& B = coeffs.channel("B", "coeffs.exr");
-    const std::vector<float>& objects = coeffs.channel("object_id", "coeffs.exr");
-    const std::vector<int> objectIds(objects.begin(), objects.end());
-    const int radius = static_cast<int>(timing.at("smooth").number());
-    return {smoothWithinObjects({V.begin(), V.end()}, objectIds, coeffs.width, coeffs.height, radius),
-            smoothWithinObjects({B.begin(), B.end()}, objectIds, coeffs.width, coeffs.height, radius)};
+TimingSums measuredTimeSums(const std::string& radiusDir) {
+    TimingSums sums = readSums(radiusDir + "/timing/timing.json");
+    const TimingSums replicate = readSums(radiusDir + "/" + timeReplicateName("timing") + "/timing.json");
+    for (auto member : {&TimingSums::tL, &TimingSums::hatAtC, &TimingSums::hatAtM, &TimingSums::hatBtC,
+                        &TimingSums::hatBtM})
+        sums.*member = std::sqrt(sums.*member * replicate.*member);
+    return sums;
+}
+
+ChosenCoefficients chosenCoefficients(const ExrImage& coeffs, const std::string& coeffsPath,
+                                      const std::string& timingPath) {
+    const SmoothingSettings smoothing = smoothingFromJson(loadJsonChecked(timingPath), timingPath);
+    return {smoothedCoefficient(coeffs, "V", smoothing, coeffsPath),
+            smoothedCoefficient(coeffs, "B", smoothing, coeffsPath)};
 }
 
 std::string radiusFolder(const std::string& out, double radius) {
@@ -111,6 +119,46 @@ ExrImage loadExrChecked(const std::string& path, const std::vector<std::string>&
     return image;
 }
 
+IterationTimes readIterationTimes(const Json& json, const std::string& jsonPath) {
+    if (!json.contains("iterations") || !json.at("iterations").isArray() || json.at("iterations").size() < 2)
+        throw InputError(jsonPath, 0, "needs at least 2 recorded iterations");
+    std::vector<double> walls, cpus;
+    for (const Json& it : json.at("iterations").items()) {
+        walls.push_back(numberAt(it, "wall", jsonPath));
+        cpus.push_back(numberAt(it, "T_L", jsonPath) + numberAt(it, "T_C", jsonPath) +
+                       numberAt(it, "T_M", jsonPath));
+    }
+    // Two-pass mean and standard error of the mean.
+    const auto meanAndError = [](const std::vector<double>& values, double& mean, double& stderr_) {
+        mean = 0;
+        for (double v : values) mean += v / values.size();
+        double squares = 0;
+        for (double v : values) squares += (v - mean) * (v - mean);
+        stderr_ = std::sqrt(squares / (values.size() - 1) / values.size());
+    };
+    IterationTimes times;
+    times.iterations = static_cast<int>(walls.size());
+    meanAndError(walls, times.wallMean, times.wallStderr);
+    meanAndError(cpus, times.cpuMean, times.cpuStderr);
+    return times;
+}
+
+std::string timeReplicateName(const std::string& renderName) { return "time_" + renderName; }
+
+RenderRun loadComparedRender(const std::string& radiusDir, const std::string& name, double* logTimeRatio) {
+    RenderRun run = loadRender(radiusDir + "/" + name);
+    const std::string replicatePath = radiusDir + "/" + timeReplicateName(name) + "/render.json";
+    const IterationTimes replicate = readIterationTimes(loadJsonChecked(replicatePath), replicatePath);
+    if (!(replicate.wallMean > 0) || !(run.wallMean > 0))
+        throw InputError(replicatePath, 0, "iteration times must be > 0");
+    if (logTimeRatio) *logTimeRatio = std::log(run.wallMean / replicate.wallMean);
+    run.wallMean = std::sqrt(run.wallMean * replicate.wallMean);
+    run.cpuMean = std::sqrt(run.cpuMean * replicate.cpuMean);
+    run.wallStderr = run.wallMean * std::hypot(0.5 * run.wallStderr / run.wallMean,
+                                               0.5 * replicate.wallStderr / replicate.wallMean);
+    return run;
+}
+
 RenderRun loadRender(const std::string& folder) {
     RenderRun run;
     run.folder = folder;
@@ -138,24 +186,12 @@ RenderRun loadRender(const std::string& folder) {
     run.lightPaths = numberAt(json.at("parameters"), "light_paths", jsonPath);
     run.meanCameraRaysUsed =
         json.contains("mean_camera_rays_used") ? numberAt(json, "mean_camera_rays_used", jsonPath) : 0.0;
-    if (!json.contains("iterations") || !json.at("iterations").isArray() || json.at("iterations").size() < 2)
-        throw InputError(jsonPath, 0, "needs at least 2 recorded iterations");
-    double wallSum = 0, wallSquares = 0, cpuSum = 0, cpuSquares = 0;
-    for (const Json& it : json.at("iterations").items()) {
-        const double wall = numberAt(it, "wall", jsonPath);
-        const double cpu =
-            numberAt(it, "T_L", jsonPath) + numberAt(it, "T_C", jsonPath) + numberAt(it, "T_M", jsonPath);
-        wallSum += wall;
-        wallSquares += wall * wall;
-        cpuSum += cpu;
-        cpuSquares += cpu * cpu;
-    }
-    const double k = static_cast<double>(json.at("iterations").size());
-    run.iterations = static_cast<int>(k);
-    run.wallMean = wallSum / k;
-    run.cpuMean = cpuSum / k;
-    run.wallStderr = std::sqrt(std::max(0.0, (wallSquares - wallSum * wallSum / k) / (k - 1)) / k);
-    run.cpuStderr = std::sqrt(std::max(0.0, (cpuSquares - cpuSum * cpuSum / k) / (k - 1)) / k);
+    const IterationTimes times = readIterationTimes(json, jsonPath);
+    run.iterations = times.iterations;
+    run.wallMean = times.wallMean;
+    run.wallStderr = times.wallStderr;
+    run.cpuMean = times.cpuMean;
+    run.cpuStderr = times.cpuStderr;
     for (size_t i = 0; i < run.mean.size(); ++i) {
         const int id = static_cast<int>(run.objectId[i]);
         if (id >= static_cast<int>(run.objects.size()))
@@ -177,7 +213,7 @@ double normalQuantile(double probability) {
     return 0.5 * (low + high);
 }
 
-double studentQuantile(double probability, int dof) {
+double studentQuantile(double probability, double dof) {
     // Abramowitz & Stegun 26.7.5: t = z + g1/nu + g2/nu^2 + g3/nu^3 + g4/nu^4.
     const double z = normalQuantile(probability), nu = dof;
     const double z2 = z * z;
@@ -188,50 +224,12 @@ double studentQuantile(double probability, int dof) {
     return z + g1 / nu + g2 / (nu * nu) + g3 / (nu * nu * nu) + g4 / (nu * nu * nu * nu);
 }
 
-double bonferroniT(double familyAlpha, int testCount, bool twoSided, int dof) {
+double bonferroniT(double familyAlpha, int testCount, bool twoSided, double dof) {
     const double alpha = familyAlpha / std::max(1, testCount);
     return studentQuantile(1.0 - (twoSided ? alpha / 2 : alpha), dof);
 }
 
-double bonferroniZ(double familyAlpha, int testCount, bool twoSided) {
-    const double alpha = familyAlpha / std::max(1, testCount);
-    return normalQuantile(1.0 - (twoSided ? alpha / 2 : alpha));
-}
-
 int blockSize(int width) { return std::max(2, width / 16); }
-
-RatioEstimate blockRatio(const std::vector<double>& num, const std::vector<double>& den,
-                         const std::vector<char>& mask, int width, int height, int block) {
-    const int bx = (width + block - 1) / block, by = (height + block - 1) / block;
-    std::vector<double> blockNum(bx * by, 0.0), blockDen(bx * by, 0.0);
-    std::vector<char> used(bx * by, 0);
-    double totalNum = 0, totalDen = 0;
-    for (int y = 0; y < height; ++y)
-        for (int x = 0; x < width; ++x) {
-            const int i = y * width + x;
-            if (!mask[i]) continue;
-            const int b = (y / block) * bx + x / block;
-            blockNum[b] += num[i];
-            blockDen[b] += den[i];
-            used[b] = 1;
-            totalNum += num[i];
-            totalDen += den[i];
-        }
-    RatioEstimate estimate;
-    if (totalDen <= 0) return estimate;
-    estimate.ratio = totalNum / totalDen;
-    double squares = 0;
-    for (size_t b = 0; b < used.size(); ++b) {
-        if (!used[b]) continue;
-        ++estimate.blocks;
-        const double residual = blockNum[b] - estimate.ratio * blockDen[b];
-        squares += residual * residual;
-    }
-    // Delta-method variance of a ratio estimator over n independent blocks.
-    const double n = estimate.blocks;
-    if (n >= 2) estimate.stderr_ = std::sqrt(n / (n - 1) * squares) / totalDen;
-    return estimate;
-}
 
 }  // namespace verify
 }  // namespace bdpm

@@ -32,9 +32,10 @@ struct Profile {
     // Direct light at the camera vertices before the last (bdpm --direct): "shadow" by default, where the
     // paper's premise that C/N_L is negligible holds; "photons" (METHOD.md's reading) on request.
     std::string direct = "shadow";
-    // bdpm timing --smooth: half-width of the box filter within objects applied to the coefficients before
-    // (5).
+    // bdpm timing --smooth and --smooth-tolerance: the coefficients are averaged over a 5x5 window within
+    // objects, over the neighbours within 2 combined standard errors (paper_notes.md section 5).
     int smoothRadius = 2;
+    double smoothTolerance = 2;
 };
 
 // Throws InputError for an unknown name.
@@ -42,13 +43,17 @@ Profile profileByName(const std::string& name);
 
 // t_L, Abar, Bbar and the four time sums of a timing.json, checked (InputError naming the file).
 TimingSums readSums(const std::string& path);
+// The time sums as measured twice, by timing/ before the renders and by its replicate time_timing/ after the
+// renders' replicates: each time the geometric mean of the two (the machine's drift, as for the renders);
+// Abar and Bbar from timing/, which chose the rays. Used where (9) is compared with measured times.
+TimingSums measuredTimeSums(const std::string& radiusDir);
 
-// The A and B maps that chose the rays: coeffs.exr's V and B, box-filtered within objects as timing.json
-// says.
+// The A and B maps that chose the rays: coeffs.exr's V and B, smoothed within objects as timing.json says.
 struct ChosenCoefficients {
     std::vector<double> A, B;
 };
-ChosenCoefficients chosenCoefficients(const ExrImage& coeffs, const Json& timing);
+ChosenCoefficients chosenCoefficients(const ExrImage& coeffs, const std::string& coeffsPath,
+                                      const std::string& timingPath);
 
 // Folder names inside OUT (one sub-folder per radius): the contract between run, check and report.
 std::string radiusFolder(const std::string& out, double radius);
@@ -76,6 +81,24 @@ struct RenderRun {
 };
 RenderRun loadRender(const std::string& folder);
 
+// Mean wall and thread-summed (T_L + T_C + T_M) times per iteration of a render.json, with their standard
+// errors (two-pass); InputError naming the file with fewer than 2 iterations or a missing time.
+struct IterationTimes {
+    int iterations = 0;
+    double wallMean = 0, wallStderr = 0, cpuMean = 0, cpuStderr = 0;
+};
+IterationTimes readIterationTimes(const Json& json, const std::string& jsonPath);
+
+// The renders whose sigma is compared with each other's (claims 3, 4, 5, 7; the report's speed against error)
+// are timed twice: once as measured, once by a short replicate in the folder timeReplicateName(name), run
+// after all the renders in the reverse order, so that a slow drift of the machine's speed largely cancels in
+// the geometric mean of the two, and what remains is measured by their differences.
+std::string timeReplicateName(const std::string& renderName);  // "time_render_optimal"
+// loadRender with the replicate folded in: wall and thread-summed times are the geometric means of the two;
+// logTimeRatio (if given) receives log(wall / replicate wall).
+RenderRun loadComparedRender(const std::string& radiusDir, const std::string& name,
+                             double* logTimeRatio = nullptr);
+
 // Reads an EXR and checks that the named channels exist and hold only finite values (InputError otherwise).
 ExrImage loadExrChecked(const std::string& path, const std::vector<std::string>& channels);
 Json loadJsonChecked(const std::string& path);
@@ -102,23 +125,15 @@ struct Threshold {
 const std::vector<Threshold>& thresholdTable();
 double thresholdValue(const char* name);
 
-// Standard normal quantile; z for a Bonferroni-corrected family: two-sided (alpha/(2m)) or one-sided.
+// Standard normal quantile.
 double normalQuantile(double probability);
 // Student t quantile with dof degrees of freedom (Cornish-Fisher expansion in 1/dof; within 1 % for dof >= 5
-// at the tail probabilities used here).
-double studentQuantile(double probability, int dof);
-double bonferroniT(double familyAlpha, int testCount, bool twoSided, int dof);
-double bonferroniZ(double familyAlpha, int testCount, bool twoSided);
+// at the tail probabilities used here), and the t of a Bonferroni-corrected family: two-sided (alpha/(2m))
+// or one-sided (alpha/m).
+double studentQuantile(double probability, double dof);
+double bonferroniT(double familyAlpha, int testCount, bool twoSided, double dof);
 
-// Ratio estimator sum(num)/sum(den) over masked pixels with its standard error from b x b pixel blocks
-// (batch means: pixels closer than a block are correlated through shared photons).
-struct RatioEstimate {
-    double ratio = 0;
-    double stderr_ = 0;
-    int blocks = 0;
-};
-RatioEstimate blockRatio(const std::vector<double>& num, const std::vector<double>& den,
-                         const std::vector<char>& mask, int width, int height, int block);
+// Side of the pixel blocks of the smoothed sigma map (claim 2).
 int blockSize(int width);
 
 // `bdpm-verify report`: OUT/report.html and OUT/error_vs_time.json.

@@ -6,8 +6,8 @@
 #include "ref/cli/commands.h"
 #include "ref/cli/run_support.h"
 #include "ref/core/error.h"
+#include "ref/io/coefficient_maps.h"
 #include "ref/io/timing_sums_json.h"
-#include "ref/optimiser/coefficient_smoothing.h"
 #include "ref/optimiser/optimiser.h"
 #include "ref/optimiser/ray_rounding.h"
 #include "ref/scene/scene_parser.h"
@@ -21,10 +21,10 @@ struct CoefficientMaps {
     double Abar = 0, Bbar = 0;
 };
 
-// A is the paper's A: V by default [METHOD.md section 3, reading], or V - B - C (exact) on request; with
-// smoothRadius > 0 each map is box-filtered within objects first (smoothWithinObjects).
+// A is the paper's A: V by default [METHOD.md section 3, reading], or V - B - C (exact) on request; each map
+// smoothed as `smoothing` says (smoothedCoefficient).
 CoefficientMaps readCoefficientMaps(const std::string& path, const std::string& aDefinition,
-                                    int expectedWidth, int expectedHeight, int smoothRadius) {
+                                    int expectedWidth, int expectedHeight, const SmoothingSettings& smoothing) {
     const ExrImage coeffs = readExr(path);
     if (expectedWidth > 0 && (coeffs.width != expectedWidth || coeffs.height != expectedHeight))
         throw InputError(path, 0,
@@ -33,23 +33,10 @@ CoefficientMaps readCoefficientMaps(const std::string& path, const std::string& 
                              std::to_string(expectedWidth) + "x" + std::to_string(expectedHeight));
     if (aDefinition != "paper" && aDefinition != "exact")
         throw InputError("command line: --a-definition '" + aDefinition + "': expected paper or exact");
-    const std::vector<float>& A = coeffs.channel(aDefinition == "paper" ? "V" : "A_exact", path);
-    const std::vector<float>& B = coeffs.channel("B", path);
-    const std::vector<float>& C = coeffs.channel("C", path);
     CoefficientMaps maps;
-    for (size_t p = 0; p < A.size(); ++p) {
-        if (!std::isfinite(A[p]) || !std::isfinite(B[p]) || !std::isfinite(C[p]))
-            throw InputError(path, 0, "non-finite coefficient at pixel " + std::to_string(p));
-        maps.A.push_back(A[p]);
-        maps.B.push_back(B[p]);
-        maps.C.push_back(C[p]);
-    }
-    if (smoothRadius > 0) {
-        const std::vector<float>& objects = coeffs.channel("object_id", path);
-        const std::vector<int> objectIds(objects.begin(), objects.end());
-        for (std::vector<double>* map : {&maps.A, &maps.B, &maps.C})
-            *map = smoothWithinObjects(*map, objectIds, coeffs.width, coeffs.height, smoothRadius);
-    }
+    maps.A = smoothedCoefficient(coeffs, aDefinition == "paper" ? "V" : "A_exact", smoothing, path);
+    maps.B = smoothedCoefficient(coeffs, "B", smoothing, path);
+    maps.C = smoothedCoefficient(coeffs, "C", smoothing, path);
     return maps;
 }
 
@@ -119,6 +106,9 @@ int timingCommand(const std::vector<std::string>& argv) {
         {"smooth", "0",
          "half-width of a box filter within objects applied to A, B, C before use (0 = per pixel, "
          "as the paper); bdpm optimize takes the same from timing.json"});
+    options.push_back({"smooth-tolerance", "0",
+                       "with --smooth: average only neighbours within this many combined standard errors "
+                       "of the pixel (0 = plain box filter)"});
     options.push_back(
         {"light-paths-low", "",
          "N_L of a second pair of runs that separates the per-query merge cost; default a tenth of "
@@ -131,9 +121,14 @@ int timingCommand(const std::vector<std::string>& argv) {
     args.requireSceneAndOut();
     args.require({"coeffs"});
     const Scene scene = parseSceneFile(args.positional()[0]);
-    const int smoothRadius = static_cast<int>(args.integer("smooth", 0));
+    SmoothingSettings smoothing;
+    smoothing.radius = static_cast<int>(args.integer("smooth", 0));
+    smoothing.errorTolerance = args.real("smooth-tolerance");
+    if (smoothing.errorTolerance < 0)
+        throw InputError("command line: --smooth-tolerance '" + args.text("smooth-tolerance") +
+                         "': must be >= 0");
     const CoefficientMaps maps = readCoefficientMaps(args.text("coeffs"), args.text("a-definition"),
-                                                     scene.camera.width, scene.camera.height, smoothRadius);
+                                                     scene.camera.width, scene.camera.height, smoothing);
     const RenderSettings base = renderSettingsFrom(args);
     const int iterations = static_cast<int>(args.integer("iterations", 1));
     const double meanRays = args.positiveReal("mean-rays");
@@ -201,7 +196,7 @@ int timingCommand(const std::vector<std::string>& argv) {
     summary["coeffs"] = args.text("coeffs");
     summary["scene"] = scene.sourcePath;
     summary["a_definition"] = args.text("a-definition");
-    summary["smooth"] = smoothRadius;
+    addSmoothing(summary, smoothing);
     summary["light_paths"] = static_cast<uint64_t>(base.lightPathCount);
     summary["iterations_per_run"] = iterations;
     summary["k_A"] = runA.run.rayScale;
@@ -246,8 +241,9 @@ int optimiseCommand(const std::vector<std::string>& argv) {
     args.require({"coeffs", "timing", "out"});
     const std::string timingPath = args.text("timing");
     const Json timing = readJsonFile(timingPath);
-    const CoefficientMaps maps = readCoefficientMaps(args.text("coeffs"), timing.at("a_definition").string(),
-                                                     0, 0, static_cast<int>(timing.at("smooth").number()));
+    const SmoothingSettings smoothing = smoothingFromJson(timing, timingPath);
+    const CoefficientMaps maps =
+        readCoefficientMaps(args.text("coeffs"), timing.at("a_definition").string(), 0, 0, smoothing);
     // Abar and Bbar are taken again from the clamped maps by optimise().
     const TimingSums sums = timingSumsFromJson(timing, timingPath);
     const double eps = args.real("eps");
@@ -281,7 +277,7 @@ int optimiseCommand(const std::vector<std::string>& argv) {
     summary["nc_min"] = ncMin;
     summary["nc_max"] = ncMax;
     summary["a_definition"] = timing.at("a_definition");
-    summary["smooth"] = timing.at("smooth");
+    addSmoothing(summary, smoothing);
     addTimingSums(summary, rays.sums);
     summary["sigma_inf"] = rays.sigmaInf;
     summary["light_paths_inf"] = rays.lightPathsInf;

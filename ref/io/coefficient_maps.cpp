@@ -1,0 +1,53 @@
+#include "ref/io/coefficient_maps.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "ref/core/error.h"
+
+namespace bdpm {
+
+void addSmoothing(Json& object, const SmoothingSettings& settings) {
+    object["smooth"] = settings.radius;
+    object["smooth_tolerance"] = settings.errorTolerance;
+}
+
+SmoothingSettings smoothingFromJson(const Json& object, const std::string& path) {
+    SmoothingSettings settings;
+    try {
+        const double radius = object.at("smooth").number();
+        settings.errorTolerance = object.at("smooth_tolerance").number();
+        if (!(radius >= 0) || radius != std::floor(radius))
+            throw std::runtime_error("smooth " + std::to_string(radius) + " must be an integer >= 0");
+        if (!(settings.errorTolerance >= 0) || !std::isfinite(settings.errorTolerance))
+            throw std::runtime_error("smooth_tolerance " + std::to_string(settings.errorTolerance) +
+                                     " must be finite and >= 0");
+        settings.radius = static_cast<int>(radius);
+    } catch (const std::runtime_error& error) {
+        throw InputError(path, 0, error.what());
+    }
+    return settings;
+}
+
+std::vector<double> smoothedCoefficient(const ExrImage& coeffs, const std::string& name,
+                                        const SmoothingSettings& settings, const std::string& path) {
+    const std::vector<float>& values = coeffs.channel(name, path);
+    for (size_t p = 0; p < values.size(); ++p)
+        if (!std::isfinite(values[p]))
+            throw InputError(path, 0,
+                             "channel " + name + ": non-finite value at pixel " + std::to_string(p) + " (x " +
+                                 std::to_string(p % coeffs.width) + ", y " +
+                                 std::to_string(p / coeffs.width) + ")");
+    const std::vector<double> asDouble(values.begin(), values.end());
+    if (settings.radius == 0) return asDouble;
+    const std::vector<float>& objects = coeffs.channel("object_id", path);
+    std::vector<double> errors;
+    if (settings.errorTolerance > 0) {
+        const std::vector<float>& stderrs = coeffs.channel(name + "_stderr", path);
+        errors.assign(stderrs.begin(), stderrs.end());
+    }
+    return smoothWithinObjects(asDouble, errors, std::vector<int>(objects.begin(), objects.end()),
+                               coeffs.width, coeffs.height, settings);
+}
+
+}  // namespace bdpm

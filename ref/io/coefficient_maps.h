@@ -1,0 +1,25 @@
+// coeffs.exr's maps as the optimiser uses them, smoothed as timing.json records: `bdpm timing`, `bdpm
+// optimize` and the verifier all read the coefficients that choose the rays through here.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "ref/io/exr_io.h"
+#include "ref/io/json.h"
+#include "ref/optimiser/coefficient_smoothing.h"
+
+namespace bdpm {
+
+// Sets "smooth" (the radius) and "smooth_tolerance" in object.
+void addSmoothing(Json& object, const SmoothingSettings& settings);
+// Reads the same keys; throws InputError naming path when one is missing or invalid.
+SmoothingSettings smoothingFromJson(const Json& object, const std::string& path);
+
+// The channel `name` of coeffs (read from path), every value finite, smoothed within objects
+// (smoothWithinObjects) with the standard errors of channel `name`_stderr. Throws InputError naming path,
+// channel and pixel on a missing channel or a non-finite value.
+std::vector<double> smoothedCoefficient(const ExrImage& coeffs, const std::string& name,
+                                        const SmoothingSettings& settings, const std::string& path);
+
+}  // namespace bdpm
