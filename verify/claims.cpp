@@ -16,7 +16,9 @@ const std::vector<Threshold>& thresholdTable() {
     static const std::vector<Threshold> table = {
         {"family_alpha", 0.01,
          "false-alarm probability of each statistical claim; Bonferroni-divided over its tests"},
-        {"homogeneity_min_rays", 3, "METHOD.md section 8: rounding makes the noise deviate where N_C(p) < 3"},
+        {"homogeneity_min_rays", 3,
+         "claims 2-4 judge the pixels with N_C(p) >= 3: METHOD.md section 8, rounding makes the noise deviate "
+         "where N_C(p) < 3"},
         {"homogeneity_map_tolerance", 1e-3,
          "N_C_target must equal (5) recomputed from coeffs.exr; 1e-3 relative covers float storage"},
         {"homogeneity_region_spread", 1.5,
@@ -174,9 +176,21 @@ Sigma acrossRenders(Sigma sigma, double scatter) {
     return sigma;
 }
 
-Sigma meanSigma(const RadiusData& d, const std::string& name) {
-    const RenderRun& run = d.renders.at(name);
-    return acrossRenders(batchSigma(run, validMask(run)), d.timeScatter);
+// The pixels where every one of the named renders has N_C(p) >= minRays: there the noise follows (5); below 3
+// rays rounding governs it (METHOD.md section 8), and the share of such pixels changes with n_C and N_L.
+std::vector<char> commonMask(const RadiusData& d, const std::vector<std::string>& names, double minRays) {
+    std::vector<char> mask = validMask(d.renders.at(names.front()));
+    for (const std::string& name : names) {
+        const RenderRun& run = d.renders.at(name);
+        const std::vector<char> valid = validMask(run);
+        for (size_t i = 0; i < mask.size(); ++i) mask[i] = mask[i] && valid[i] && run.cameraPaths[i] >= minRays;
+    }
+    return mask;
+}
+
+// Mean sigma of a render over mask, to be compared with other renders'.
+Sigma meanSigma(const RadiusData& d, const std::string& name, const std::vector<char>& mask) {
+    return acrossRenders(batchSigma(d.renders.at(name), mask), d.timeScatter);
 }
 
 // Block means of sigma over masked pixels (blocks with at least half their pixels masked).
@@ -381,8 +395,11 @@ ClaimResult claimMonotone(const std::vector<RadiusData>& radii, const std::vecto
     double worstRise = -INFINITY, worstExcess = 0;
     std::string statistic;
     for (const RadiusData& d : radii) {
+        std::vector<std::string> names;
+        for (double n : sweep) names.push_back("render_" + sweepName(n));
+        const std::vector<char> mask = commonMask(d, names, thresholdValue("homogeneity_min_rays"));
         std::vector<Sigma> s;
-        for (double n : sweep) s.push_back(meanSigma(d, "render_" + sweepName(n)));
+        for (const std::string& name : names) s.push_back(meanSigma(d, name, mask));
         statistic += fmt("R=%g (time scatter %.3f) sigma(n_C):", d.radius, d.timeScatter);
         for (size_t k = 0; k < s.size(); ++k) {
             statistic += fmt(" %.3g", s[k].value);
@@ -426,9 +443,11 @@ ClaimResult claimWideOptimum(const std::vector<RadiusData>& radii) {
     double worstRatio = 0, worstBelow = -INFINITY;
     std::string statistic;
     for (const RadiusData& d : radii) {
-        const Sigma opt = meanSigma(d, "render_optimal");
+        const std::vector<char> mask = commonMask(d, {"render_optimal", "render_nl_third", "render_nl_triple"},
+                                                  thresholdValue("homogeneity_min_rays"));
+        const Sigma opt = meanSigma(d, "render_optimal", mask);
         for (const char* name : {"render_nl_third", "render_nl_triple"}) {
-            const Sigma s = meanSigma(d, name);
+            const Sigma s = meanSigma(d, name, mask);
             const double ratio = s.value / opt.value;
             const double se = std::hypot(s.stderr_, opt.stderr_);
             worstRatio = std::max(worstRatio, ratio);
@@ -470,13 +489,19 @@ ClaimResult claimTiming(const std::vector<RadiusData>& radii, const std::vector<
             partialTimes(d.sums.tL, small.lightPaths, d.tC, d.tM, toDouble(small.cameraPaths)).total();
         const double real =
             partialTimes(d.sums.tL, small.lightPaths, d.tC, d.tM, toDouble(small.cameraPathsTarget)).total();
+        // Two models closer to each other than two errors of the measured time cannot be told apart by it.
+        const double resolution = 2 * d.timeScatter * small.cpuMean;
+        const bool decided = std::fabs(integer - real) > resolution;
         const bool better = std::fabs(small.cpuMean - integer) < std::fabs(small.cpuMean - real);
-        integerBetter = integerBetter && better;
-        statistic += fmt("n_C=%g: measured %.4g s, integer N_C %.4g s, real N_C %.4g s; ", sweep.front(),
-                         small.cpuMean, integer, real);
+        integerBetter = integerBetter && (!decided || better);
+        statistic += fmt("n_C=%g: measured %.4g s, integer N_C %.4g s, real N_C %.4g s", sweep.front(),
+                         small.cpuMean, integer, real) +
+                     (decided ? std::string("; ")
+                              : fmt(" (undecided: they differ by less than 2 time errors, %.2g s); ", resolution));
     }
     c.statistic = statistic + fmt("max |relative error| %.3f", worst);
-    c.threshold = fmt("|measured/(9) - 1| <= %g for n_C >= %g; integer model closer at the smallest n_C",
+    c.threshold = fmt("|measured/(9) - 1| <= %g for n_C >= %g; integer model closer at the smallest n_C where "
+                      "the two differ by more than 2 time errors",
                       limit, thresholdValue("timing_min_camera_rays"));
     c.pass = worst <= limit && integerBetter;
     c.why = worst > limit    ? "the measured iteration time departs from (9) by more than the stated error"

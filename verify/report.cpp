@@ -193,6 +193,8 @@ Json errorVsTime(const std::string& dir, const ExrImage& reference, std::string&
     result["target_rms_error"] = target;
     result["target_definition"] = "3 % of the mean luminance of the converged BDPM image";
     result["bias_rms"] = std::sqrt(biasSquared);
+    // What the two images' noise lets us resolve: a bias_rms of 0 means a bias below this.
+    result["bias_rms_resolution"] = std::sqrt(maskedMean(convergedNoise, mask) + maskedMean(refNoise, mask));
     std::vector<Series> noiseSeries, totalSeries;
     const char* colours[] = {"#1b9e77", "#d95f02", "#7570b3"};
     int k = 0;

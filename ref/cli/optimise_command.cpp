@@ -155,6 +155,9 @@ int timingCommand(const std::vector<std::string>& argv) {
     // The same runs at a lower N_L separate the per-query cost from the per-pair merge cost.
     TimingSums sums = paperSums;
     double queryTimeA = 0, queryTimeB = 0;
+    // Per pixel, the low-N_L runs pooled: camera seconds, merge seconds, camera paths.
+    const int pixelCount = scene.pixelCount();
+    std::vector<double> lowCamera(pixelCount, 0.0), lowMerge(pixelCount, 0.0), lowPaths(pixelCount, 0.0);
     if (lowLightPaths > 0) {
         RenderSettings low = base;
         low.lightPathCount = static_cast<uint32_t>(lowLightPaths);
@@ -166,18 +169,33 @@ int timingCommand(const std::vector<std::string>& argv) {
                                           clampedMean(maps.B));
         queryTimeA = splitQueryCost(runA.run, runALow.run).queryTimeSum;
         queryTimeB = splitQueryCost(runB.run, runBLow.run).queryTimeSum;
+        for (int p = 0; p < pixelCount; ++p) {
+            lowCamera[p] = runALow.cameraSeconds[p] + runBLow.cameraSeconds[p];
+            lowMerge[p] = runALow.mergeSeconds[p] + runBLow.mergeSeconds[p];
+            lowPaths[p] = runALow.cameraPaths[p] + runBLow.cameraPaths[p];
+        }
     }
 
     // The cross-check: per-pixel t_C(p), t_M(p) from the A- and B-runs pooled, and the sums they give, to
-    // compare with the paper's single-level sums (which attribute the per-query cost alike, to t_M).
-    const int pixelCount = scene.pixelCount();
+    // compare with the sums above. With the low-N_L runs, each pixel's merge time per camera path is split as
+    // the sums are [Eq. (2), Sec. 5, extension]: the slope in N_L is t_M(p), the per-query intercept joins
+    // t_C(p). Unclamped: single pixels are noisy and may come out negative, their sums are not biased.
     std::vector<double> cameraTime(pixelCount, 0.0), mergeTime(pixelCount, 0.0);
     double directAtC = 0, directAtM = 0, directBtC = 0, directBtM = 0;
+    const double highLightPaths = static_cast<double>(base.lightPathCount);
     for (int p = 0; p < pixelCount; ++p) {
         const double paths = runA.cameraPaths[p] + runB.cameraPaths[p];
         if (paths == 0) continue;
+        const double mergePerPath = (runA.mergeSeconds[p] + runB.mergeSeconds[p]) / paths;
         cameraTime[p] = (runA.cameraSeconds[p] + runB.cameraSeconds[p]) / paths;
-        mergeTime[p] = (runA.mergeSeconds[p] + runB.mergeSeconds[p]) / (paths * base.lightPathCount);
+        mergeTime[p] = mergePerPath / highLightPaths;
+        if (lowPaths[p] > 0) {
+            const double lowMergePerPath = lowMerge[p] / lowPaths[p];
+            mergeTime[p] = (mergePerPath - lowMergePerPath) / (highLightPaths - double(lowLightPaths));
+            cameraTime[p] = (runA.cameraSeconds[p] + runB.cameraSeconds[p] + lowCamera[p]) /
+                                (paths + lowPaths[p]) +
+                            (mergePerPath - highLightPaths * mergeTime[p]);
+        }
         directAtC += std::max(0.0, maps.A[p]) * cameraTime[p];
         directAtM += std::max(0.0, maps.A[p]) * mergeTime[p];
         directBtC += std::max(0.0, maps.B[p]) * cameraTime[p];
@@ -214,10 +232,10 @@ int timingCommand(const std::vector<std::string>& argv) {
     summary["direct"]["hat_A_tM"] = directAtM;
     summary["direct"]["hat_B_tC"] = directBtC;
     summary["direct"]["hat_B_tM"] = directBtM;
-    summary["direct"]["ratio_hat_A_tC"] = directAtC / paperSums.hatAtC;
-    summary["direct"]["ratio_hat_A_tM"] = directAtM / paperSums.hatAtM;
-    summary["direct"]["ratio_hat_B_tC"] = directBtC / paperSums.hatBtC;
-    summary["direct"]["ratio_hat_B_tM"] = directBtM / paperSums.hatBtM;
+    summary["direct"]["ratio_hat_A_tC"] = directAtC / sums.hatAtC;
+    summary["direct"]["ratio_hat_A_tM"] = directAtM / sums.hatAtM;
+    summary["direct"]["ratio_hat_B_tC"] = directBtC / sums.hatBtC;
+    summary["direct"]["ratio_hat_B_tM"] = directBtM / sums.hatBtM;
     writeExr(outDir + "/timing.exr", image);
     writeFileAtomic(outDir + "/timing.json", summary.dump() + "\n");
     std::fprintf(stderr,
