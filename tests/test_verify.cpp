@@ -342,6 +342,19 @@ TEST_CASE("a missing timing replicate is an input error naming the file", "[veri
     CHECK(v.output.find("time_render_nc20/render.json: missing file") != std::string::npos);
 }
 
+TEST_CASE("a sweep with fewer than 3 rays in every pixel cannot show monotone and fails it", "[verify]") {
+    const std::string out = makeFolder("no_pixels_to_judge");
+    const std::string path = out + "/R0.0083/render_nc5/render.exr";
+    bdpm::ExrImage image = bdpm::readExr(path);
+    for (float& rays : image.channels.at("N_C")) rays = 2;
+    bdpm::writeExr(path, image);
+    const Verdict v = check(out);
+    INFO(v.output);
+    CHECK(v.status == 1);
+    CHECK(v.failed("3 monotone"));
+    CHECK(v.output.find("cannot be judged: R=0.0083: fewer than 16 pixels") != std::string::npos);
+}
+
 TEST_CASE("a variance map scaled by 2 against its prediction fails prediction only", "[verify]") {
     const std::string out = makeFolder("variance_times_two");
     scaleVariance(out + "/R0.0015/render_uniform/render.exr", 2.0);

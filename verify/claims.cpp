@@ -178,6 +178,12 @@ Sigma acrossRenders(Sigma sigma, double scatter) {
 
 // The pixels where every one of the named renders has N_C(p) >= minRays: there the noise follows (5); below 3
 // rays rounding governs it (METHOD.md section 8), and the share of such pixels changes with n_C and N_L.
+// A claim whose data cannot show it either way: it fails, saying why (judged() below).
+struct CannotJudge : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+// Throws CannotJudge when fewer than 16 pixels remain.
 std::vector<char> commonMask(const RadiusData& d, const std::vector<std::string>& names, double minRays) {
     std::vector<char> mask = validMask(d.renders.at(names.front()));
     for (const std::string& name : names) {
@@ -185,6 +191,9 @@ std::vector<char> commonMask(const RadiusData& d, const std::vector<std::string>
         const std::vector<char> valid = validMask(run);
         for (size_t i = 0; i < mask.size(); ++i) mask[i] = mask[i] && valid[i] && run.cameraPaths[i] >= minRays;
     }
+    if (std::count(mask.begin(), mask.end(), 1) < 16)
+        throw CannotJudge(fmt("R=%g: fewer than 16 pixels have N_C(p) >= %g in every render compared", d.radius,
+                              minRays));
     return mask;
 }
 
@@ -595,6 +604,22 @@ ClaimResult claimBeatsUniform(const std::vector<RadiusData>& radii) {
     return c;
 }
 
+// The claim, or a failed one that says why it cannot be judged.
+template <class Claim>
+ClaimResult judged(const char* name, Claim&& claim) {
+    try {
+        return claim();
+    } catch (const CannotJudge& error) {
+        ClaimResult c;
+        c.name = name;
+        c.statistic = error.what();
+        c.threshold = "enough pixels to judge";
+        c.why = std::string("cannot be judged: ") + error.what();
+        c.pass = false;
+        return c;
+    }
+}
+
 }  // namespace
 
 std::vector<ClaimResult> evaluateClaims(const std::string& out) {
@@ -610,8 +635,12 @@ std::vector<ClaimResult> evaluateClaims(const std::string& out) {
     if (radiiList.empty() || sweep.size() < 2) throw InputError(manifestPath, 0, "needs radii and a sweep");
     std::vector<RadiusData> radii;
     for (double r : radiiList) radii.push_back(loadRadius(out, r, sweep));
-    return {claimPrediction(radii),  claimHomogeneity(radii, sweep), claimMonotone(radii, sweep),
-            claimWideOptimum(radii), claimTiming(radii, sweep),      claimSmallRadius(radii, sweep, out),
+    return {claimPrediction(radii),
+            claimHomogeneity(radii, sweep),
+            judged("3 monotone", [&] { return claimMonotone(radii, sweep); }),
+            judged("4 wide optimum", [&] { return claimWideOptimum(radii); }),
+            claimTiming(radii, sweep),
+            claimSmallRadius(radii, sweep, out),
             claimBeatsUniform(radii)};
 }
 
