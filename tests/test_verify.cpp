@@ -1,6 +1,14 @@
 // bdpm-verify fails when it should: run folders synthesised from the paper's formulas (a model renderer whose
 // measured variance is (D) times small independent noise and whose times are (2)), then broken in known ways.
+#include <sys/stat.h>
+
 #include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+#include <string>
+#include <vector>
 
 #include "ref/io/coefficient_maps.h"
 #include "ref/io/exr_io.h"
@@ -8,21 +16,14 @@
 #include "ref/io/timing_sums_json.h"
 #include "ref/optimiser/paper_formulas.h"
 
-#include <cmath>
-#include <cstdio>
-#include <cstdlib>
-#include <random>
-#include <string>
-#include <sys/stat.h>
-#include <vector>
-
 namespace {
 
-constexpr int kSize = 32;                      // 32x32 pixels: 256 blocks of 2x2 for the block errors
+constexpr int kSize = 32;  // 32x32 pixels: 256 blocks of 2x2 for the block errors
 constexpr int kPixels = kSize * kSize;
 const std::vector<double> kSweep = {5, 10, 20, 50};
-const char* const kComparedRenders[] = {"render_optimal", "render_nl_triple", "render_uniform", "render_nl_third",
-                                        "render_nc5",     "render_nc10",      "render_nc20",    "render_nc50"};
+const char* const kComparedRenders[] = {"render_optimal",  "render_nl_triple", "render_uniform",
+                                        "render_nl_third", "render_nc5",       "render_nc10",
+                                        "render_nc20",     "render_nc50"};
 
 struct Model {
     std::vector<double> V, B, C, tC, tM;
@@ -93,8 +94,9 @@ void writeRender(const std::string& dir, const Model& m, double lightPaths, cons
         }
         variance[i] = float(sum / batches.size());
     }
-    image.channels = {{"mean", mean},   {"variance", variance}, {"mean_stderr", mean}, {"N_C", used},
-                      {"N_C_target", wanted}, {"iterations", std::vector<float>(kPixels, 64)},
+    image.channels = {{"mean", mean},           {"variance", variance},
+                      {"mean_stderr", mean},    {"N_C", used},
+                      {"N_C_target", wanted},   {"iterations", std::vector<float>(kPixels, 64)},
                       {"object_id", m.objectId}};
     for (size_t batch = 0; batch < batches.size(); ++batch)
         image.channels["variance_batch" + std::to_string(batch)] = batches[batch];
@@ -154,7 +156,7 @@ void writeRadius(const std::string& dir, const Model& m, unsigned seed) {
             for (double x : v) out.push_back(float(x * scale));
             return out;
         };
-        coeffs.channels = {{"V", f(m.V, 1)},          {"B", f(m.B, 1)},          {"C", f(m.C, 1)},
+        coeffs.channels = {{"V", f(m.V, 1)},           {"B", f(m.B, 1)},           {"C", f(m.C, 1)},
                            {"V_stderr", f(m.V, 0.01)}, {"B_stderr", f(m.B, 0.01)}, {"C_stderr", f(m.C, 0.01)},
                            {"object_id", m.objectId}};
         bdpm::writeExr(dir + name + "/coeffs.exr", coeffs);
@@ -174,8 +176,8 @@ void writeRadius(const std::string& dir, const Model& m, unsigned seed) {
     const double lightPaths = std::round(bdpm::optimalLightPaths(m.sums, 5));
     writeRender(dir + "/render_optimal", m, lightPaths, mapFor(m, lightPaths, 5), seed + 1);
     writeRender(dir + "/render_uniform", m, lightPaths, std::vector<double>(kPixels, 5), seed + 2);
-    writeRender(dir + "/render_nl_third", m, std::round(lightPaths / 3), mapFor(m, std::round(lightPaths / 3), 5),
-                seed + 3);
+    writeRender(dir + "/render_nl_third", m, std::round(lightPaths / 3),
+                mapFor(m, std::round(lightPaths / 3), 5), seed + 3);
     writeRender(dir + "/render_nl_triple", m, 3 * lightPaths, mapFor(m, 3 * lightPaths, 5), seed + 4);
     for (double n : kSweep) {
         const std::string tag = "nc" + std::to_string(int(n));
@@ -213,14 +215,16 @@ struct Verdict {
     bool failed(const std::string& claim) const { return output.find("FAIL  " + claim) != std::string::npos; }
     int failures() const {
         int count = 0;
-        for (size_t at = output.find("FAIL  "); at != std::string::npos; at = output.find("FAIL  ", at + 1)) ++count;
+        for (size_t at = output.find("FAIL  "); at != std::string::npos; at = output.find("FAIL  ", at + 1))
+            ++count;
         return count;
     }
 };
 
 Verdict check(const std::string& folder) {
     Verdict v;
-    FILE* pipe = popen(("'" + std::string(BDPM_BINARY_DIR) + "/bdpm-verify' check '" + folder + "' 2>&1").c_str(), "r");
+    FILE* pipe = popen(
+        ("'" + std::string(BDPM_BINARY_DIR) + "/bdpm-verify' check '" + folder + "' 2>&1").c_str(), "r");
     REQUIRE(pipe != nullptr);
     char buffer[4096];
     while (fgets(buffer, sizeof buffer, pipe)) v.output += buffer;
@@ -322,14 +326,15 @@ TEST_CASE("a render timed during a burst of speed is corrected by its replicate 
     // render_nl_triple ran twice as fast as the machine's usual speed, its replicate did not: alone, its
     // sigma would seem a third lower than at N_L*, a misplaced optimum. The geometric mean of the two times
     // halves the error (log 2 / 2), and the scatter of the log ratios over the 8 compared renders (half of
-    // their standard deviation, 0.12) enters the errors of claims 3, 4 and 7. (Claim 7's margin in this model,
-    // a ratio of 1.27, is within such errors, and is not asserted.)
+    // their standard deviation, 0.12) enters the errors of claims 3, 4 and 7. (Claim 7's margin in this
+    // model, a ratio of 1.27, is within such errors, and is not asserted.)
     const std::string out = makeFolder("speed_burst");
     scaleTimes(out + "/R0.0083/render_nl_triple/render.json", 0.5);
     const Verdict v = check(out);
     INFO(v.output);
     CHECK(v.output.find("time scatter 0.12") != std::string::npos);
-    for (const char* claim : {"1 prediction", "2 homogeneity", "3 monotone", "4 wide optimum", "5 timing model"})
+    for (const char* claim :
+         {"1 prediction", "2 homogeneity", "3 monotone", "4 wide optimum", "5 timing model"})
         CHECK(!v.failed(claim));
 }
 
@@ -381,6 +386,7 @@ TEST_CASE("a NaN in a map is an input error naming the file and pixel", "[verify
     const Verdict v = check(out);
     INFO(v.output);
     CHECK(v.status == 2);
-    CHECK(v.output.find("render_optimal/render.exr: channel variance has a non-finite value at pixel (3, 16)") !=
+    CHECK(v.output.find(
+              "render_optimal/render.exr: channel variance has a non-finite value at pixel (3, 16)") !=
           std::string::npos);
 }

@@ -81,8 +81,7 @@ bool pngIsWellFormed(const std::vector<uint8_t>& png) {
 
 }  // namespace
 
-TEST_CASE("verify: the ci profile passes every claim, and its report opens",
-          "[verify][ci]") {
+TEST_CASE("verify: the ci profile passes every claim, and its report opens", "[verify][ci]") {
     const std::string out = std::string(BDPM_BINARY_DIR) + "/verify_ci_profile";
     const std::string command = "bash '" + std::string(BDPM_SOURCE_DIR) + "/verify/ci_check.sh' '" +
                                 std::string(BDPM_BINARY_DIR) + "' '" + out + "' > '" + out + ".log' 2>&1";

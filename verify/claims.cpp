@@ -17,13 +17,16 @@ const std::vector<Threshold>& thresholdTable() {
         {"family_alpha", 0.01,
          "false-alarm probability of each statistical claim; Bonferroni-divided over its tests"},
         {"homogeneity_min_rays", 3,
-         "claims 2-4 judge the pixels with N_C(p) >= 3: METHOD.md section 8, rounding makes the noise deviate "
+         "claims 2-4 judge the pixels with N_C(p) >= 3: METHOD.md section 8, rounding makes the noise "
+         "deviate "
          "where N_C(p) < 3"},
         {"homogeneity_map_tolerance", 1e-3,
          "N_C_target must equal (5) recomputed from coeffs.exr; 1e-3 relative covers float storage"},
         {"homogeneity_region_spread", 1.5,
-         "max/min of region means of sqrt(sigma) at the largest n_C of the sweep, pixels N_C >= 3, the min over "
-         "regions where those are the majority: the paper's walls and ceiling differ by 1.03 at n_C = 50 (its "
+         "max/min of region means of sqrt(sigma) at the largest n_C of the sweep, pixels N_C >= 3, the min "
+         "over "
+         "regions where those are the majority: the paper's walls and ceiling differ by 1.03 at n_C = 50 "
+         "(its "
          "small box, mostly N_C < 3, stays lower) and by 2.3 at n_C = 5 (reported here, not judged)"},
         {"homogeneity_cv_ratio", 0.7,
          "'clearly more homogeneous': the relative spread (q90 - q10)/q50 of the block-smoothed sigma map at "
@@ -189,11 +192,12 @@ std::vector<char> commonMask(const RadiusData& d, const std::vector<std::string>
     for (const std::string& name : names) {
         const RenderRun& run = d.renders.at(name);
         const std::vector<char> valid = validMask(run);
-        for (size_t i = 0; i < mask.size(); ++i) mask[i] = mask[i] && valid[i] && run.cameraPaths[i] >= minRays;
+        for (size_t i = 0; i < mask.size(); ++i)
+            mask[i] = mask[i] && valid[i] && run.cameraPaths[i] >= minRays;
     }
     if (std::count(mask.begin(), mask.end(), 1) < 16)
-        throw CannotJudge(fmt("R=%g: fewer than 16 pixels have N_C(p) >= %g in every render compared", d.radius,
-                              minRays));
+        throw CannotJudge(
+            fmt("R=%g: fewer than 16 pixels have N_C(p) >= %g in every render compared", d.radius, minRays));
     return mask;
 }
 
@@ -304,9 +308,9 @@ ClaimResult claimPrediction(const std::vector<RadiusData>& radii) {
             }
         }
     }
-    c.statistic = fmt("closest to its limit: |measured/predicted - 1|/se = %.2f (ratio %.3f", worstScore,
-                      worstRatio) +
-                  " at " + where + fmt(", limit %.2f with %.3g dof)", worstLimit, worstDof);
+    c.statistic =
+        fmt("closest to its limit: |measured/predicted - 1|/se = %.2f (ratio %.3f", worstScore, worstRatio) +
+        " at " + where + fmt(", limit %.2f with %.3g dof)", worstLimit, worstDof);
     c.threshold = fmt("<= two-sided t (Welch-Satterthwaite dof), alpha 0.01 Bonferroni over %g tests",
                       static_cast<double>(tests));
     c.pass = worstExcess <= 0;
@@ -452,8 +456,9 @@ ClaimResult claimWideOptimum(const std::vector<RadiusData>& radii) {
     double worstRatio = 0, worstBelow = -INFINITY;
     std::string statistic;
     for (const RadiusData& d : radii) {
-        const std::vector<char> mask = commonMask(d, {"render_optimal", "render_nl_third", "render_nl_triple"},
-                                                  thresholdValue("homogeneity_min_rays"));
+        const std::vector<char> mask =
+            commonMask(d, {"render_optimal", "render_nl_third", "render_nl_triple"},
+                       thresholdValue("homogeneity_min_rays"));
         const Sigma opt = meanSigma(d, "render_optimal", mask);
         for (const char* name : {"render_nl_third", "render_nl_triple"}) {
             const Sigma s = meanSigma(d, name, mask);
@@ -503,15 +508,17 @@ ClaimResult claimTiming(const std::vector<RadiusData>& radii, const std::vector<
         const bool decided = std::fabs(integer - real) > resolution;
         const bool better = std::fabs(small.cpuMean - integer) < std::fabs(small.cpuMean - real);
         integerBetter = integerBetter && (!decided || better);
-        statistic += fmt("n_C=%g: measured %.4g s, integer N_C %.4g s, real N_C %.4g s", sweep.front(),
-                         small.cpuMean, integer, real) +
-                     (decided ? std::string("; ")
-                              : fmt(" (undecided: they differ by less than 2 time errors, %.2g s); ", resolution));
+        statistic +=
+            fmt("n_C=%g: measured %.4g s, integer N_C %.4g s, real N_C %.4g s", sweep.front(), small.cpuMean,
+                integer, real) +
+            (decided ? std::string("; ")
+                     : fmt(" (undecided: they differ by less than 2 time errors, %.2g s); ", resolution));
     }
     c.statistic = statistic + fmt("max |relative error| %.3f", worst);
-    c.threshold = fmt("|measured/(9) - 1| <= %g for n_C >= %g; integer model closer at the smallest n_C where "
-                      "the two differ by more than 2 time errors",
-                      limit, thresholdValue("timing_min_camera_rays"));
+    c.threshold =
+        fmt("|measured/(9) - 1| <= %g for n_C >= %g; integer model closer at the smallest n_C where "
+            "the two differ by more than 2 time errors",
+            limit, thresholdValue("timing_min_camera_rays"));
     c.pass = worst <= limit && integerBetter;
     c.why = worst > limit    ? "the measured iteration time departs from (9) by more than the stated error"
             : !integerBetter ? "the model with the integer N_C(p) is not closer than the continuous one"

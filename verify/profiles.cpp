@@ -139,10 +139,10 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
             return 1;
         auto timing = [&](const std::string& folder) {
             return bdpm.call(
-                with({"timing", scenePath, "--coeffs", dir + "/estimate/coeffs.exr", "--out", dir + "/" + folder,
-                      "--iterations", std::to_string(profile.timingIterations), "--light-paths", "10000",
-                      "--smooth", std::to_string(profile.smoothRadius), "--smooth-tolerance",
-                      number(profile.smoothTolerance), "--seed", seedArg()}));
+                with({"timing", scenePath, "--coeffs", dir + "/estimate/coeffs.exr", "--out",
+                      dir + "/" + folder, "--iterations", std::to_string(profile.timingIterations),
+                      "--light-paths", "10000", "--smooth", std::to_string(profile.smoothRadius),
+                      "--smooth-tolerance", number(profile.smoothTolerance), "--seed", seedArg()}));
         };
         if (timing("timing")) return 1;
         const std::string coeffs = dir + "/estimate/coeffs.exr", timingJson = dir + "/timing/timing.json";
@@ -166,7 +166,8 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
             int iterations;
         };
         std::vector<Compared> compared;
-        auto renderCall = [&](const std::string& folder, int k, double nl, const std::vector<std::string>& rays) {
+        auto renderCall = [&](const std::string& folder, int k, double nl,
+                              const std::vector<std::string>& rays) {
             std::vector<std::string> args = {
                 "render",       scenePath,         "--out",         dir + "/" + folder,
                 "--iterations", std::to_string(k), "--light-paths", number(std::round(nl)),
@@ -228,7 +229,8 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
             return 1;
         // The timing replicates, in the reverse order, a quarter of the iterations each, then the time sums'.
         for (auto c = compared.rbegin(); c != compared.rend(); ++c)
-            if (renderCall(timeReplicateName(c->name), std::max(8, c->iterations / 4), c->lightPaths, c->rays))
+            if (renderCall(timeReplicateName(c->name), std::max(8, c->iterations / 4), c->lightPaths,
+                           c->rays))
                 return 1;
         if (timing(timeReplicateName("timing"))) return 1;
     }

@@ -24,7 +24,8 @@ struct CoefficientMaps {
 // A is the paper's A: V by default [METHOD.md section 3, reading], or V - B - C (exact) on request; each map
 // smoothed as `smoothing` says (smoothedCoefficient).
 CoefficientMaps readCoefficientMaps(const std::string& path, const std::string& aDefinition,
-                                    int expectedWidth, int expectedHeight, const SmoothingSettings& smoothing) {
+                                    int expectedWidth, int expectedHeight,
+                                    const SmoothingSettings& smoothing) {
     const ExrImage coeffs = readExr(path);
     if (expectedWidth > 0 && (coeffs.width != expectedWidth || coeffs.height != expectedHeight))
         throw InputError(path, 0,
@@ -192,9 +193,9 @@ int timingCommand(const std::vector<std::string>& argv) {
         if (lowPaths[p] > 0) {
             const double lowMergePerPath = lowMerge[p] / lowPaths[p];
             mergeTime[p] = (mergePerPath - lowMergePerPath) / (highLightPaths - double(lowLightPaths));
-            cameraTime[p] = (runA.cameraSeconds[p] + runB.cameraSeconds[p] + lowCamera[p]) /
-                                (paths + lowPaths[p]) +
-                            (mergePerPath - highLightPaths * mergeTime[p]);
+            cameraTime[p] =
+                (runA.cameraSeconds[p] + runB.cameraSeconds[p] + lowCamera[p]) / (paths + lowPaths[p]) +
+                (mergePerPath - highLightPaths * mergeTime[p]);
         }
         directAtC += std::max(0.0, maps.A[p]) * cameraTime[p];
         directAtM += std::max(0.0, maps.A[p]) * mergeTime[p];
