@@ -108,10 +108,7 @@ RadiusData loadRadius(const std::string& out, double radius, const std::vector<d
     std::vector<double> logRatios(names.size());
     for (size_t k = 0; k < names.size(); ++k)
         data.renders[names[k]] = loadComparedRender(data.dir, names[k], &logRatios[k]);
-    double meanLog = 0, squares = 0;
-    for (double r : logRatios) meanLog += r / logRatios.size();
-    for (double r : logRatios) squares += (r - meanLog) * (r - meanLog);
-    data.timeScatter = 0.5 * std::sqrt(squares / (logRatios.size() - 1));
+    data.timeScatter = 0.5 * summarise(logRatios).stddev;
     const RenderRun& first = data.renders.begin()->second;
     for (const auto& entry : data.renders)
         if (entry.second.width != data.coeffs.width || entry.second.height != data.coeffs.height)
@@ -153,12 +150,8 @@ Sigma batchVariance(const RenderRun& run, const std::vector<char>& mask) {
             if (mask[i]) batchSum += batch[i];
         batchMeans.push_back(batchSum / count);
     }
-    // Standard error of the mean of the batch means: two-pass sample variance over the batches.
-    double batchAverage = 0, squares = 0;
-    for (double m : batchMeans) batchAverage += m / batchMeans.size();
-    for (double m : batchMeans) squares += (m - batchAverage) * (m - batchAverage);
     s.value = sum / count;
-    s.stderr_ = std::sqrt(squares / (batchMeans.size() - 1) / batchMeans.size());
+    s.stderr_ = summarise(batchMeans).stderrOfMean;
     return s;
 }
 

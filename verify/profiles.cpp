@@ -11,6 +11,7 @@
 
 #include "ref/core/error.h"
 #include "ref/optimiser/paper_formulas.h"
+#include "ref/optimiser/ray_rounding.h"
 #include "verify/verify.h"
 
 namespace bdpm {
@@ -88,7 +89,7 @@ int iterationsFor(const Profile& profile, double budget, const TimingSums& sums,
 
 std::vector<double> paperRounded(const std::vector<float>& rays) {
     std::vector<double> rounded(rays.size());
-    for (size_t i = 0; i < rays.size(); ++i) rounded[i] = std::max(1.0, std::round(double(rays[i])));
+    for (size_t i = 0; i < rays.size(); ++i) rounded[i] = paperRound(rays[i]);
     return rounded;
 }
 

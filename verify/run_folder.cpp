@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 #include "ref/core/error.h"
 #include "ref/io/coefficient_maps.h"
@@ -128,18 +129,13 @@ IterationTimes readIterationTimes(const Json& json, const std::string& jsonPath)
         cpus.push_back(numberAt(it, "T_L", jsonPath) + numberAt(it, "T_C", jsonPath) +
                        numberAt(it, "T_M", jsonPath));
     }
-    // Two-pass mean and standard error of the mean.
-    const auto meanAndError = [](const std::vector<double>& values, double& mean, double& stderr_) {
-        mean = 0;
-        for (double v : values) mean += v / values.size();
-        double squares = 0;
-        for (double v : values) squares += (v - mean) * (v - mean);
-        stderr_ = std::sqrt(squares / (values.size() - 1) / values.size());
-    };
     IterationTimes times;
     times.iterations = static_cast<int>(walls.size());
-    meanAndError(walls, times.wallMean, times.wallStderr);
-    meanAndError(cpus, times.cpuMean, times.cpuStderr);
+    const SampleSummary wall = summarise(walls), cpu = summarise(cpus);
+    times.wallMean = wall.mean;
+    times.wallStderr = wall.stderrOfMean;
+    times.cpuMean = cpu.mean;
+    times.cpuStderr = cpu.stderrOfMean;
     return times;
 }
 
@@ -227,6 +223,18 @@ double studentQuantile(double probability, double dof) {
 double bonferroniT(double familyAlpha, int testCount, bool twoSided, double dof) {
     const double alpha = familyAlpha / std::max(1, testCount);
     return studentQuantile(1.0 - (twoSided ? alpha / 2 : alpha), dof);
+}
+
+SampleSummary summarise(const std::vector<double>& values) {
+    if (values.size() < 2) throw std::logic_error("summarise: needs at least 2 values");
+    SampleSummary summary;
+    const double n = static_cast<double>(values.size());
+    for (double v : values) summary.mean += v / n;
+    double squares = 0;
+    for (double v : values) squares += (v - summary.mean) * (v - summary.mean);
+    summary.stddev = std::sqrt(squares / (n - 1));
+    summary.stderrOfMean = summary.stddev / std::sqrt(n);
+    return summary;
 }
 
 int blockSize(int width) { return std::max(2, width / 16); }

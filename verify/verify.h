@@ -133,6 +133,15 @@ double normalQuantile(double probability);
 double studentQuantile(double probability, double dof);
 double bonferroniT(double familyAlpha, int testCount, bool twoSided, double dof);
 
+// Two-pass sample mean and standard deviation (n - 1) of at least 2 values, and the standard error of the
+// mean.
+struct SampleSummary {
+    double mean = 0;
+    double stddev = 0;
+    double stderrOfMean = 0;
+};
+SampleSummary summarise(const std::vector<double>& values);
+
 // Side of the pixel blocks of the smoothed sigma map (claim 2).
 int blockSize(int width);
 
