@@ -496,21 +496,31 @@ ClaimResult claimTiming(const std::vector<RadiusData>& radii, const std::vector<
             partialTimes(d.sums.tL, small.lightPaths, d.tC, d.tM, toDouble(small.cameraPaths)).total();
         const double real =
             partialTimes(d.sums.tL, small.lightPaths, d.tC, d.tM, toDouble(small.cameraPathsTarget)).total();
-        // Two models closer to each other than two errors of the measured time cannot be told apart by it.
-        const double resolution = 2 * d.timeScatter * small.cpuMean;
+        // The error of one prediction of (2): the scatter of log(measured / (2) with the integer N_C(p)) over
+        // the compared renders, which holds the per-pixel maps' own error besides the machine's drift. Two
+        // models closer to each other than two such errors cannot be told apart.
+        std::vector<double> logModelRatios;
+        for (const auto& entry : d.renders) {
+            const RenderRun& run = entry.second;
+            logModelRatios.push_back(std::log(
+                run.cpuMean /
+                partialTimes(d.sums.tL, run.lightPaths, d.tC, d.tM, toDouble(run.cameraPaths)).total()));
+        }
+        const double predictionError = std::hypot(d.timeScatter, summarise(logModelRatios).stddev);
+        const double resolution = 2 * predictionError * small.cpuMean;
         const bool decided = std::fabs(integer - real) > resolution;
         const bool better = std::fabs(small.cpuMean - integer) < std::fabs(small.cpuMean - real);
         integerBetter = integerBetter && (!decided || better);
-        statistic +=
-            fmt("n_C=%g: measured %.4g s, integer N_C %.4g s, real N_C %.4g s", sweep.front(), small.cpuMean,
-                integer, real) +
-            (decided ? std::string("; ")
-                     : fmt(" (undecided: they differ by less than 2 time errors, %.2g s); ", resolution));
+        statistic += fmt("n_C=%g: measured %.4g s, integer N_C %.4g s, real N_C %.4g s", sweep.front(),
+                         small.cpuMean, integer, real) +
+                     (decided ? std::string("; ")
+                              : fmt(" (undecided: they differ by less than 2 prediction errors, %.2g s); ",
+                                    resolution));
     }
     c.statistic = statistic + fmt("max |relative error| %.3f", worst);
     c.threshold =
         fmt("|measured/(9) - 1| <= %g for n_C >= %g; integer model closer at the smallest n_C where "
-            "the two differ by more than 2 time errors",
+            "the two differ by more than 2 prediction errors",
             limit, thresholdValue("timing_min_camera_rays"));
     c.pass = worst <= limit && integerBetter;
     c.why = worst > limit    ? "the measured iteration time departs from (9) by more than the stated error"
