@@ -1,658 +1,724 @@
-// The seven claims of METHOD.md section 10, judged from bdpm's EXR + JSON only.
+#include "verify/claims.h"
+
 #include <algorithm>
 #include <cmath>
+#include <cstdarg>
 #include <cstdio>
+#include <functional>
 #include <map>
-#include <stdexcept>
 
 #include "ref/core/error.h"
+#include "ref/io/run_schema.h"
 #include "ref/optimiser/paper_formulas.h"
-#include "verify/verify.h"
+#include "verify/claim_table.h"
+#include "verify/layout.h"
+#include "verify/run_folder.h"
 
-namespace bdpm {
-namespace verify {
-
-const std::vector<Threshold>& thresholdTable() {
-    static const std::vector<Threshold> table = {
-        {"family_alpha", 0.01,
-         "false-alarm probability of each statistical claim; Bonferroni-divided over its tests"},
-        {"homogeneity_min_rays", 3,
-         "claims 2-4 judge the pixels with N_C(p) >= 3: METHOD.md section 8, rounding makes the noise "
-         "deviate "
-         "where N_C(p) < 3"},
-        {"homogeneity_map_tolerance", 1e-3,
-         "N_C_target must equal (5) recomputed from coeffs.exr; 1e-3 relative covers float storage"},
-        {"homogeneity_region_spread", 1.5,
-         "max/min of region means of sqrt(sigma) at the largest n_C of the sweep, pixels N_C >= 3, the min "
-         "over "
-         "regions where those are the majority: the paper's walls and ceiling differ by 1.03 at n_C = 50 "
-         "(its "
-         "small box, mostly N_C < 3, stays lower) and by 2.3 at n_C = 5 (reported here, not judged)"},
-        {"homogeneity_cv_ratio", 0.7,
-         "'clearly more homogeneous': the relative spread (q90 - q10)/q50 of the block-smoothed sigma map at "
-         "most "
-         "0.7 of the uniform baseline's"},
-        {"monotone_limit_excess", 0.25,
-         "fit sigma = s_inf + c/n_C; the excess c/(n_max s_inf) at the largest n_C must be below 25 %"},
-        {"wide_optimum_factor", 2.0,
-         "(S) gives at most 5/3 for a threefold change of N_L when its constant terms vanish; 2 leaves room "
-         "for the neglected C/N_L term and rounding"},
-        {"timing_relative_error", 0.25,
-         "(9) against the measured T_L+T_C+T_M for n_C >= 10; the time sums come from a few iterations on "
-         "a shared 2-core machine whose load changes between the timing run and the renders"},
-        {"timing_min_camera_rays", 10, "the claim is for large n_C only (METHOD.md section 10.4)"},
-        {"light_paths_ratio", 1.0, "N_L*(n_C) at R = 0.0015 over N_L*(n_C) at R = 0.0083 must exceed 1"},
-    };
-    return table;
-}
-
-double thresholdValue(const char* name) {
-    for (const Threshold& t : thresholdTable())
-        if (std::string(t.name) == name) return t.value;
-    throw std::logic_error(std::string("no threshold ") + name);
-}
-
+namespace bdpm::verify {
 namespace {
 
-std::string fmt(const char* format, double a, double b = 0, double c = 0, double d = 0) {
-    char text[512];
-    std::snprintf(text, sizeof text, format, a, b, c, d);
+std::string fmt(const char* format, ...) {
+    char text[1024];
+    va_list args;
+    va_start(args, format);
+    std::vsnprintf(text, sizeof text, format, args);
+    va_end(args);
     return text;
 }
 
-std::vector<double> toDouble(const std::vector<float>& values) { return {values.begin(), values.end()}; }
+// Regions need this many pixels to be judged: fewer give no stable region mean.
+constexpr int kMinRegionPixels = 16;
 
-struct RadiusData {
-    double radius = 0;
-    std::string dir;
-    ExrImage coeffs;            // the estimate the optimal map was built from
-    ExrImage checkCoeffs;       // an independent estimate, for the predictions
-    ChosenCoefficients chosen;  // the A, B that chose the rays (coeffs smoothed as timing.json says)
-    std::vector<std::string> objects;
-    TimingSums sums;  // measured twice (measuredTimeSums)
-    std::vector<double> tC, tM;
-    Json optimal;
-    std::map<std::string, RenderRun> renders;
-    // Relative standard error of a compared render's iteration time from the machine's drift: half the
-    // sample standard deviation of log(wall / replicate wall) over the compared renders (each time is the
-    // geometric mean of two, whose drifts differ by that log ratio). Each render is its own process on a
-    // shared machine whose speed drifts by 10-20 % over a run; the within-render error of the wall time
-    // misses that, and a sigma compared across renders must carry it.
-    double timeScatter = 0;
-};
-
-RadiusData loadRadius(const std::string& out, double radius, const std::vector<double>& sweep) {
-    RadiusData data;
-    data.radius = radius;
-    data.dir = radiusFolder(out, radius);
-    const std::string coeffs = data.dir + "/estimate/coeffs.exr";
-    data.coeffs = loadExrChecked(coeffs, {"V", "B", "C", "V_stderr", "B_stderr", "C_stderr", "object_id"});
-    data.checkCoeffs = loadExrChecked(data.dir + "/estimate_check/coeffs.exr",
-                                      {"V", "B", "C", "V_stderr", "B_stderr", "C_stderr"});
-    data.sums = measuredTimeSums(data.dir);
-    data.chosen = chosenCoefficients(data.coeffs, coeffs, data.dir + "/timing/timing.json");
-    const std::string timingExr = data.dir + "/timing/timing.exr";
-    const ExrImage timing = loadExrChecked(timingExr, {"t_C", "t_M"});
-    data.tC = toDouble(timing.channel("t_C", timingExr));
-    data.tM = toDouble(timing.channel("t_M", timingExr));
-    data.optimal = loadJsonChecked(data.dir + "/optimal/optimal.json");
-    for (const char* key : {"n_C", "light_paths", "light_paths_real"})
-        if (!data.optimal.contains(key) || !data.optimal.at(key).isNumber())
-            throw InputError(data.dir + "/optimal/optimal.json", 0, std::string("missing '") + key + "'");
-    std::vector<std::string> names = {"render_optimal", "render_uniform", "render_nl_third",
-                                      "render_nl_triple"};
-    for (double n : sweep) {
-        names.push_back("render_" + sweepName(n));
-        loadJsonChecked(data.dir + "/opt_" + sweepName(n) + "/optimal.json");
-    }
-    std::vector<double> logRatios(names.size());
-    for (size_t k = 0; k < names.size(); ++k)
-        data.renders[names[k]] = loadComparedRender(data.dir, names[k], &logRatios[k]);
-    data.timeScatter = 0.5 * summarise(logRatios).stddev;
-    const RenderRun& first = data.renders.begin()->second;
-    for (const auto& entry : data.renders)
-        if (entry.second.width != data.coeffs.width || entry.second.height != data.coeffs.height)
-            throw InputError(entry.second.folder + "/render.exr", 0, "size differs from coeffs.exr");
-    if (data.tC.size() != first.mean.size()) throw InputError(timingExr, 0, "size differs from the renders");
-    data.objects = first.objects;
-    return data;
-}
-
-std::vector<char> validMask(const RenderRun& run) {
-    std::vector<char> mask(run.mean.size());
-    for (size_t i = 0; i < mask.size(); ++i) mask[i] = run.objectId[i] >= 0 && run.cameraPaths[i] > 0;
+// The pixels that see the scene and have camera paths in every one of runs.
+std::vector<char> validIn(const std::vector<const RenderRun*>& runs) {
+    std::vector<char> mask(runs.front()->mean.size(), 1);
+    for (const RenderRun* run : runs)
+        for (size_t p = 0; p < mask.size(); ++p) mask[p] = mask[p] && run->valid(p);
     return mask;
 }
 
-// A mean with its standard error.
-struct Sigma {
-    double value = 0;
-    double stderr_ = 0;
-};
-// The standard errors of the measured variance come from the spread of the same mean over the variance
-// batches (independent estimates: t with kBatchDof degrees of freedom). Blocks of neighbouring pixels would
-// count the spatial variation inside a region as noise, and where two pixels under the light hold 90 % of
-// the ceiling's variance (the uniform baseline) they would leave the error of those two pixels out.
-constexpr int kBatchDof = 7;
-
-// Mean measured variance over the masked pixels, with its batch standard error.
-Sigma batchVariance(const RenderRun& run, const std::vector<char>& mask) {
-    double sum = 0;
-    int count = 0;
-    for (size_t i = 0; i < mask.size(); ++i)
-        if (mask[i]) sum += run.variance[i], ++count;
-    Sigma s;
-    if (count == 0) return s;
-    std::vector<double> batchMeans;
-    for (const std::vector<float>& batch : run.batchVariance) {
-        double batchSum = 0;
-        for (size_t i = 0; i < mask.size(); ++i)
-            if (mask[i]) batchSum += batch[i];
-        batchMeans.push_back(batchSum / count);
-    }
-    s.value = sum / count;
-    s.stderr_ = summarise(batchMeans).stderrOfMean;
-    return s;
+std::vector<char> andRegion(const std::vector<char>& mask, const RenderRun& run, int region) {
+    std::vector<char> result(mask);
+    for (size_t p = 0; p < result.size(); ++p) result[p] = result[p] && static_cast<int>(run.objectId[p]) == region;
+    return result;
 }
 
-// Mean sigma = mean measured variance * mean wall time over the masked pixels [Eq. (1)].
-Sigma batchSigma(const RenderRun& run, const std::vector<char>& mask) {
-    const Sigma variance = batchVariance(run, mask);
-    Sigma s;
-    s.value = variance.value * run.wallMean;
-    const double relative = std::hypot(variance.value > 0 ? variance.stderr_ / variance.value : 0,
-                                       run.wallMean > 0 ? run.wallStderr / run.wallMean : 0);
-    s.stderr_ = s.value * relative;
-    return s;
+int count(const std::vector<char>& mask) { return static_cast<int>(std::count(mask.begin(), mask.end(), 1)); }
+
+// Mean sigma = mean measured variance times CPU seconds per iteration over the mask [Eq. (1)].
+Replicated meanSigma(const RenderRun& run, const std::vector<char>& mask) {
+    return combine({maskedVariance(run, mask), cpuPerIteration(run)},
+                   [](const std::vector<double>& x) { return figureOfMerit(x[0], x[1]); });
 }
 
-// A sigma to be compared with another render's: its error also carries the between-render time scatter.
-Sigma acrossRenders(Sigma sigma, double scatter) {
-    sigma.stderr_ = std::hypot(sigma.stderr_, scatter * sigma.value);
-    return sigma;
-}
-
-// The pixels where every one of the named renders has N_C(p) >= minRays: there the noise follows (5); below 3
-// rays rounding governs it (METHOD.md section 8), and the share of such pixels changes with n_C and N_L.
-// A claim whose data cannot show it either way: it fails, saying why (judged() below).
-struct CannotJudge : std::runtime_error {
-    using std::runtime_error::runtime_error;
-};
-
-// Throws CannotJudge when fewer than 16 pixels remain.
-std::vector<char> commonMask(const RadiusData& d, const std::vector<std::string>& names, double minRays) {
-    std::vector<char> mask = validMask(d.renders.at(names.front()));
-    for (const std::string& name : names) {
-        const RenderRun& run = d.renders.at(name);
-        const std::vector<char> valid = validMask(run);
-        for (size_t i = 0; i < mask.size(); ++i)
-            mask[i] = mask[i] && valid[i] && run.cameraPaths[i] >= minRays;
-    }
-    if (std::count(mask.begin(), mask.end(), 1) < 16)
-        throw CannotJudge(
-            fmt("R=%g: fewer than 16 pixels have N_C(p) >= %g in every render compared", d.radius, minRays));
-    return mask;
-}
-
-// Mean sigma of a render over mask, to be compared with other renders'.
-Sigma meanSigma(const RadiusData& d, const std::string& name, const std::vector<char>& mask) {
-    return acrossRenders(batchSigma(d.renders.at(name), mask), d.timeScatter);
-}
-
-// Block means of sigma over masked pixels (blocks with at least half their pixels masked).
-std::vector<double> smoothedSigma(const RenderRun& run, const std::vector<char>& mask) {
-    const int b = blockSize(run.width);
-    std::vector<double> values;
-    for (int by = 0; by < run.height; by += b)
-        for (int bx = 0; bx < run.width; bx += b) {
-            double sum = 0;
-            int count = 0, total = 0;
-            for (int y = by; y < std::min(run.height, by + b); ++y)
-                for (int x = bx; x < std::min(run.width, bx + b); ++x) {
+// H, the spread of a noise map: over square blocks of width/16 pixels with at least half their pixels in
+// mask, the variance of log(block mean variance) less the part the measurement noise explains (the mean of
+// each block's squared relative standard error, from its batches), square-rooted (0 when noise explains
+// all). Logarithms, so that one block under the light cannot decide it, and the time per iteration (a
+// common factor) drops out. The value and the leave-one-batch-out replicates.
+Replicated blockLogSpread(const RenderRun& run, const std::vector<char>& mask) {
+    const int side = std::max(2, run.width / 16);
+    const size_t batches = run.batchVariance.size();
+    // Per block: the batch sums of its masked pixels' variances.
+    std::vector<std::vector<double>> blockBatches;
+    for (int by = 0; by < run.height; by += side)
+        for (int bx = 0; bx < run.width; bx += side) {
+            std::vector<double> sums(batches, 0.0);
+            int inside = 0, total = 0;
+            for (int y = by; y < std::min(run.height, by + side); ++y)
+                for (int x = bx; x < std::min(run.width, bx + side); ++x) {
                     ++total;
-                    const int i = y * run.width + x;
-                    if (!mask[i]) continue;
-                    sum += run.variance[i] * run.wallMean;
-                    ++count;
+                    const size_t p = static_cast<size_t>(y) * run.width + x;
+                    if (!mask[p]) continue;
+                    ++inside;
+                    for (size_t b = 0; b < batches; ++b) sums[b] += run.batchVariance[b][p];
                 }
-            if (count * 2 >= total && count > 0) values.push_back(sum / count);
+            if (2 * inside >= total && inside > 0) blockBatches.push_back(sums);
         }
-    return values;
-}
-
-// Relative spread (q90 - q10) / q50 of the block-smoothed sigma map: quantiles, because with moments one
-// block under the light decides (the uniform baseline's coefficient of variation was 0.31 at one radius, 4.4
-// at the other).
-double relativeSpread(std::vector<double> values) {
-    if (values.size() < 2) return 0;
-    std::sort(values.begin(), values.end());
-    const auto quantile = [&](double q) {
-        const double at = q * static_cast<double>(values.size() - 1);
-        const size_t low = static_cast<size_t>(at);
-        const size_t high = std::min(values.size() - 1, low + 1);
-        return values[low] + (at - static_cast<double>(low)) * (values[high] - values[low]);
-    };
-    const double median = quantile(0.5);
-    return median > 0 ? (quantile(0.9) - quantile(0.1)) / median : 0;
-}
-
-ClaimResult claimPrediction(const std::vector<RadiusData>& radii) {
-    ClaimResult c;
-    c.name = "1 prediction";
-    int tests = 0;
-    for (const RadiusData& d : radii) tests += 2 * 2 * static_cast<int>(d.objects.size());
-    const double alpha = thresholdValue("family_alpha");
-    double worstExcess = -INFINITY, worstScore = 0, worstLimit = 0, worstRatio = 1, worstDof = 0;
-    std::string where;
-    for (const RadiusData& d : radii) {
-        const ExrImage& k = d.checkCoeffs;
-        const std::vector<float>&V = k.channel("V", ""), &B = k.channel("B", ""), &C = k.channel("C", "");
-        const std::vector<float>&sV = k.channel("V_stderr", ""), &sB = k.channel("B_stderr", ""),
-              &sC = k.channel("C_stderr", "");
-        for (const char* name : {"render_optimal", "render_uniform"}) {
-            const RenderRun& run = d.renders.at(name);
-            const std::vector<char> valid = validMask(run);
-            for (int formula = 0; formula < 2; ++formula) {
-                std::vector<double> predicted(run.mean.size(), 0.0), predictedSe(run.mean.size(), 0.0);
-                for (size_t i = 0; i < predicted.size(); ++i) {
-                    if (!valid[i]) continue;
-                    const double nl = run.lightPaths, nc = run.cameraPaths[i];
-                    // [Eq. (D)] and [Eq. (4)]; the error bound adds the coefficient errors linearly.
-                    predicted[i] = formula == 0 ? varianceExact(V[i], B[i], C[i], nl, nc)
-                                                : varianceNoLightTerm(V[i], B[i], nl, nc);
-                    predictedSe[i] = formula == 0 ? sV[i] / (nl * nc) + (1 - 1 / nl) * sB[i] / nc +
-                                                        (1 - 1 / nc) * sC[i] / nl
-                                                  : sV[i] / (nl * nc) + sB[i] / nc;
-                }
-                for (size_t region = 0; region < d.objects.size(); ++region) {
-                    std::vector<char> mask(valid.size());
-                    double sum = 0, squares = 0;
-                    int count = 0;
-                    for (size_t i = 0; i < mask.size(); ++i) {
-                        mask[i] = valid[i] && static_cast<int>(run.objectId[i]) == static_cast<int>(region);
-                        if (!mask[i]) continue;
-                        sum += predicted[i];
-                        squares += predictedSe[i] * predictedSe[i];
-                        ++count;
-                    }
-                    if (count < 16 || sum <= 0) continue;
-                    const Sigma measured = batchVariance(run, mask);
-                    const double ratio = measured.value * count / sum;
-                    // Relative variances of the two sides; Welch-Satterthwaite degrees of freedom with the
-                    // batches' 7 and the long estimate's as infinite.
-                    const double measuredPart =
-                        measured.value > 0 ? std::pow(measured.stderr_ / measured.value, 2) : 0;
-                    const double predictedPart = squares / (sum * sum);
-                    const double se = ratio * std::sqrt(measuredPart + predictedPart);
-                    const double dof =
-                        measuredPart > 0 ? kBatchDof * std::pow(1 + predictedPart / measuredPart, 2) : 1e6;
-                    const double limit = bonferroniT(alpha, tests, true, std::min(dof, 1e6));
-                    const double score = se > 0 ? std::fabs(ratio - 1) / se : (ratio == 1 ? 0 : INFINITY);
-                    if (score - limit >= worstExcess) {
-                        worstExcess = score - limit;
-                        worstScore = score;
-                        worstLimit = limit;
-                        worstRatio = ratio;
-                        worstDof = dof;
-                        where = fmt("R=%g ", d.radius) + name + " " + d.objects[region] +
-                                (formula == 0 ? " (D)" : " (4)");
-                    }
-                }
+    auto spread = [&](int left) {
+        std::vector<double> logs;
+        double noise = 0;
+        for (const std::vector<double>& sums : blockBatches) {
+            double s1 = 0, s2 = 0, used = 0;
+            for (size_t b = 0; b < batches; ++b) {
+                if (static_cast<int>(b) == left) continue;
+                s1 += sums[b], s2 += sums[b] * sums[b], used += 1;
             }
+            const double mean = s1 / used;
+            if (!(mean > 0)) continue;
+            logs.push_back(std::log(mean));
+            noise += std::max(0.0, (s2 - s1 * s1 / used) / (used - 1)) / used / (mean * mean);
         }
-    }
-    c.statistic =
-        fmt("closest to its limit: |measured/predicted - 1|/se = %.2f (ratio %.3f", worstScore, worstRatio) +
-        " at " + where + fmt(", limit %.2f with %.3g dof)", worstLimit, worstDof);
-    c.threshold = fmt("<= two-sided t (Welch-Satterthwaite dof), alpha 0.01 Bonferroni over %g tests",
-                      static_cast<double>(tests));
-    c.pass = worstExcess <= 0;
-    c.why = c.pass ? "every region's measured variance agrees with (D) and (4) within the combined errors"
-                   : "measured variance differs from its prediction at " + where;
-    return c;
+        if (logs.size() < 2) return std::nan("");
+        const double variance = std::pow(summarise(logs).stddev, 2) - noise / static_cast<double>(logs.size());
+        return std::sqrt(std::max(0.0, variance));
+    };
+    Replicated result;
+    result.value = spread(-1);
+    for (size_t b = 0; b < batches; ++b) result.leaveOut.push_back(spread(static_cast<int>(b)));
+    return result;
 }
 
-// Region means of sqrt(sigma) [Eq. (1)] over the pixels with N_C(p) >= minRays (regions with >= 16 of them):
-// the largest over the smallest, the smallest taken over the regions where such pixels are the majority. In a
-// region where most pixels have N_C(p) < 3 (the small box, and at the larger radius the ceiling), the pixels
-// with N_C(p) >= 3 are the fringe of what rounding dominates, and the paper's own small box "stays below"
-// (METHOD.md section 10.2): such a region may be lower than the others, never higher.
-double regionSpread(const RenderRun& run, double minRays) {
-    const std::vector<char> valid = validMask(run);
-    double lowest = INFINITY, highest = 0;
-    for (size_t region = 0; region < run.objects.size(); ++region) {
+// (D) of one pixel from the independent estimate, split by term, with a bound on its error (the coefficient
+// errors added linearly).
+struct PixelPrediction {
+    double V = 0, B = 0, C = 0, error = 0;
+    double total() const { return V + B + C; }
+};
+PixelPrediction predictPixel(const ExrImage& k, size_t p, double lightPaths, double cameraPaths) {
+    const double nl = lightPaths, nc = cameraPaths;
+    const auto at = [&](const char* name) { return static_cast<double>(k.channels.at(name)[p]); };
+    PixelPrediction d;  // [Eq. (D)]
+    d.V = at("V") / (nl * nc);
+    d.B = (1 - 1 / nl) * at("B") / nc;
+    d.C = (1 - 1 / nc) * at("C") / nl;
+    d.error = at("V_stderr") / (nl * nc) + (1 - 1 / nl) * at("B_stderr") / nc + (1 - 1 / nc) * at("C_stderr") / nl;
+    return d;
+}
+
+// One judged sub-claim: its decision and the texts around it.
+struct Judged {
+    Decision decision;
+    std::string statistic, why;
+    bool skipped = false;
+    bool empty = false;  // nothing could be judged: UNDECIDED
+};
+
+ClaimResult report(const std::string& id, const std::string& where, const Judged& judged, bool logScale) {
+    const ClaimSpec& spec = claimSpec(id);
+    ClaimResult result;
+    result.id = id;
+    result.where = where;
+    result.title = spec.title;
+    result.band = spec.bandText;
+    result.statistic = judged.statistic;
+    if (judged.skipped) {
+        result.verdict = Verdict::Skip;
+        result.why = judged.why;
+        return result;
+    }
+    const Decision& d = judged.decision;
+    result.verdict = d.verdict;
+    if (judged.empty) {
+        result.verdict = Verdict::Undecided;
+        result.power = "-";
+        result.why = judged.why;
+        return result;
+    }
+    const Band& band = spec.band;
+    // What the test would catch, on the statistic's scale and, for log ratios, as a factor.
+    std::string beyond = fmt("%.3g", d.detectableBeyond);
+    if (logScale) {
+        const double factor = std::exp(std::max(std::isfinite(band.upper) ? band.upper : 0.0,
+                                                std::isfinite(band.lower) ? -band.lower : 0.0) +
+                                       d.detectableBeyond);
+        beyond += fmt(" (a factor %.3g off)", factor);
+    }
+    result.power = "FAILs with 90 % probability when the truth lies beyond the band by " + beyond +
+                   fmt("; PASSes with 90 %% probability when it lies inside by %.3g", d.passableWithin);
+    result.statistic += fmt(" [estimate %.4g, se %.3g, fail t %.2f]", d.estimate.value,
+                            d.estimate.standardError, d.failT);
+    result.why = d.verdict == Verdict::Pass   ? "holds: the interval lies inside the band. " + judged.why
+                 : d.verdict == Verdict::Fail ? "does not hold: the interval lies outside the band. " + judged.why
+                                              : "the data cannot tell: the interval straddles the band's edge. " +
+                                                    judged.why;
+    return result;
+}
+
+Judged nothingToJudge(const std::string& what) {
+    Judged j;
+    j.empty = true;
+    j.statistic = "nothing judged: " + what;
+    j.why = "nothing to judge (" + what + "): a claim with no data is undecided, never passed";
+    return j;
+}
+
+Judged skipped(const std::string& why) {
+    Judged j;
+    j.skipped = true;
+    j.statistic = "-";
+    j.why = why;
+    return j;
+}
+
+// The renders of claim 1: the method's, the uniform baseline and the paper's sweep between its ends, across
+// the N_L and n_C of the experiment (the sweep's ends belong to claims 2a, 4 and 8).
+std::vector<std::string> predictionRenders(const Manifest& m) {
+    std::vector<std::string> names = {kOptimalMember, kUniformMember, lightPathVariant(m.paperSweep.front(), false),
+                                      lightPathVariant(m.paperSweep.front(), true)};
+    for (size_t k = 1; k + 1 < m.paperSweep.size(); ++k) names.push_back(paperMember(m.paperSweep[k]));
+    return names;
+}
+
+// Claim 1 judges the pixels where (5) governs, N_C(p) >= 3 (claim 2c those where rounding does).
+constexpr double kGovernedRays = 3;
+
+std::vector<char> governedIn(const RenderRun& run) {
+    std::vector<char> mask = validIn({&run});
+    for (size_t p = 0; p < mask.size(); ++p) mask[p] = mask[p] && run.cameraPaths[p] >= kGovernedRays;
+    return mask;
+}
+
+// Claim 1a/1b: cells (render, region) where term `dominant` (0 = V, 1 = B) is at least half of (D).
+Judged claimPredictionCells(const RadiusRun& d, const Manifest& m, int dominant, const std::string& id, double alpha) {
+    std::vector<Replicated> cells;
+    std::vector<double> predictionErrors, weights;
+    std::string where;
+    for (const std::string& name : predictionRenders(m)) {
+        const RenderRun& run = d.render(name);
+        const std::vector<char> valid = governedIn(run);
+        for (size_t region = 0; region < run.objects.size(); ++region) {
+            const std::vector<char> mask = andRegion(valid, run, static_cast<int>(region));
+            if (count(mask) < kMinRegionPixels) continue;
+            PixelPrediction sum;
+            double errorSquares = 0;
+            for (size_t p = 0; p < mask.size(); ++p) {
+                if (!mask[p]) continue;
+                const PixelPrediction pixel = predictPixel(d.checkCoeffs, p, run.lightPaths, run.cameraPaths[p]);
+                sum.V += pixel.V;
+                sum.B += pixel.B;
+                sum.C += pixel.C;
+                errorSquares += pixel.error * pixel.error;
+            }
+            const double share = (dominant == 0 ? sum.V : sum.B) / sum.total();
+            if (!(share >= 0.5) || !(sum.total() > 0)) continue;
+            const double predicted = sum.total() / count(mask);
+            cells.push_back(combine({maskedVariance(run, mask)},
+                                    [predicted](const std::vector<double>& x) { return std::log(x[0] / predicted); }));
+            predictionErrors.push_back(std::sqrt(errorSquares) / sum.total());
+            weights.push_back(1 / (std::pow(cells.back().standardError(), 2) + std::pow(predictionErrors.back(), 2)));
+            where += name + "/" + run.objects[region] + fmt(" %+.3f; ", cells.back().value);
+        }
+    }
+    if (cells.empty()) return nothingToJudge(dominant == 0 ? "no cell where V dominates" : "no cell where B dominates");
+    double weightSum = 0;
+    for (double w : weights) weightSum += w;
+    const Replicated pooled = combine(cells, [&](const std::vector<double>& x) {
+        double mean = 0;
+        for (size_t k = 0; k < x.size(); ++k) mean += weights[k] * x[k] / weightSum;
+        return mean;
+    });
+    // The prediction errors of one region are shared by the renders: add them as if fully correlated.
+    double predictionError = 0;
+    for (size_t k = 0; k < cells.size(); ++k) predictionError += weights[k] * predictionErrors[k] / weightSum;
+    Judged j;
+    j.decision = decide(estimateOf(pooled, predictionError * predictionError), claimSpec(id).band, alpha);
+    j.statistic = fmt("weighted mean log(measured/(D)) %+.4f over %d cells (", pooled.value, int(cells.size())) +
+                  where + ")";
+    j.why = "log(measured/predicted) per cell is listed";
+    return j;
+}
+
+// Claim 1c: the pixels where C/N_L is at least a tenth of (D).
+Judged claimPredictionLightTerm(const RadiusRun& d, const Manifest& m, double alpha) {
+    std::vector<Estimate> cells;
+    std::string where;
+    int pixels = 0;
+    for (const std::string& name : predictionRenders(m)) {
+        const RenderRun& run = d.render(name);
+        std::vector<char> mask = governedIn(run);
+        const int validPixels = count(mask);
+        double predicted = 0, errorSquares = 0;
+        for (size_t p = 0; p < mask.size(); ++p) {
+            if (!mask[p]) continue;
+            const PixelPrediction pixel = predictPixel(d.checkCoeffs, p, run.lightPaths, run.cameraPaths[p]);
+            mask[p] = pixel.C >= 0.1 * pixel.total() && pixel.total() > 0;
+            if (!mask[p]) continue;
+            predicted += pixel.total();
+            errorSquares += pixel.error * pixel.error;
+        }
+        const int n = count(mask);
+        pixels += n;
+        // C is judged where the light term matters: in at least 1 % of the pixels that see the scene.
+        if (n < kMinRegionPixels || 100 * n < validPixels) continue;
+        const double mean = predicted / n;
+        const Replicated ratio = combine(
+            {maskedVariance(run, mask)}, [mean](const std::vector<double>& x) { return std::log(x[0] / mean); });
+        cells.push_back(estimateOf(ratio, errorSquares / (predicted * predicted)));
+        where += name + fmt(" %+.3f (%d px); ", ratio.value, n);
+    }
+    if (cells.empty())
+        return skipped(fmt("C/N_L is at least a tenth of (D) in %d pixels of the six renders, under 1 %% of each: the "
+                           "light term is negligible here, as the paper's (4) assumes",
+                           pixels));
+    Judged j;
+    size_t worst = 0;
+    j.decision = decideEvery(cells, claimSpec("1c").band, alpha, &worst);
+    j.statistic = "log(measured/(D)) " + where;
+    j.why = "every render with such pixels is judged";
+    return j;
+}
+
+// Claim 1d: the mean square relative error of (4) over square blocks of width/16 pixels (each block's
+// summed variance; a single pixel's variance is too noisy to judge, paper_notes.md section 5), every pixel of
+// the block governed by (5) and with C/N_L under a tenth of (D), the premise of (4). The batches split into
+// halves a and b give two independent measurements, so (m_a - D)(m_b - D) estimates (m - D)^2 without the
+// measurement's own noise; the prediction's noise (its standard error squared) is taken off. Replicates
+// leave out one pair of batches (one from each half).
+Judged claimPredictionBlocks(const RadiusRun& d, double alpha) {
+    const RenderRun& run = d.render(kOptimalMember);
+    const std::vector<char> governed = governedIn(run);
+    const size_t half = run.batchVariance.size() / 2;
+    const int side = std::max(2, run.width / 16);
+    struct Block {
+        std::vector<size_t> pixels;
+        double predicted = 0, predictedError2 = 0;
+    };
+    std::vector<Block> blocks;
+    for (int by = 0; by < run.height; by += side)
+        for (int bx = 0; bx < run.width; bx += side) {
+            Block block;
+            bool usable = true;
+            for (int y = by; y < std::min(run.height, by + side) && usable; ++y)
+                for (int x = bx; x < std::min(run.width, bx + side) && usable; ++x) {
+                    const size_t p = static_cast<size_t>(y) * run.width + x;
+                    const PixelPrediction pixel = predictPixel(d.checkCoeffs, p, run.lightPaths, run.cameraPaths[p]);
+                    usable = governed[p] && pixel.C < 0.1 * pixel.total();
+                    if (!usable) break;
+                    const auto at = [&](const char* name) {
+                        return static_cast<double>(d.checkCoeffs.channels.at(name)[p]);
+                    };
+                    const double nl = run.lightPaths, nc = run.cameraPaths[p];
+                    block.pixels.push_back(p);
+                    block.predicted += varianceNoLightTerm(at("V"), at("B"), nl, nc);  // [Eq. (4)]
+                    block.predictedError2 += std::pow(at("V_stderr") / (nl * nc) + at("B_stderr") / nc, 2);
+                }
+            if (usable && block.predicted > 0) blocks.push_back(block);
+        }
+    if (blocks.size() < 16) return nothingToJudge(fmt("%d blocks governed by (5)", int(blocks.size())));
+    auto excess = [&](int leftPair) {
         double sum = 0;
-        int count = 0, pixels = 0;
-        for (size_t i = 0; i < valid.size(); ++i) {
-            if (!valid[i] || static_cast<int>(run.objectId[i]) != static_cast<int>(region)) continue;
-            ++pixels;
-            if (run.cameraPaths[i] < minRays) continue;
-            sum += std::sqrt(run.variance[i] * run.wallMean);
-            ++count;
+        for (const Block& block : blocks) {
+            double a = 0, b = 0;
+            for (size_t k = 0; k < half; ++k) {
+                if (static_cast<int>(k) == leftPair) continue;
+                for (size_t p : block.pixels) a += run.batchVariance[k][p], b += run.batchVariance[k + half][p];
+            }
+            const double used = static_cast<double>(leftPair < 0 ? half : half - 1);
+            const double D = block.predicted;
+            sum += ((a / used - D) * (b / used - D) - block.predictedError2) / (D * D);
         }
-        if (count < 16) continue;
-        if (2 * count >= pixels) lowest = std::min(lowest, sum / count);
-        highest = std::max(highest, sum / count);
-    }
-    // No region where the pixels with N_C(p) >= 3 are the majority: homogeneity cannot be shown.
-    return std::isfinite(lowest) ? highest / lowest : INFINITY;
+        return sum / static_cast<double>(blocks.size());
+    };
+    Replicated value;
+    value.value = excess(-1);
+    for (size_t k = 0; k < half; ++k) value.leaveOut.push_back(excess(static_cast<int>(k)));
+    Judged j;
+    j.decision = decide(estimateOf(value), claimSpec("1d").band, alpha);
+    j.statistic = fmt("excess mean square relative error %.4f (RMS %.3f) over %d blocks of %dx%d pixels", value.value,
+                      std::sqrt(std::max(0.0, value.value)), int(blocks.size()), side, side);
+    j.why = "the paper's Figure 3, block by block";
+    return j;
 }
 
-ClaimResult claimHomogeneity(const std::vector<RadiusData>& radii, const std::vector<double>& sweep) {
-    ClaimResult c;
-    c.name = "2 homogeneity";
-    const double minRays = thresholdValue("homogeneity_min_rays");
-    double worstMap = 0, worstSpread = 1, worstCvRatio = 0;
+// Claim 2a: every pair of regions alike in sqrt(mean sigma) at the largest n_C, pixels with N_C(p) >= 3.
+Judged claimHomogeneousRegions(const RadiusRun& d, const Manifest& m, double alpha) {
+    const RenderRun& run = d.render(paperMember(m.paperSweep.back()));
+    std::vector<char> mask = validIn({&run});
+    for (size_t p = 0; p < mask.size(); ++p) mask[p] = mask[p] && run.cameraPaths[p] >= 3;
+    std::vector<Replicated> regions;
+    std::vector<std::string> names;
+    const std::vector<char> valid = validIn({&run});
+    for (size_t region = 0; region < run.objects.size(); ++region) {
+        // The regions (5) governs: most of their pixels have N_C(p) >= 3.
+        const std::vector<char> inRegion = andRegion(mask, run, static_cast<int>(region));
+        const int governed = count(inRegion), all = count(andRegion(valid, run, static_cast<int>(region)));
+        if (governed < kMinRegionPixels || 2 * governed < all) continue;
+        regions.push_back(maskedVariance(run, inRegion));
+        names.push_back(run.objects[region] + fmt(" (%d px)", count(inRegion)));
+    }
+    if (regions.size() < 2) return nothingToJudge("fewer than two regions where most pixels have N_C >= 3");
+    std::vector<Estimate> cells;
     std::string statistic;
-    for (const RadiusData& d : radii) {
-        const RenderRun& opt = d.renders.at("render_optimal");
-        const RenderRun& uni = d.renders.at("render_uniform");
-        const CameraRayMap expected =
-            cameraRayMap(d.chosen.A, d.chosen.B, opt.lightPaths, d.optimal.at("n_C").number());  // [Eq. (5)]
-        for (size_t i = 0; i < expected.rays.size(); ++i)
-            worstMap = std::max(worstMap, std::fabs(opt.cameraPathsTarget[i] - expected.rays[i]) /
-                                              std::max(1.0, expected.rays[i]));
-        std::vector<char> mask = validMask(opt);
-        for (size_t i = 0; i < mask.size(); ++i) mask[i] = mask[i] && opt.cameraPaths[i] >= minRays;
-        // Region spread at the optimum and at the largest n_C of the sweep: the paper's regions come together
-        // as n_C grows (METHOD.md section 10.2); the threshold is for the largest n_C.
-        const double spreadAtOptimum = regionSpread(opt, minRays);
-        const double spread = regionSpread(d.renders.at("render_" + sweepName(sweep.back())), minRays);
-        // Each render over its own pixels with N_C(p) >= 3: the optimal map's mask would drop the regions
-        // (small box, ceiling) where the uniform baseline is least homogeneous.
-        std::vector<char> uniformMask = validMask(uni);
-        for (size_t i = 0; i < uniformMask.size(); ++i)
-            uniformMask[i] = uniformMask[i] && uni.cameraPaths[i] >= minRays;
-        const std::vector<double> blocksOpt = smoothedSigma(opt, mask),
-                                  blocksUni = smoothedSigma(uni, uniformMask);
-        const double cvOpt = relativeSpread(blocksOpt);
-        const double cvUni = relativeSpread(blocksUni);
-        // Fewer than two blocks with enough pixels of N_C >= 3: homogeneity cannot be shown, the claim fails.
-        const double cvRatio = blocksOpt.size() >= 2 && cvUni > 0 ? cvOpt / cvUni : INFINITY;
-        worstSpread = std::max(worstSpread, spread);
-        worstCvRatio = std::max(worstCvRatio, cvRatio);
-        statistic += fmt("R=%g: region spread of sqrt(sigma) %.3f at the optimum, %.3f at n_C = ", d.radius,
-                         spreadAtOptimum, spread) +
-                     fmt("%g; relative spread (q90-q10)/q50 of smoothed sigma %.3f vs uniform %.3f",
-                         sweep.back(), cvOpt, cvUni) +
-                     fmt(" (%g blocks); ", static_cast<double>(blocksOpt.size()));
-    }
-    const double tol = thresholdValue("homogeneity_map_tolerance");
-    c.statistic = statistic + fmt("N_C map deviation from (5) %.2g", worstMap);
-    c.threshold =
-        fmt("map deviation <= %g, region spread <= %g, relative-spread ratio <= %g (pixels N_C >= %g)", tol,
-            thresholdValue("homogeneity_region_spread"), thresholdValue("homogeneity_cv_ratio"), minRays);
-    const bool mapOk = worstMap <= tol;
-    const bool spreadOk = worstSpread <= thresholdValue("homogeneity_region_spread");
-    const bool cvOk = worstCvRatio <= thresholdValue("homogeneity_cv_ratio");
-    c.pass = mapOk && spreadOk && cvOk;
-    c.why = !mapOk      ? "the N_C(p) of render_optimal is not the map (5) of coeffs.exr"
-            : !spreadOk ? "region means of sqrt(sigma) differ too much"
-            : !cvOk     ? "the optimal map is not clearly more homogeneous than the uniform baseline"
-                        : "sqrt(sigma) is homogeneous and more so than the uniform baseline";
-    return c;
+    for (size_t a = 0; a < regions.size(); ++a)
+        for (size_t b = a + 1; b < regions.size(); ++b) {
+            const Replicated ratio = combine({regions[a], regions[b]}, [](const std::vector<double>& x) {
+                return 0.5 * std::log(x[0] / x[1]);
+            });
+            cells.push_back(estimateOf(ratio));
+        }
+    for (size_t a = 0; a < regions.size(); ++a)
+        statistic += names[a] + fmt(" %.3g; ", std::sqrt(regions[a].value / regions[0].value));
+    Judged j;
+    j.decision = decideEvery(cells, claimSpec("2a").band, alpha, nullptr);
+    j.statistic = "sqrt(mean sigma) relative to " + names[0] + ": " + statistic;
+    j.why = fmt("n_C = %g", m.paperSweep.back());
+    return j;
 }
 
-ClaimResult claimMonotone(const std::vector<RadiusData>& radii, const std::vector<double>& sweep) {
-    ClaimResult c;
-    c.name = "3 monotone";
-    const int tests = static_cast<int>(radii.size() * (sweep.size() - 1));
-    const double z = bonferroniT(thresholdValue("family_alpha"), tests, false, kBatchDof);
-    double worstRise = -INFINITY, worstExcess = 0;
+// log(H(a) / H(b)) over the pixels valid in both.
+Replicated spreadRatio(const RenderRun& a, const RenderRun& b) {
+    const std::vector<char> mask = validIn({&a, &b});
+    return combine({blockLogSpread(a, mask), blockLogSpread(b, mask)},
+                   [](const std::vector<double>& x) { return std::log(x[0] / x[1]); });
+}
+
+Judged claimMoreHomogeneous(const RadiusRun& d, double alpha) {
+    const Replicated ratio = spreadRatio(d.render(kOptimalMember), d.render(kUniformMember));
+    if (!std::isfinite(ratio.value)) return nothingToJudge("fewer than two blocks");
+    Judged j;
+    j.decision = decide(estimateOf(ratio), claimSpec("2b").band, alpha);
+    j.statistic = fmt("H_optimal / H_uniform = %.3f", std::exp(ratio.value));
+    j.why = "spread of log(block mean sigma) over the same pixels";
+    return j;
+}
+
+// Claim 2c: where paper rounding raised N_C(p) above x < 3, the noise fell as (D) with the integer says.
+Judged claimRoundingDeparture(const RadiusRun& d, double alpha) {
+    const RenderRun& run = d.render(kOptimalMember);
+    std::vector<char> mask = validIn({&run});
+    double atReal = 0, atInteger = 0, errorSquares = 0;
+    for (size_t p = 0; p < mask.size(); ++p) {
+        const double x = run.cameraPathsTarget[p], used = run.cameraPaths[p];
+        mask[p] = mask[p] && x > 0 && x < 3 && used > x;
+        if (!mask[p]) continue;
+        const PixelPrediction real = predictPixel(d.checkCoeffs, p, run.lightPaths, x);
+        atReal += real.total();
+        atInteger += predictPixel(d.checkCoeffs, p, run.lightPaths, used).total();
+        errorSquares += real.error * real.error;
+    }
+    const int n = count(mask);
+    if (n < kMinRegionPixels) return nothingToJudge(fmt("%d pixels with N_C(p) < 3 raised by rounding", n));
+    const double implied = std::log(atInteger / atReal);
+    const double meanReal = atReal / n;
+    const Replicated beta = combine({maskedVariance(run, mask)}, [&](const std::vector<double>& x) {
+        return std::log(x[0] / meanReal) / implied;
+    });
+    Judged j;
+    j.decision = decide(estimateOf(beta, errorSquares / (atReal * atReal) / (implied * implied)),
+                        claimSpec("2c").band, alpha);
+    j.statistic = fmt("beta %.3f: measured/(D at x) %.3f, implied by rounding %.3f, %d pixels", beta.value,
+                      std::exp(beta.value * implied), std::exp(implied), n);
+    j.why = "rounding up lowers the noise of the pixels it serves";
+    return j;
+}
+
+// Claim 3: the slope of log(measured mean sigma) on log (S) over the fractional sweep.
+Judged claimSweep(const RadiusRun& d, const Manifest& m, const ReplicatedSums& sums, double alpha) {
+    std::vector<const RenderRun*> runs;
+    for (double n : m.fractionalSweep) runs.push_back(&d.render(fractionalMember(n)));
+    // Pixels with an expected 3 camera paths per variance batch in every member: a batch variance needs two.
+    std::vector<char> mask = validIn(runs);
+    for (const RenderRun* run : runs) {
+        const double perBatch = static_cast<double>(run->iterations.size()) / schema::kVarianceBatches;
+        for (size_t p = 0; p < mask.size(); ++p) mask[p] = mask[p] && run->cameraPathsTarget[p] * perBatch >= 3;
+    }
+    if (count(mask) < kMinRegionPixels) return nothingToJudge("fewer than 16 pixels with 3 paths per batch");
+    std::vector<Replicated> inputs;
+    for (const RenderRun* run : runs) inputs.push_back(meanSigma(*run, mask));
+    const size_t members = runs.size();
+    // The least-squares slope of log(measured) on log (S') [Eq. (S), (2')], and of (S) without tau_0.
+    auto slope = [&](const std::vector<double>& x, int b, bool withFixedCost) {
+        double mx = 0, my = 0;
+        std::vector<double> xs, ys;
+        for (size_t k = 0; k < members; ++k) {
+            const double n = m.fractionalSweep[k];
+            const TimingSums t = withFixedCost ? sums.at(b, n) : sums.paper(b);
+            xs.push_back(std::log(sigmaOfRays(t, runs[k]->lightPaths, n)));
+            ys.push_back(std::log(x[k]));
+            mx += xs.back() / members;
+            my += ys.back() / members;
+        }
+        double sxy = 0, sxx = 0;
+        for (size_t k = 0; k < members; ++k) {
+            sxy += (xs[k] - mx) * (ys[k] - my);
+            sxx += (xs[k] - mx) * (xs[k] - mx);
+        }
+        return sxy / sxx;
+    };
+    const Replicated beta = combineIndexed(inputs, sums.count(), [&](const std::vector<double>& x, int b) {
+        return slope(x, b, true);
+    });
     std::string statistic;
-    for (const RadiusData& d : radii) {
-        std::vector<std::string> names;
-        for (double n : sweep) names.push_back("render_" + sweepName(n));
-        const std::vector<char> mask = commonMask(d, names, thresholdValue("homogeneity_min_rays"));
-        std::vector<Sigma> s;
-        for (const std::string& name : names) s.push_back(meanSigma(d, name, mask));
-        statistic += fmt("R=%g (time scatter %.3f) sigma(n_C):", d.radius, d.timeScatter);
-        for (size_t k = 0; k < s.size(); ++k) {
-            statistic += fmt(" %.3g", s[k].value);
-            if (k == 0) continue;
-            const double se = std::hypot(s[k].stderr_, s[k - 1].stderr_);
-            worstRise = std::max(worstRise, se > 0 ? (s[k].value - s[k - 1].value) / se : 0);
-        }
-        // Weighted least squares of sigma = s_inf + c/n_C.
-        double w = 0, wx = 0, wy = 0, wxx = 0, wxy = 0;
-        for (size_t k = 0; k < s.size(); ++k) {
-            const double weight = 1 / std::max(1e-300, s[k].stderr_ * s[k].stderr_), x = 1 / sweep[k];
-            w += weight;
-            wx += weight * x;
-            wy += weight * s[k].value;
-            wxx += weight * x * x;
-            wxy += weight * x * s[k].value;
-        }
-        const double slope = (w * wxy - wx * wy) / (w * wxx - wx * wx);
-        const double limit = (wy - slope * wx) / w;
-        const double excess = limit > 0 ? slope / (sweep.back() * limit) : INFINITY;
-        worstExcess = std::max(worstExcess, excess);
-        statistic += fmt("; fit s_inf %.3g, excess at n_max %.3f; ", limit, excess);
-    }
-    c.statistic = statistic + fmt("max rise/se %.2f", worstRise);
-    c.threshold = fmt("rise/se <= %.2f (one-sided t, 7 dof, alpha 0.01 Bonferroni over %g), excess <= %g", z,
-                      tests, thresholdValue("monotone_limit_excess"));
-    const bool flat = worstExcess <= thresholdValue("monotone_limit_excess");
-    c.pass = worstRise <= z && flat;
-    c.why = worstRise > z ? "the measured sigma rises with n_C beyond its errors"
-            : !flat       ? "the measured sigma does not approach a limit by the largest n_C"
-                          : "sigma falls with n_C and flattens";
-    return c;
+    const double last = inputs[members - 1].value;
+    auto model = [&](size_t k) { return sigmaOfRays(sums.at(-1, m.fractionalSweep[k]), runs[k]->lightPaths, m.fractionalSweep[k]); };
+    for (size_t k = 0; k < members; ++k)
+        statistic += fmt("n_C=%g: %.3f vs (S') %.3f; ", m.fractionalSweep[k], inputs[k].value / last,
+                         model(k) / model(members - 1));
+    std::vector<double> values;
+    for (const Replicated& r : inputs) values.push_back(r.value);
+    statistic += fmt("slope on the paper's (S) without the fixed cost %.3f (tau_0 = %.3g s); ",
+                     slope(values, -1, false), sums.fixedTime(-1));
+    Judged j;
+    j.decision = decide(estimateOf(beta), claimSpec("3").band, alpha);
+    j.statistic = fmt("slope %.3f; sigma/sigma(n_max) measured vs (S'): ", beta.value) + statistic +
+                  fmt("%d pixels", count(mask));
+    j.why = "(S) with the time sums and the fixed cost re-measured in the same run";
+    return j;
 }
 
-ClaimResult claimWideOptimum(const std::vector<RadiusData>& radii) {
-    ClaimResult c;
-    c.name = "4 wide optimum";
-    const int tests = static_cast<int>(2 * radii.size());
-    const double z = bonferroniT(thresholdValue("family_alpha"), tests, false, kBatchDof);
-    const double factor = thresholdValue("wide_optimum_factor");
-    double worstRatio = 0, worstBelow = -INFINITY;
+// Claim 4: sigma at N_L*/3 and 3 N_L* against N_L*, measured and by (S), at n_C = n.
+Judged claimWideOptimum(const RadiusRun& d, const ReplicatedSums& sums, double n, const std::string& id,
+                        double alpha) {
+    const RenderRun& centre = d.render(paperMember(n));
+    const RenderRun& third = d.render(lightPathVariant(n, false));
+    const RenderRun& triple = d.render(lightPathVariant(n, true));
+    std::vector<char> mask = validIn({&centre, &third, &triple});
+    for (size_t p = 0; p < mask.size(); ++p)
+        mask[p] = mask[p] && centre.cameraPaths[p] >= 3 && third.cameraPaths[p] >= 3 && triple.cameraPaths[p] >= 3;
+    if (count(mask) < kMinRegionPixels) return nothingToJudge("fewer than 16 pixels with N_C >= 3 in all three");
+    std::vector<Estimate> cells;
     std::string statistic;
-    for (const RadiusData& d : radii) {
-        const std::vector<char> mask =
-            commonMask(d, {"render_optimal", "render_nl_third", "render_nl_triple"},
-                       thresholdValue("homogeneity_min_rays"));
-        const Sigma opt = meanSigma(d, "render_optimal", mask);
-        for (const char* name : {"render_nl_third", "render_nl_triple"}) {
-            const Sigma s = meanSigma(d, name, mask);
-            const double ratio = s.value / opt.value;
-            const double se = std::hypot(s.stderr_, opt.stderr_);
-            worstRatio = std::max(worstRatio, ratio);
-            worstBelow = std::max(worstBelow, se > 0 ? (opt.value - s.value) / se : 0);
-            statistic += fmt("R=%g ", d.radius) + name +
-                         fmt(" sigma/sigma* %.3f (time scatter %.3f); ", ratio, d.timeScatter);
-        }
+    for (const RenderRun* variant : {&third, &triple}) {
+        const std::vector<Replicated> inputs = {meanSigma(*variant, mask), meanSigma(centre, mask)};
+        const Replicated departure = combineIndexed(inputs, sums.count(), [&](const std::vector<double>& x, int b) {
+            const TimingSums t = sums.at(b, n);
+            return std::log(x[0] / x[1]) -
+                   std::log(sigmaOfRays(t, variant->lightPaths, n) / sigmaOfRays(t, centre.lightPaths, n));  // [Eq. (S')]
+        });
+        cells.push_back(estimateOf(departure));
+        const TimingSums t = sums.at(-1, n);
+        statistic += fmt("N_L=%g: sigma/sigma* %.3f, (S') %.3f; ", variant->lightPaths, inputs[0].value / inputs[1].value,
+                         sigmaOfRays(t, variant->lightPaths, n) / sigmaOfRays(t, centre.lightPaths, n));
     }
-    c.statistic = statistic + fmt("max (sigma* - sigma)/se %.2f", worstBelow);
-    c.threshold = fmt("ratio <= %g and (sigma* - sigma)/se <= %.2f (one-sided t, 7 dof, Bonferroni over %g)",
-                      factor, z, tests);
-    c.pass = worstRatio <= factor && worstBelow <= z;
-    c.why = worstRatio > factor ? "a threefold change of N_L changes sigma by more than the stated factor"
-            : worstBelow > z    ? "sigma at N_L*/3 or 3 N_L* is below sigma at N_L* beyond errors"
-                                : "the optimum in N_L is wide";
-    return c;
+    Judged j;
+    j.decision = decideEvery(cells, claimSpec(id).band, alpha, nullptr);
+    j.statistic = fmt("n_C=%g, N_L*=%g: ", n, centre.lightPaths) + statistic + fmt("%d pixels", count(mask));
+    j.why = "departures from the ratios (S) predicts with the fixed cost (S')";
+    return j;
 }
 
-ClaimResult claimTiming(const std::vector<RadiusData>& radii, const std::vector<double>& sweep) {
-    ClaimResult c;
-    c.name = "5 timing model";
-    const double limit = thresholdValue("timing_relative_error");
-    double worst = 0;
-    bool integerBetter = true;
+// log(measured CPU time per iteration / (9)) of a paper-rounded sweep member.
+Replicated timeModelError(const RenderRun& run, const ReplicatedSums& sums, double n) {
+    return combineIndexed({cpuPerIteration(run)}, sums.count(), [&](const std::vector<double>& x, int b) {
+        return std::log(x[0] / iterationTime(sums.at(b, n), run.lightPaths, n));  // [Eq. (9')]
+    });
+}
+
+Judged claimTimeModel(const RadiusRun& d, const Manifest& m, const ReplicatedSums& sums, double alpha) {
+    std::vector<Estimate> cells;
     std::string statistic;
-    for (const RadiusData& d : radii) {
-        for (double n : sweep) {
-            if (n < thresholdValue("timing_min_camera_rays")) continue;
-            const RenderRun& run = d.renders.at("render_" + sweepName(n));
-            const double predicted = iterationTime(d.sums, run.lightPaths, n);  // [Eq. (9)]
-            const double error = run.cpuMean / predicted - 1;
-            worst = std::max(worst, std::fabs(error));
-            statistic +=
-                fmt("R=%g n_C=%g: measured %.4g s, (9) %.4g s; ", d.radius, n, run.cpuMean, predicted);
-        }
-        const RenderRun& small = d.renders.at("render_" + sweepName(sweep.front()));
-        // [Eq. (2)] with the direct per-pixel times, once with the integer and once with the real N_C(p).
-        const double integer =
-            partialTimes(d.sums.tL, small.lightPaths, d.tC, d.tM, toDouble(small.cameraPaths)).total();
-        const double real =
-            partialTimes(d.sums.tL, small.lightPaths, d.tC, d.tM, toDouble(small.cameraPathsTarget)).total();
-        // The error of one prediction of (2): the scatter of log(measured / (2) with the integer N_C(p)) over
-        // the compared renders, which holds the per-pixel maps' own error besides the machine's drift. Two
-        // models closer to each other than two such errors cannot be told apart.
-        std::vector<double> logModelRatios;
-        for (const auto& entry : d.renders) {
-            const RenderRun& run = entry.second;
-            logModelRatios.push_back(std::log(
-                run.cpuMean /
-                partialTimes(d.sums.tL, run.lightPaths, d.tC, d.tM, toDouble(run.cameraPaths)).total()));
-        }
-        const double predictionError = std::hypot(d.timeScatter, summarise(logModelRatios).stddev);
-        const double resolution = 2 * predictionError * small.cpuMean;
-        const bool decided = std::fabs(integer - real) > resolution;
-        const bool better = std::fabs(small.cpuMean - integer) < std::fabs(small.cpuMean - real);
-        integerBetter = integerBetter && (!decided || better);
-        statistic += fmt("n_C=%g: measured %.4g s, integer N_C %.4g s, real N_C %.4g s", sweep.front(),
-                         small.cpuMean, integer, real) +
-                     (decided ? std::string("; ")
-                              : fmt(" (undecided: they differ by less than 2 prediction errors, %.2g s); ",
-                                    resolution));
+    for (double n : m.paperSweep) {
+        if (n < 10) continue;
+        const Replicated error = timeModelError(d.render(paperMember(n)), sums, n);
+        cells.push_back(estimateOf(error));
+        statistic += fmt("n_C=%g: measured/(9) %.3f; ", n, std::exp(error.value));
     }
-    c.statistic = statistic + fmt("max |relative error| %.3f", worst);
-    c.threshold =
-        fmt("|measured/(9) - 1| <= %g for n_C >= %g; integer model closer at the smallest n_C where "
-            "the two differ by more than 2 prediction errors",
-            limit, thresholdValue("timing_min_camera_rays"));
-    c.pass = worst <= limit && integerBetter;
-    c.why = worst > limit    ? "the measured iteration time departs from (9) by more than the stated error"
-            : !integerBetter ? "the model with the integer N_C(p) is not closer than the continuous one"
-                             : "(9) predicts the iteration time; rounding explains the small-n_C excess";
-    return c;
+    if (cells.empty()) return nothingToJudge("no n_C >= 10 in the sweep");
+    Judged j;
+    j.decision = decideEvery(cells, claimSpec("5a").band, alpha, nullptr);
+    j.statistic = statistic + "CPU seconds per iteration";
+    j.why = "(9) with the fixed cost (9') from the time sums re-measured in the same run";
+    return j;
 }
 
-ClaimResult claimSmallRadius(const std::vector<RadiusData>& radii, const std::vector<double>& sweep,
-                             const std::string& out) {
-    ClaimResult c;
-    c.name = "6 small radius needs more light paths";
-    c.threshold = fmt("N_L*(small R)/N_L*(large R) > %g at every n_C", thresholdValue("light_paths_ratio"));
-    if (radii.size() < 2) {
-        c.skipped = c.pass = true;
-        c.statistic = "one radius in this profile";
-        c.why = "needs both radii (default and paper profiles)";
-        return c;
-    }
-    const RadiusData* large = &radii[0];
-    const RadiusData* small = &radii[1];
-    if (small->radius > large->radius) std::swap(large, small);
-    double worst = INFINITY;
-    for (double n : sweep) {
-        auto lightPaths = [&](const RadiusData& d) {
-            return loadJsonChecked(radiusFolder(out, d.radius) + "/opt_" + sweepName(n) + "/optimal.json")
-                .at("light_paths_real")
-                .number();
-        };
-        const double ratio = lightPaths(*small) / lightPaths(*large);
-        worst = std::min(worst, ratio);
-        c.statistic += fmt("n_C=%g: %.3g; ", n, ratio);
-    }
-    c.statistic += fmt("min ratio %.3f", worst);
-    c.pass = worst > thresholdValue("light_paths_ratio");
-    c.why = c.pass ? "the smaller radius needs more light paths"
-                   : "the smaller radius does not need more light paths";
-    return c;
+Judged claimRoundingTime(const RadiusRun& d, const Manifest& m, const ReplicatedSums& sums, double alpha) {
+    const double n = m.paperSweep.front();
+    const RenderRun& paper = d.render(paperMember(n));
+    const RenderRun& fractional = d.render(fractionalMember(n));
+    auto model = [&](const RenderRun& run) {  // [Eq. (2')] with the rays each render used
+        return sums.fixedTime(-1) + partialTimes(sums.paper(-1).tL, run.lightPaths, d.tC, d.tM,
+                                                 std::vector<double>(run.cameraPaths.begin(), run.cameraPaths.end()))
+                                        .total();
+    };
+    const double implied = std::log(model(paper) / model(fractional));
+    const Replicated beta = combine({cpuPerIteration(paper), cpuPerIteration(fractional)},
+                                    [implied](const std::vector<double>& x) { return std::log(x[0] / x[1]) / implied; });
+    Judged j;
+    j.decision = decide(estimateOf(beta), claimSpec("5b").band, alpha);
+    j.statistic = fmt("n_C=%g: t_paper/t_fractional measured %.4f, by (2') %.4f: beta %.3f", n,
+                      std::exp(beta.value * implied), std::exp(implied), beta.value);
+    j.why = "paper rounding against fractional allocation of the same real map, interleaved";
+    return j;
 }
 
-// The worst region: the largest region mean of sigma, with its block standard error.
-Sigma worstRegion(const RenderRun& run, const std::vector<char>& valid, std::string& region) {
-    Sigma worst;
-    for (size_t r = 0; r < run.objects.size(); ++r) {
-        std::vector<char> mask(valid.size());
-        int count = 0;
-        for (size_t i = 0; i < mask.size(); ++i) {
-            mask[i] = valid[i] && static_cast<int>(run.objectId[i]) == static_cast<int>(r);
-            count += mask[i];
-        }
-        if (count < 16) continue;
-        const Sigma sigma = batchSigma(run, mask);
-        if (sigma.value > worst.value) {
-            worst = sigma;
-            region = run.objects[r];
-        }
-    }
-    return worst;
+Judged claimTimeModelWorseAtSmall(const RadiusRun& d, const Manifest& m, const ReplicatedSums& sums, double alpha) {
+    const double small = m.paperSweep.front(), large = m.paperSweep.back();
+    const Replicated atSmall = timeModelError(d.render(paperMember(small)), sums, small);
+    const Replicated atLarge = timeModelError(d.render(paperMember(large)), sums, large);
+    const Replicated difference =
+        combine({atSmall, atLarge}, [](const std::vector<double>& x) { return x[0] - x[1]; });
+    Judged j;
+    j.decision = decide(estimateOf(difference), claimSpec("5c").band, alpha);
+    j.statistic = fmt("measured/(9) %.4f at n_C=%g, %.4f at n_C=%g", std::exp(atSmall.value), small,
+                      std::exp(atLarge.value), large);
+    j.why = "the real time exceeds (9) more at the smaller n_C";
+    return j;
 }
 
-ClaimResult claimBeatsUniform(const std::vector<RadiusData>& radii) {
-    ClaimResult c;
-    c.name = "7 optimal beats uniform";
-    const double z =
-        bonferroniT(thresholdValue("family_alpha"), static_cast<int>(radii.size()), false, kBatchDof);
-    double worstScore = INFINITY;
-    for (const RadiusData& d : radii) {
-        const RenderRun& opt = d.renders.at("render_optimal");
-        const RenderRun& uni = d.renders.at("render_uniform");
-        std::vector<char> mask = validMask(opt);
-        const std::vector<char> uniMask = validMask(uni);
-        for (size_t i = 0; i < mask.size(); ++i) mask[i] = mask[i] && uniMask[i];
-        std::string regionOpt, regionUni;
-        const Sigma worstOpt = acrossRenders(worstRegion(opt, mask, regionOpt), d.timeScatter);
-        const Sigma worstUni = acrossRenders(worstRegion(uni, mask, regionUni), d.timeScatter);
-        const double se = std::hypot(worstOpt.stderr_, worstUni.stderr_);
-        const double score = se > 0 ? (worstUni.value - worstOpt.value) / se : 0;
-        worstScore = std::min(worstScore, score);
-        c.statistic += fmt("R=%g: worst region sigma uniform %.3g (", d.radius, worstUni.value) + regionUni +
-                       fmt(") / optimal %.3g (", worstOpt.value) + regionOpt +
-                       fmt(") = %.3f, (uniform - optimal)/se %.2f; ", worstUni.value / worstOpt.value, score);
+Judged claimSmallRadius(const std::vector<RadiusRun>& radii, const std::vector<ReplicatedSums>& sums,
+                        const Manifest& m, double alpha) {
+    if (radii.size() < 2) return skipped("needs both radii (default and paper profiles)");
+    size_t large = 0, small = 1;
+    if (radii[small].radius > radii[large].radius) std::swap(large, small);
+    std::vector<Estimate> cells;
+    std::string statistic;
+    for (double n : m.paperSweep) {
+        // The two radii's batches are independent, so pairing replicate b of one with b of the other is a
+        // valid jackknife unit.
+        const Replicated ratio = combineIndexed({}, sums[small].count(), [&](const std::vector<double>&, int b) {
+            return std::log(optimalLightPaths(sums[small].at(b, n), n) /
+                            optimalLightPaths(sums[large].at(b, n), n));  // [Eq. (6')]
+        });
+        cells.push_back(estimateOf(ratio));
+        statistic += fmt("n_C=%g: %.3g; ", n, std::exp(ratio.value));
     }
-    c.threshold =
-        fmt("(uniform - optimal)/se > %.2f (one-sided t, 7 dof, alpha 0.01 Bonferroni over %g radii)", z,
-            double(radii.size()));
-    c.pass = worstScore > z;
-    c.why =
-        c.pass
-            ? "the optimal rays give lower worst-region noise in the same time"
-            : "the uniform baseline's worst-region noise is not higher than the optimal rays' beyond errors";
-    return c;
+    Judged j;
+    j.decision = decideEvery(cells, claimSpec("6").band, alpha, nullptr);
+    j.statistic = "N_L*(small R)/N_L*(large R) " + statistic;
+    j.why = "(6) with each radius's re-measured time sums and fixed cost (6')";
+    return j;
 }
 
-// The claim, or a failed one that says why it cannot be judged.
-template <class Claim>
-ClaimResult judged(const char* name, Claim&& claim) {
-    try {
-        return claim();
-    } catch (const CannotJudge& error) {
-        ClaimResult c;
-        c.name = name;
-        c.statistic = error.what();
-        c.threshold = "enough pixels to judge";
-        c.why = std::string("cannot be judged: ") + error.what();
-        c.pass = false;
-        return c;
+Judged claimBeatsUniform(const RadiusRun& d, double alpha) {
+    const RenderRun& opt = d.render(kOptimalMember);
+    const RenderRun& uni = d.render(kUniformMember);
+    const std::vector<char> valid = validIn({&opt, &uni});
+    std::vector<Replicated> inputs;
+    std::vector<std::string> names;
+    for (size_t region = 0; region < opt.objects.size(); ++region) {
+        const std::vector<char> mask = andRegion(valid, opt, static_cast<int>(region));
+        if (count(mask) < kMinRegionPixels) continue;
+        inputs.push_back(meanSigma(uni, mask));
+        inputs.push_back(meanSigma(opt, mask));
+        names.push_back(opt.objects[region]);
     }
+    if (names.empty()) return nothingToJudge("no region with 16 pixels");
+    auto worst = [](const std::vector<double>& x, size_t offset) {
+        double w = 0;
+        for (size_t k = offset; k < x.size(); k += 2) w = std::max(w, x[k]);
+        return w;
+    };
+    const Replicated ratio = combine(inputs, [&](const std::vector<double>& x) {
+        return std::log(worst(x, 0) / worst(x, 1));
+    });
+    std::string statistic;
+    for (size_t r = 0; r < names.size(); ++r)
+        statistic += names[r] + fmt(" uniform %.3g optimal %.3g; ", inputs[2 * r].value, inputs[2 * r + 1].value);
+    Judged j;
+    j.decision = decide(estimateOf(ratio), claimSpec("7").band, alpha);
+    j.statistic = fmt("worst region sigma, uniform / optimal %.3f: ", std::exp(ratio.value)) + statistic;
+    j.why = "the same N_L and mean camera rays";
+    return j;
+}
+
+Judged claimHomogeneityGrows(const RadiusRun& d, const Manifest& m, double alpha) {
+    const Replicated ratio =
+        spreadRatio(d.render(paperMember(m.paperSweep.back())), d.render(paperMember(m.paperSweep.front())));
+    if (!std::isfinite(ratio.value)) return nothingToJudge("fewer than two blocks");
+    Judged j;
+    j.decision = decide(estimateOf(ratio), claimSpec("8a").band, alpha);
+    j.statistic = fmt("H(n_C=%g) / H(n_C=%g) = %.3f", m.paperSweep.back(), m.paperSweep.front(), std::exp(ratio.value));
+    j.why = "spread of log(block mean sigma) over the same pixels";
+    return j;
+}
+
+Judged claimSmallBoxBelow(const RadiusRun& d, const Manifest& m, double alpha) {
+    const auto region = [&](const std::string& name) {
+        const auto found = std::find(d.objects.begin(), d.objects.end(), name);
+        return found == d.objects.end() ? -1 : static_cast<int>(found - d.objects.begin());
+    };
+    const int smallbox = region("smallbox"), walls = region("walls");
+    if (smallbox < 0 || walls < 0) return skipped("the scene has no regions 'smallbox' and 'walls'");
+    std::vector<Estimate> cells;
+    std::string statistic;
+    for (double n : {m.paperSweep.front(), m.paperSweep.back()}) {
+        const RenderRun& run = d.render(paperMember(n));
+        const std::vector<char> valid = validIn({&run});
+        const std::vector<char> box = andRegion(valid, run, smallbox), wall = andRegion(valid, run, walls);
+        if (count(box) < kMinRegionPixels || count(wall) < kMinRegionPixels) continue;
+        const Replicated ratio = combine({maskedVariance(run, box), maskedVariance(run, wall)},
+                                         [](const std::vector<double>& x) { return 0.5 * std::log(x[0] / x[1]); });
+        cells.push_back(estimateOf(ratio));
+        statistic += fmt("n_C=%g: %.3f; ", n, std::exp(ratio.value));
+    }
+    if (cells.empty()) return nothingToJudge("the regions have fewer than 16 pixels");
+    Judged j;
+    j.decision = decideEvery(cells, claimSpec("8b").band, alpha, nullptr);
+    j.statistic = "sqrt(mean sigma) small box / walls " + statistic;
+    j.why = "the paper prints 0.14-0.51 for this ratio";
+    return j;
 }
 
 }  // namespace
 
-std::vector<ClaimResult> evaluateClaims(const std::string& out) {
-    const std::string manifestPath = out + "/profile.json";
-    const Json manifest = loadJsonChecked(manifestPath);
-    std::vector<double> radiiList, sweep;
-    try {
-        for (const Json& r : manifest.at("radii").items()) radiiList.push_back(r.number());
-        for (const Json& n : manifest.at("sweep").items()) sweep.push_back(n.number());
-    } catch (const std::runtime_error& e) {
-        throw InputError(manifestPath, 0, e.what());
+CheckResult evaluateClaims(const std::string& out) {
+    const Manifest manifest = loadManifest(out);
+    std::vector<RadiusRun> radii;
+    std::vector<ReplicatedSums> sums;
+    for (double r : manifest.radii) {
+        radii.push_back(loadRadius(out, manifest, r));
+        sums.push_back(remeasuredSums(radii.back()));
     }
-    if (radiiList.empty() || sweep.size() < 2) throw InputError(manifestPath, 0, "needs radii and a sweep");
-    std::vector<RadiusData> radii;
-    for (double r : radiiList) radii.push_back(loadRadius(out, r, sweep));
-    return {claimPrediction(radii),
-            claimHomogeneity(radii, sweep),
-            judged("3 monotone", [&] { return claimMonotone(radii, sweep); }),
-            judged("4 wide optimum", [&] { return claimWideOptimum(radii); }),
-            claimTiming(radii, sweep),
-            claimSmallRadius(radii, sweep, out),
-            claimBeatsUniform(radii)};
+    CheckResult result;
+    // Every sub-claim but 6 per radius, and 6 once with two radii: the count is the profile's, not the data's.
+    const int perRadius = static_cast<int>(claimTable().size()) - 1;
+    result.subClaims = perRadius * static_cast<int>(radii.size()) + (radii.size() >= 2 ? 1 : 0);
+    const double alpha = result.alphaPerClaim = kFamilyAlpha / result.subClaims;
+    for (size_t k = 0; k < radii.size(); ++k) {
+        const RadiusRun& d = radii[k];
+        const std::string where = fmt("R=%g", d.radius);
+        auto add = [&](const std::string& id, const Judged& judged, bool logScale) {
+            result.claims.push_back(report(id, where, judged, logScale));
+        };
+        add("1a", claimPredictionCells(d, manifest, 0, "1a", alpha), true);
+        add("1b", claimPredictionCells(d, manifest, 1, "1b", alpha), true);
+        add("1c", claimPredictionLightTerm(d, manifest, alpha), true);
+        add("1d", claimPredictionBlocks(d, alpha), false);
+        add("2a", claimHomogeneousRegions(d, manifest, alpha), true);
+        add("2b", claimMoreHomogeneous(d, alpha), true);
+        add("2c", claimRoundingDeparture(d, alpha), false);
+        add("3", claimSweep(d, manifest, sums[k], alpha), false);
+        add("4a", claimWideOptimum(d, sums[k], manifest.paperSweep.front(), "4a", alpha), true);
+        add("4b", claimWideOptimum(d, sums[k], manifest.paperSweep.back(), "4b", alpha), true);
+        add("5a", claimTimeModel(d, manifest, sums[k], alpha), true);
+        add("5b", claimRoundingTime(d, manifest, sums[k], alpha), false);
+        add("5c", claimTimeModelWorseAtSmall(d, manifest, sums[k], alpha), true);
+        add("7", claimBeatsUniform(d, alpha), true);
+        add("8a", claimHomogeneityGrows(d, manifest, alpha), true);
+        add("8b", claimSmallBoxBelow(d, manifest, alpha), true);
+    }
+    result.claims.push_back(report("6", "", claimSmallRadius(radii, sums, manifest, alpha), true));
+    return result;
 }
 
-}  // namespace verify
-}  // namespace bdpm
+int checkStatus(const CheckResult& result) {
+    bool fail = false, undecided = false;
+    for (const ClaimResult& c : result.claims) {
+        fail = fail || c.verdict == Verdict::Fail;
+        undecided = undecided || c.verdict == Verdict::Undecided;
+    }
+    return fail ? 1 : undecided ? 3 : 0;
+}
+
+}  // namespace bdpm::verify

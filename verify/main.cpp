@@ -9,11 +9,18 @@
 #include <vector>
 
 #include "ref/core/error.h"
-#include "verify/verify.h"
+#include "verify/claims.h"
+#include "verify/experiment.h"
+#include "verify/report.h"
 
 namespace {
 
-// The whole of text as a finite number, or an InputError naming the option.
+// Exit statuses of bdpm-verify.
+constexpr int kExitFail = 1;
+constexpr int kExitUndecided = 3;
+constexpr int kExitInternalError = 4;
+
+// The whole of text as a finite number >= 0, or an InputError naming the option.
 double numberOption(const std::string& option, const std::string& text) {
     char* end = nullptr;
     const double value = std::strtod(text.c_str(), &end);
@@ -27,7 +34,9 @@ const char* kUsage =
     "                       [--direct shadow|photons] [--smooth R] [--smooth-tolerance K]\n"
     "       bdpm-verify check OUT\n"
     "       bdpm-verify report OUT\n"
-    "check exits 0 when every claim passes, 1 when one fails, 2 when an input is missing or malformed.\n";
+    "check prints one line per sub-claim (PASS, FAIL, UNDECIDED or SKIP, the statistic, the band, the power)\n"
+    "and exits 0 when every sub-claim is PASS or SKIP, 1 when one FAILs, 3 when none FAILs but one is\n"
+    "UNDECIDED, 2 when an input is missing, malformed or not what its role says, 4 on an internal error.\n";
 
 // bdpm next to this executable unless --bdpm is given.
 std::string defaultBdpm() {
@@ -39,16 +48,17 @@ std::string defaultBdpm() {
 }
 
 int check(const std::string& out) {
-    const std::vector<bdpm::verify::ClaimResult> claims = bdpm::verify::evaluateClaims(out);
-    bool allPass = true;
-    for (const bdpm::verify::ClaimResult& c : claims) {
-        const char* verdict = c.skipped ? "SKIP" : c.pass ? "PASS" : "FAIL";
-        std::cout << verdict << "  " << c.name << " | " << c.statistic << " | threshold: " << c.threshold
-                  << " | " << c.why << "\n";
-        allPass = allPass && c.pass;
-    }
-    std::cout << (allPass ? "all claims pass" : "some claims FAIL") << std::endl;
-    return allPass ? 0 : 1;
+    const bdpm::verify::CheckResult result = bdpm::verify::evaluateClaims(out);
+    for (const bdpm::verify::ClaimResult& c : result.claims)
+        std::cout << bdpm::verify::verdictName(c.verdict) << "  " << c.id << (c.where.empty() ? "" : " " + c.where)
+                  << "  " << c.title << "\n    statistic: " << c.statistic << "\n    band: " << c.band
+                  << "\n    power: " << c.power << "\n    " << c.why << "\n";
+    const int status = bdpm::verify::checkStatus(result);
+    std::cout << (status == 0   ? "every claim PASS or SKIP"
+                  : status == 1 ? "some claims FAIL"
+                                : "no claim FAILs, some are UNDECIDED")
+              << " (" << result.subClaims << " sub-claims, family false-alarm rate 0.01)" << std::endl;
+    return status == 0 ? 0 : status == 1 ? kExitFail : kExitUndecided;
 }
 
 }  // namespace
@@ -66,8 +76,7 @@ int main(int argc, char** argv) {
         std::vector<std::string> positional;
         for (size_t i = 1; i < args.size(); ++i) {
             auto value = [&]() {
-                if (i + 1 >= args.size())
-                    throw bdpm::InputError("command line", 0, args[i] + " needs a value");
+                if (i + 1 >= args.size()) throw bdpm::InputError("command line", 0, args[i] + " needs a value");
                 return args[++i];
             };
             if (args[i] == "--profile")
@@ -91,8 +100,7 @@ int main(int argc, char** argv) {
             bdpm::verify::Profile chosen = bdpm::verify::profileByName(profile);
             if (!direct.empty()) chosen.direct = direct;
             if (!smooth.empty()) chosen.smoothRadius = static_cast<int>(numberOption("--smooth", smooth));
-            if (!smoothTolerance.empty())
-                chosen.smoothTolerance = numberOption("--smooth-tolerance", smoothTolerance);
+            if (!smoothTolerance.empty()) chosen.smoothTolerance = numberOption("--smooth-tolerance", smoothTolerance);
             return bdpm::verify::runExperiment(chosen, positional[0], positional[1], bdpmPath, seed);
         }
         if (command == "check" && positional.size() == 1) return check(positional[0]);
@@ -107,7 +115,8 @@ int main(int argc, char** argv) {
         std::cerr << "bdpm-verify: input error: " << e.what() << std::endl;
         return bdpm::kExitInputError;
     } catch (const std::exception& e) {
-        std::cerr << "bdpm-verify: " << e.what() << std::endl;
-        return bdpm::kExitInputError;
+        // Not the user's input: a bug of the verifier or a failure of the machine.
+        std::cerr << "bdpm-verify: internal error: " << e.what() << std::endl;
+        return kExitInternalError;
     }
 }

@@ -1,436 +1,381 @@
-// `bdpm-verify report`: OUT/report.html (images as base64 PNG, plots as inline SVG) and
-// OUT/error_vs_time.json.
+#include "verify/report.h"
+
 #include <sys/stat.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdarg>
 #include <cstdio>
-#include <fstream>
-#include <iterator>
-#include <sstream>
 
-#include "ref/core/error.h"
+#include "ref/io/exr_io.h"
+#include "ref/io/json.h"
 #include "ref/io/png_writer.h"
+#include "ref/io/run_schema.h"
 #include "ref/optimiser/paper_formulas.h"
-#include "verify/verify.h"
+#include "verify/claim_table.h"
+#include "verify/claims.h"
+#include "verify/error_curves.h"
+#include "verify/html_plot.h"
+#include "verify/layout.h"
+#include "verify/run_folder.h"
 
-namespace bdpm {
-namespace verify {
+namespace bdpm::verify {
 namespace {
 
-std::string fmt(const char* format, double a, double b = 0, double c = 0) {
-    char text[256];
-    std::snprintf(text, sizeof text, format, a, b, c);
+std::string fmt(const char* format, ...) {
+    char text[1024];
+    va_list args;
+    va_start(args, format);
+    std::vsnprintf(text, sizeof text, format, args);
+    va_end(args);
     return text;
 }
 
-std::string escape(const std::string& text) {
-    std::string out;
-    for (char ch : text) {
-        if (ch == '<')
-            out += "&lt;";
-        else if (ch == '>')
-            out += "&gt;";
-        else if (ch == '&')
-            out += "&amp;";
-        else
-            out += ch;
+const char* kColours[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6ab02", "#a6761d", "#666666"};
+// Maps are shown at least 320 pixels wide whatever the profile's resolution.
+constexpr int kShownWidth = 320;
+
+std::string caption(const std::string& whatToSee) {
+    return "<p class=\"see\"><b>What to see:</b> " + escapeHtml(whatToSee) + "</p>";
+}
+
+// The value below which a fraction q of the finite values lie.
+double quantile(std::vector<float> values, double q) {
+    values.erase(std::remove_if(values.begin(), values.end(), [](float v) { return !std::isfinite(v); }), values.end());
+    if (values.empty()) return 1;
+    std::sort(values.begin(), values.end());
+    return values[static_cast<size_t>(q * (values.size() - 1))];
+}
+
+// sqrt(sigma(p)) = sqrt(measured variance x CPU seconds per iteration) [Eq. (1)], NaN where nothing is seen.
+std::vector<float> sqrtSigmaMap(const RenderRun& run) {
+    const double tau = cpuPerIteration(run).value;
+    std::vector<float> map(run.mean.size(), NAN);
+    for (size_t p = 0; p < map.size(); ++p)
+        if (run.valid(p)) map[p] = static_cast<float>(std::sqrt(run.variance(p) * tau));
+    return map;
+}
+
+class Report {
+public:
+    explicit Report(std::string out) : out_(std::move(out)) { mkdir((out_ + "/report_images").c_str(), 0755); }
+
+    std::string falseColourImage(const std::vector<float>& values, int width, int height, double lower, double upper,
+                                 const std::string& text) {
+        const std::string scratch = out_ + "/report_images/scratch.png";
+        return htmlImage(pngBytes(width, height, 3, falseColour(values, lower, upper), scratch), kShownWidth, text);
     }
-    return out;
-}
-
-std::string base64(const std::string& bytes) {
-    static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    std::string out;
-    size_t i = 0;
-    for (; i + 2 < bytes.size(); i += 3) {
-        const unsigned v = (uint8_t(bytes[i]) << 16) | (uint8_t(bytes[i + 1]) << 8) | uint8_t(bytes[i + 2]);
-        for (int s = 18; s >= 0; s -= 6) out += table[(v >> s) & 63];
+    std::string grayImage(const std::vector<float>& luminance, int width, int height, const std::string& text) {
+        const std::string scratch = out_ + "/report_images/scratch.png";
+        return htmlImage(pngBytes(width, height, 1, toneMapPreview(luminance), scratch), kShownWidth, text);
     }
-    if (i < bytes.size()) {
-        unsigned v = uint8_t(bytes[i]) << 16;
-        if (i + 1 < bytes.size()) v |= uint8_t(bytes[i + 1]) << 8;
-        out += table[(v >> 18) & 63];
-        out += table[(v >> 12) & 63];
-        out += (i + 1 < bytes.size()) ? table[(v >> 6) & 63] : '=';
-        out += '=';
+    std::string colourBar(double lower, double upper) {
+        std::vector<float> ramp(256 * 12);
+        for (int y = 0; y < 12; ++y)
+            for (int x = 0; x < 256; ++x) ramp[y * 256 + x] = float(lower + (upper - lower) * x / 255.0);
+        return falseColourImage(ramp, 256, 12, lower, upper, fmt("colour scale: %.3g (left) to %.3g (right)", lower, upper));
     }
-    return out;
-}
 
-// Writes OUT/report_images/NAME.png and returns an <img> tag with the same bytes embedded.
-std::string image(const std::string& out, const std::string& name, int width, int height, int channels,
-                  const std::vector<uint8_t>& pixels, const std::string& caption) {
-    mkdir((out + "/report_images").c_str(), 0755);
-    const std::string path = out + "/report_images/" + name + ".png";
-    writePng(path, width, height, channels, pixels);
-    std::ifstream in(path, std::ios::binary);
-    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const int shown = std::max(192, std::min(384, width * 3));
-    return "<figure><img alt=\"" + escape(caption) + "\" width=\"" + std::to_string(shown) +
-           "\" style=\"image-rendering:pixelated\" src=\"data:image/png;base64," + base64(bytes) +
-           "\"><figcaption>" + escape(caption) + "</figcaption></figure>";
-}
-
-std::string colourBar(const std::string& out, const std::string& name, double lower, double upper) {
-    std::vector<float> ramp(256 * 12);
-    for (int y = 0; y < 12; ++y)
-        for (int x = 0; x < 256; ++x) ramp[y * 256 + x] = float(lower + (upper - lower) * x / 255.0);
-    return image(out, name, 256, 12, 3, falseColour(ramp, lower, upper),
-                 fmt("colour bar: %.3g (left) to %.3g (right)", lower, upper));
-}
-
-struct Series {
-    std::string label;
-    std::string colour;
-    std::vector<double> x, y;
-    bool line = true;
+private:
+    std::string out_;
 };
 
-// A log-log (or linear) plot as inline SVG.
-std::string plot(const std::string& title, const std::string& xLabel, const std::string& yLabel,
-                 const std::vector<Series>& series, bool logScale) {
-    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
-    auto tx = [&](double v) { return logScale ? std::log10(v) : v; };
-    for (const Series& s : series)
-        for (size_t i = 0; i < s.x.size(); ++i) {
-            if (!(s.x[i] > 0 && s.y[i] > 0) || !std::isfinite(s.y[i])) continue;
-            x0 = std::min(x0, tx(s.x[i]));
-            x1 = std::max(x1, tx(s.x[i]));
-            y0 = std::min(y0, tx(s.y[i]));
-            y1 = std::max(y1, tx(s.y[i]));
-        }
-    if (!(x1 > x0)) x1 = x0 + 1;
-    if (!(y1 > y0)) y1 = y0 + 1;
-    const double padY = 0.05 * (y1 - y0);
-    y0 -= padY;
-    y1 += padY;
-    const double W = 420, H = 260, L = 60, B = 40, T = 25;
-    auto px = [&](double v) { return L + (tx(v) - x0) / (x1 - x0) * (W - L - 10); };
-    auto py = [&](double v) { return H - B - (tx(v) - y0) / (y1 - y0) * (H - B - T); };
-    std::ostringstream svg;
-    svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\""
-        << H + 16 * series.size() << "\" style=\"font:11px sans-serif\"><text x=\"" << W / 2
-        << "\" y=\"14\" text-anchor=\"middle\">" << escape(title) << "</text><rect x=\"" << L << "\" y=\""
-        << T << "\" width=\"" << W - L - 10 << "\" height=\"" << H - B - T
-        << "\" fill=\"none\" stroke=\"#888\"/>";
-    auto label = [&](double v) { return fmt("%.3g", logScale ? std::pow(10, v) : v); };
-    for (int k = 0; k <= 4; ++k) {
-        const double vx = x0 + (x1 - x0) * k / 4, vy = y0 + (y1 - y0) * k / 4;
-        svg << "<text x=\"" << L + (W - L - 10) * k / 4 << "\" y=\"" << H - B + 14
-            << "\" text-anchor=\"middle\">" << label(vx) << "</text><text x=\"" << L - 4 << "\" y=\""
-            << H - B - (H - B - T) * k / 4 + 4 << "\" text-anchor=\"end\">" << label(vy) << "</text>";
+std::string claimsSection(const CheckResult& result) {
+    std::string html = fmt("<h2>Verdicts</h2><p>%d sub-claims; the whole check's false-alarm rate is %g, so each "
+                           "FAIL is declared at %.2g (Bonferroni). PASS needs the 90 %% interval inside the band, FAIL "
+                           "the Bonferroni interval outside it; anything else is UNDECIDED.</p>",
+                           result.subClaims, kFamilyAlpha, result.alphaPerClaim);
+    html += "<table><tr><th>claim</th><th>where</th><th>verdict</th><th>statistic</th><th>band</th><th>power</th>"
+            "<th>why</th></tr>";
+    for (const ClaimResult& c : result.claims) {
+        const std::string verdict = verdictName(c.verdict);
+        html += "<tr><td>" + escapeHtml(c.id + " " + c.title) + "</td><td>" + escapeHtml(c.where) + "</td><td class=\"" +
+                verdict + "\">" + verdict + "</td><td>" + escapeHtml(c.statistic) + "</td><td>" + escapeHtml(c.band) +
+                "</td><td>" + escapeHtml(c.power) + "</td><td>" + escapeHtml(c.why) + "</td></tr>";
     }
-    svg << "<text x=\"" << W / 2 << "\" y=\"" << H - 8 << "\" text-anchor=\"middle\">" << escape(xLabel)
-        << (logScale ? " (log)" : "") << "</text><text x=\"12\" y=\"" << H / 2
-        << "\" transform=\"rotate(-90 12 " << H / 2 << ")\" text-anchor=\"middle\">" << escape(yLabel)
-        << (logScale ? " (log)" : "") << "</text>";
-    for (size_t k = 0; k < series.size(); ++k) {
-        const Series& s = series[k];
-        std::string points;
-        for (size_t i = 0; i < s.x.size(); ++i) {
-            if (!(s.x[i] > 0 && s.y[i] > 0) || !std::isfinite(s.y[i])) continue;
-            points += fmt("%.1f,%.1f ", px(s.x[i]), py(s.y[i]));
-            if (!s.line)
-                svg << "<circle cx=\"" << px(s.x[i]) << "\" cy=\"" << py(s.y[i]) << "\" r=\"3\" fill=\""
-                    << s.colour << "\"/>";
-        }
-        if (s.line)
-            svg << "<polyline fill=\"none\" stroke-width=\"1.5\" stroke=\"" << s.colour << "\" points=\""
-                << points << "\"/>";
-        svg << "<text x=\"" << L << "\" y=\"" << H + 12 + 16 * k << "\" fill=\"" << s.colour << "\">"
-            << escape(s.label) << "</text>";
-    }
-    svg << "</svg>";
-    return svg.str();
+    html += "</table><h3>The declared table</h3><table><tr><th>claim</th><th>statistic</th><th>domain</th><th>band</th>"
+            "<th>reason</th></tr>";
+    for (const ClaimSpec& spec : claimTable())
+        html += "<tr><td>" + escapeHtml(std::string(spec.id) + " " + spec.title) + "</td><td>" +
+                escapeHtml(spec.statistic) + "</td><td>" + escapeHtml(spec.domain) + "</td><td>" +
+                escapeHtml(spec.bandText) + "</td><td>" + escapeHtml(spec.reason) + "</td></tr>";
+    return html + "</table>";
 }
 
-std::vector<double> toDouble(const std::vector<float>& v) { return {v.begin(), v.end()}; }
+// The paper's printed region means of sqrt(sigma) (Tables 6-7), as ratios to the walls.
+struct PaperRegions {
+    double radius, meanRays, walls, ceiling, smallbox;
+};
+const PaperRegions kPaperRegions[] = {{0.0083, 5, 1.6, 0.7, 0.22},   {0.0083, 50, 1.45, 1.5, 0.6},
+                                      {0.0015, 5, 1.8, 0.9, 0.3},    {0.0015, 50, 1.47, 1.46, 0.75}};
 
-double maskedMean(const std::vector<double>& values, const std::vector<char>& mask) {
-    double sum = 0;
+std::string radiusSection(Report& report, const std::string& out, const Manifest& m, const RadiusRun& d,
+                          Json& errorJson) {
+    const RenderRun& opt = d.render(kOptimalMember);
+    const int w = opt.width, h = opt.height;
+    const ReplicatedSums sums = remeasuredSums(d);
+    std::string html = fmt("<h2>Radius %g of the scene size</h2>", d.radius);
+    html += fmt("<p>The paper's optimum: N_L* = %g, n_C = %g (mean after rounding %.3g), predicted sigma %.3g, sigma_inf "
+                "%.3g (CPU seconds x radiance^2).</p>",
+                opt.lightPaths, d.optimal.at("n_C").number(), d.optimal.at("mean_N_C_paper_rounding").number(),
+                d.optimal.at("sigma_predicted").number(), d.optimal.at("sigma_inf").number());
+
+    // The image and the camera rays (5) chose.
+    html += report.grayImage(d.converged.mean, w, h, "the converged BDPM image (the noise reference)");
+    const double raysUpper = std::max(1.0, quantile(opt.cameraPathsTarget, 0.99));
+    html += report.falseColourImage(opt.cameraPathsTarget, w, h, 0, raysUpper,
+                                    fmt("N_C(p) of (5), 0 to %.3g (the 99th percentile)", raysUpper));
+    html += report.colourBar(0, raysUpper);
+    html += caption("more camera rays where the noise per ray is high (the walls and the floor), fewer on the ceiling "
+                    "and the small box, where the paper's rounding then gives most pixels a single ray.");
+
+    // Figure 3: (4) against the measurement, on one scale.
+    std::vector<float> predicted(w * h, NAN);
+    const std::vector<float> measuredMap = sqrtSigmaMap(opt);
+    const double tau = cpuPerIteration(opt).value;
+    const auto& k = d.checkCoeffs.channels;
+    for (int p = 0; p < w * h; ++p)
+        if (opt.valid(p))
+            predicted[p] = float(std::sqrt(std::max(0.0, varianceNoLightTerm(k.at("V")[p], k.at("B")[p], opt.lightPaths,
+                                                                              opt.cameraPaths[p])) * tau));  // [Eq. (4)]
+    const double upper = quantile(measuredMap, 0.99);
+    html += "<h3>The prediction (4) against the measurement (the paper's Figure 3)</h3>";
+    html += report.falseColourImage(predicted, w, h, 0, upper, "predicted sqrt(sigma): (4) with the N_C(p) used");
+    html += report.falseColourImage(measuredMap, w, h, 0, upper, "measured sqrt(sigma)");
+    html += report.colourBar(0, upper);
+    html += caption("the two maps should look alike pixel by pixel (claim 1d); the measured one is noisier, because "
+                    "each pixel's variance is itself estimated from a few hundred iterations.");
+
+    // Tables 6-7: sqrt(sigma) for N_L*/3, N_L*, 3 N_L* at the two ends of the sweep.
+    html += "<h3>sqrt(sigma) at N_L*/3, N_L*, 3 N_L* and n_C = 5, 50 (the paper's Tables 6-7)</h3><table><tr><th></th>";
+    const std::vector<double> ends = {m.paperSweep.front(), m.paperSweep.back()};
+    std::vector<float> all;
+    for (double n : ends)
+        for (const std::string& name : {lightPathVariant(n, false), paperMember(n), lightPathVariant(n, true)}) {
+            const std::vector<float> map = sqrtSigmaMap(d.render(name));
+            all.insert(all.end(), map.begin(), map.end());
+        }
+    const double gridUpper = quantile(all, 0.99);
+    for (double n : ends) html += fmt("<th>n_C = %g</th>", n);
+    html += "</tr>";
+    for (int row = 0; row < 3; ++row) {
+        html += std::string("<tr><td>") + (row == 0 ? "N_L*/3" : row == 1 ? "N_L*" : "3 N_L*") + "</td>";
+        for (double n : ends) {
+            const std::string name = row == 0 ? lightPathVariant(n, false) : row == 1 ? paperMember(n) : lightPathVariant(n, true);
+            const RenderRun& run = d.render(name);
+            html += "<td>" + report.falseColourImage(sqrtSigmaMap(run), w, h, 0, gridUpper, fmt("N_L = %g", run.lightPaths)) +
+                    "</td>";
+        }
+        html += "</tr>";
+    }
+    html += "</table>" + report.colourBar(0, gridUpper);
+    html += caption("the rows differ little (the optimum in N_L is wide, claim 4); at n_C = 50 the regions are closer "
+                    "to each other than at n_C = 5, where rounding distorts the ceiling and the small box (claim 8).");
+
+    // Region pattern against the paper's printed values.
+    html += "<h3>Region means of sqrt(sigma) relative to the walls, with the paper's</h3><table><tr><th>n_C</th>";
+    for (const std::string& name : d.objects) html += "<th>" + escapeHtml(name) + "</th>";
+    html += "<th>paper: ceiling</th><th>paper: small box</th></tr>";
+    const auto walls = std::find(d.objects.begin(), d.objects.end(), "walls");
+    for (double n : ends) {
+        const RenderRun& run = d.render(paperMember(n));
+        std::vector<double> regionMean(d.objects.size(), NAN);
+        std::vector<char> valid(run.mean.size());
+        for (size_t p = 0; p < valid.size(); ++p) valid[p] = run.valid(p);
+        for (size_t r = 0; r < d.objects.size(); ++r) {
+            std::vector<char> mask(valid);
+            int count = 0;
+            for (size_t p = 0; p < mask.size(); ++p) count += (mask[p] = mask[p] && int(run.objectId[p]) == int(r));
+            if (count >= 16) regionMean[r] = std::sqrt(maskedVariance(run, mask).value);
+        }
+        const double wallMean = walls == d.objects.end() ? NAN : regionMean[walls - d.objects.begin()];
+        html += fmt("<tr><td>%g</td>", n);
+        for (double v : regionMean) html += fmt("<td>%.3f</td>", v / wallMean);
+        const PaperRegions* paper = nullptr;
+        for (const PaperRegions& row : kPaperRegions)
+            if (std::fabs(row.radius - d.radius) < 1e-9 && row.meanRays == n) paper = &row;
+        html += paper ? fmt("<td>%.3f</td><td>%.3f</td>", paper->ceiling / paper->walls, paper->smallbox / paper->walls)
+                      : std::string("<td>-</td><td>-</td>");
+        html += "</tr>";
+    }
+    html += "</table>" + caption("the paper's units are its own, so only ratios carry over: the small box below the "
+                                 "walls at both n_C (claim 8b), the ceiling closer to the walls at n_C = 50.");
+
+    // sigma against n_C: the fractional sweep with (S), the paper sweep beside it.
+    PlotSeries fractional{"measured, fractional allocation", kColours[1], {}, {}, {}, PlotSeries::Style::Points};
+    PlotSeries paper{"measured, paper rounding", kColours[2], {}, {}, {}, PlotSeries::Style::Points};
+    PlotSeries model{"(S') at N_L*(n_C): (S) with the fixed cost, re-measured time sums", kColours[0], {}, {}, {},
+                     PlotSeries::Style::Line};
+    for (double n : m.fractionalSweep) {
+        const RenderRun& run = d.render(fractionalMember(n));
+        std::vector<char> valid(run.mean.size());
+        for (size_t p = 0; p < valid.size(); ++p) valid[p] = run.valid(p);
+        const Replicated s = combine({maskedVariance(run, valid), cpuPerIteration(run)},
+                                     [](const std::vector<double>& x) { return x[0] * x[1]; });
+        fractional.x.push_back(n), fractional.y.push_back(s.value), fractional.yError.push_back(s.standardError());
+    }
+    for (double n : m.paperSweep) {
+        const RenderRun& run = d.render(paperMember(n));
+        std::vector<char> valid(run.mean.size());
+        for (size_t p = 0; p < valid.size(); ++p) valid[p] = run.valid(p);
+        const Replicated s = combine({maskedVariance(run, valid), cpuPerIteration(run)},
+                                     [](const std::vector<double>& x) { return x[0] * x[1]; });
+        paper.x.push_back(n), paper.y.push_back(s.value), paper.yError.push_back(s.standardError());
+    }
+    for (double n = m.fractionalSweep.front(); n <= m.paperSweep.back() * 1.001; n *= 1.15) {
+        model.x.push_back(n);
+        model.y.push_back(
+            sigmaOfRays(sums.at(-1, n), std::max(1.0, std::round(optimalLightPaths(d.chosenSums, n))), n));  // [Eq. (S')]
+    }
+    html += "<h3>The noise against the number of rays</h3>";
+    html += svgPlot("mean sigma against n_C (each at N_L*(n_C))", "n_C", "mean sigma, CPU s x radiance^2",
+                    {fractional, paper, model}, true);
+    html += caption("the measured points follow (S): sigma falls with n_C and flattens towards sigma_inf (claim 3). "
+                    "Paper rounding lies above the curve at small n_C, where it gives pixels more rays than (5) asked.");
+    std::vector<PlotSeries> nlSeries;
+    int colour = 0;
+    for (double n : ends) {
+        PlotSeries points{fmt("measured, n_C = %g", n), kColours[colour + 1], {}, {}, {}, PlotSeries::Style::Points};
+        PlotSeries curve{fmt("(S'), n_C = %g", n), kColours[colour + 1], {}, {}, {}, PlotSeries::Style::Line};
+        for (const std::string& name : {lightPathVariant(n, false), paperMember(n), lightPathVariant(n, true)}) {
+            const RenderRun& run = d.render(name);
+            std::vector<char> valid(run.mean.size());
+            for (size_t p = 0; p < valid.size(); ++p) valid[p] = run.valid(p);
+            const Replicated s = combine({maskedVariance(run, valid), cpuPerIteration(run)},
+                                         [](const std::vector<double>& x) { return x[0] * x[1]; });
+            points.x.push_back(run.lightPaths), points.y.push_back(s.value), points.yError.push_back(s.standardError());
+        }
+        const double centre = d.render(paperMember(n)).lightPaths;
+        for (double f = 0.25; f <= 4.01; f *= 1.1)
+            curve.x.push_back(centre * f), curve.y.push_back(sigmaOfRays(sums.at(-1, n), centre * f, n));  // [Eq. (S')]
+        nlSeries.push_back(points), nlSeries.push_back(curve);
+        colour += 2;
+    }
+    html += svgPlot("mean sigma against N_L", "N_L", "mean sigma, CPU s x radiance^2", nlSeries, true);
+    html += caption("a threefold change of N_L changes sigma little, as (S) predicts: the optimum is wide (claim 4). "
+                    "The curves are (S) over all pixels, the points the measured mean over all pixels.");
+    PlotSeries timePoints{"measured CPU time per iteration", kColours[1], {}, {}, {}, PlotSeries::Style::Points};
+    PlotSeries identity{"measured = (9')", "#888888", {}, {}, {}, PlotSeries::Style::Line};
+    for (double n : m.paperSweep) {
+        const RenderRun& run = d.render(paperMember(n));
+        const Replicated t = cpuPerIteration(run);
+        const double model9 = iterationTime(sums.at(-1, n), run.lightPaths, n);  // [Eq. (9')]
+        timePoints.x.push_back(model9), timePoints.y.push_back(t.value), timePoints.yError.push_back(t.standardError());
+        identity.x.push_back(model9), identity.y.push_back(model9);
+    }
+    html += svgPlot("measured iteration time against (9')", "(9') = (9) + tau_0, CPU s", "measured, CPU s",
+                    {timePoints, identity}, true);
+    html += caption("the points lie near the line for n_C >= 10 (claim 5a); the point of n_C = 5 lies above it, by what "
+                    "rounding adds (claims 5b, 5c).");
+
+    // Speed against error, measured at each checkpoint against the converged image.
+    html += "<h3>Speed against error, measured</h3>";
+    const ReferenceImage reference = convergedReference(d.converged);
+    double meanLuminance = 0;
     int count = 0;
-    for (size_t i = 0; i < values.size(); ++i)
-        if (mask[i]) {
-            sum += values[i];
-            ++count;
+    for (size_t p = 0; p < reference.mean.size(); ++p)
+        if (reference.objectId[p] >= 0) meanLuminance += reference.mean[p], ++count;
+    meanLuminance /= std::max(1, count);
+    Json radiusJson = Json::object();
+    const std::vector<std::string> compared = {kOptimalMember, kUniformMember, kDefaultMember};
+    std::string timeTable = "<table><tr><th>measure</th><th>target</th>";
+    for (const std::string& name : compared) timeTable += "<th>" + name + ": time to target, CPU s</th>";
+    timeTable += "<th>uniform / optimal</th><th>default / optimal</th></tr>";
+    for (ErrorMeasure measure : {ErrorMeasure::Rms, ErrorMeasure::RelativeRms, ErrorMeasure::WorstRegion}) {
+        const double target = measure == ErrorMeasure::RelativeRms ? 0.03 : 0.03 * meanLuminance;
+        std::vector<PlotSeries> series;
+        std::vector<ErrorCurve> curves;
+        Json measureJson = Json::object();
+        measureJson["target"] = target;
+        for (size_t c = 0; c < compared.size(); ++c) {
+            const ErrorCurve curve = errorCurve(d.render(compared[c]), reference, measure, target);
+            curves.push_back(curve);
+            PlotSeries points{compared[c] + " (measured)", kColours[c], {}, {}, {}, PlotSeries::Style::Points};
+            PlotSeries extrapolated{compared[c] + ": sqrt(sigma/t) beyond the last checkpoint (extrapolated)", kColours[c],
+                                    {}, {}, {}, PlotSeries::Style::DashedLine};
+            Json points_ = Json::array();
+            for (const ErrorPoint& point : curve.points) {
+                points.x.push_back(point.cpuSeconds), points.y.push_back(point.error), points.yError.push_back(point.errorStderr);
+                Json p = Json::object();
+                p["iterations"] = point.iterations;
+                p["cpu_seconds"] = point.cpuSeconds;
+                p["error"] = point.error;
+                p["error_stderr"] = point.errorStderr;
+                points_.push(p);
+            }
+            if (!curve.points.empty() && !curve.reached && curve.timeToTarget > curve.points.back().cpuSeconds)
+                for (double t = curve.points.back().cpuSeconds; t <= curve.timeToTarget * 1.01; t *= 1.2)
+                    extrapolated.x.push_back(t), extrapolated.y.push_back(std::sqrt(curve.sigma / t));
+            series.push_back(points);
+            if (!extrapolated.x.empty()) series.push_back(extrapolated);
+            Json entry = Json::object();
+            entry["points"] = points_;
+            entry["sigma"] = curve.sigma;
+            entry["time_to_target"] = curve.timeToTarget;
+            entry["time_to_target_stderr"] = curve.timeToTargetStderr;
+            entry["reached"] = curve.reached;
+            measureJson[compared[c]] = entry;
         }
-    return count ? sum / count : 0;
-}
-
-double meanSigmaOf(const RenderRun& run) {
-    double sum = 0;
-    int count = 0;
-    for (size_t i = 0; i < run.variance.size(); ++i)
-        if (run.objectId[i] >= 0 && run.cameraPaths[i] > 0) {
-            sum += run.variance[i];
-            ++count;
-        }
-    return count ? sum / count * run.wallMean : 0;  // [Eq. (1)]
-}
-
-// Speed against error for one radius: curves and the time each run needs to reach the stated error.
-Json errorVsTime(const std::string& dir, const ExrImage& reference, std::string& html) {
-    const RenderRun converged = loadRender(dir + "/render_converged");
-    const std::vector<float>& refMean = reference.channel("mean", "reference.exr");
-    const std::vector<float>& refStderr = reference.channel("mean_stderr", "reference.exr");
-    if (refMean.size() != converged.mean.size()) throw InputError(dir, 0, "reference size differs");
-    std::vector<char> mask(refMean.size());
-    for (size_t i = 0; i < mask.size(); ++i) mask[i] = converged.objectId[i] >= 0;
-    // Squared bias of the converged BDPM image against the path tracer, less the noise of both.
-    std::vector<double> bias2(mask.size()), convergedNoise(mask.size()), refNoise(mask.size());
-    for (size_t i = 0; i < mask.size(); ++i) {
-        const double d = converged.mean[i] - refMean[i];
-        bias2[i] = d * d;
-        convergedNoise[i] = converged.variance[i] / std::max(1, converged.iterations);
-        refNoise[i] = double(refStderr[i]) * refStderr[i];
+        PlotSeries targetLine{"target", "#bbbbbb", {}, {}, {}, PlotSeries::Style::Line};
+        double tMin = INFINITY, tMax = 0;
+        for (const PlotSeries& s : series)
+            for (double x : s.x) tMin = std::min(tMin, x), tMax = std::max(tMax, x);
+        targetLine.x = {tMin, tMax}, targetLine.y = {target, target};
+        series.push_back(targetLine);
+        html += svgPlot(std::string(errorMeasureName(measure)) + " against CPU time", "CPU seconds",
+                        errorMeasureName(measure), series, true);
+        auto ratio = [&](size_t a, size_t b) {
+            const double r = curves[a].timeToTarget / curves[b].timeToTarget;
+            const double se = r * std::hypot(curves[a].timeToTargetStderr / curves[a].timeToTarget,
+                                             curves[b].timeToTargetStderr / curves[b].timeToTarget);
+            return fmt("%.2f &plusmn; %.2f", r, se);
+        };
+        timeTable += "<tr><td>" + std::string(errorMeasureName(measure)) + fmt("</td><td>%.3g</td>", target);
+        for (const ErrorCurve& curve : curves)
+            timeTable += fmt("<td>%.3g &plusmn; %.2g%s</td>", curve.timeToTarget, curve.timeToTargetStderr,
+                             curve.reached ? "" : " (extrapolated)");
+        timeTable += "<td>" + ratio(1, 0) + "</td><td>" + ratio(2, 0) + "</td></tr>";
+        measureJson["ratio_uniform_over_optimal"] = curves[1].timeToTarget / curves[0].timeToTarget;
+        measureJson["ratio_default_over_optimal"] = curves[2].timeToTarget / curves[0].timeToTarget;
+        radiusJson[errorMeasureName(measure)] = measureJson;
     }
-    const double biasSquared = std::max(
-        0.0, maskedMean(bias2, mask) - maskedMean(convergedNoise, mask) - maskedMean(refNoise, mask));
-    const double meanLuminance = maskedMean(toDouble(converged.mean), mask);
-    const double target = 0.03 * meanLuminance;
-    Json result = Json::object();
-    result["target_rms_error"] = target;
-    result["target_definition"] = "3 % of the mean luminance of the converged BDPM image";
-    result["bias_rms"] = std::sqrt(biasSquared);
-    // What the two images' noise lets us resolve: a bias_rms of 0 means a bias below this.
-    result["bias_rms_resolution"] = std::sqrt(maskedMean(convergedNoise, mask) + maskedMean(refNoise, mask));
-    std::vector<Series> noiseSeries, totalSeries;
-    const char* colours[] = {"#1b9e77", "#d95f02", "#7570b3"};
-    int k = 0;
-    Json runs = Json::object();
-    for (const char* name : {"render_optimal", "render_uniform", "render_default"}) {
-        const RenderRun run = loadComparedRender(dir, name);
-        std::vector<double> dTau(mask.size()), diff2(mask.size());
-        for (size_t i = 0; i < mask.size(); ++i) {
-            dTau[i] = run.variance[i] * run.wallMean;
-            const double d = run.mean[i] - converged.mean[i];
-            diff2[i] = d * d;
-        }
-        const double sigma = maskedMean(dTau, mask);  // mean D tau: noise variance after T seconds is sigma/T
-        Json entry = Json::object();
-        Series noise{name, colours[k], {}, {}, true}, total{name, colours[k], {}, {}, true};
-        Json curve = Json::array();
-        for (double t = 0.1; t <= 1e4; t *= std::pow(10.0, 0.25)) {
-            const double rmsNoise = std::sqrt(sigma / t), rmsTotal = std::sqrt(sigma / t + biasSquared);
-            noise.x.push_back(t);
-            noise.y.push_back(rmsNoise);
-            total.x.push_back(t);
-            total.y.push_back(rmsTotal);
-            Json point = Json::object();
-            point["time"] = t;
-            point["rms_noise"] = rmsNoise;
-            point["rms_total"] = rmsTotal;
-            curve.push(point);
-        }
-        entry["curve"] = curve;
-        entry["sigma_mean"] = sigma;
-        entry["light_paths"] = run.lightPaths;
-        entry["mean_camera_rays"] = maskedMean(toDouble(run.cameraPaths), mask);
-        // The measured point: this render's own RMS difference to the converged image, less that image's
-        // noise.
-        const double measuredTime = run.wallMean * run.iterations;
-        entry["measured_time"] = measuredTime;
-        entry["measured_rms_noise"] =
-            std::sqrt(std::max(0.0, maskedMean(diff2, mask) - maskedMean(convergedNoise, mask)));
-        entry["time_to_target_noise"] = sigma / (target * target);
-        entry["time_to_target_total"] =
-            target * target > biasSquared ? sigma / (target * target - biasSquared) : INFINITY;
-        runs[name] = entry;
-        noiseSeries.push_back(noise);
-        totalSeries.push_back(total);
-        noiseSeries.push_back(Series{std::string(name) + " (measured)",
-                                     colours[k],
-                                     {measuredTime},
-                                     {entry["measured_rms_noise"].number()},
-                                     false});
-        ++k;
-    }
-    result["runs"] = runs;
-    const double tOpt = runs.at("render_optimal").at("time_to_target_noise").number();
-    result["ratio_uniform_over_optimal"] =
-        runs.at("render_uniform").at("time_to_target_noise").number() / tOpt;
-    result["ratio_default_over_optimal"] =
-        runs.at("render_default").at("time_to_target_noise").number() / tOpt;
-    html += plot("RMS error against the converged BDPM image (noise only)", "render time, s", "RMS error",
-                 noiseSeries, true);
-    html += plot("RMS error against the path-traced reference (bias included)", "render time, s", "RMS error",
-                 totalSeries, true);
-    html +=
-        "<p>Target RMS error " + fmt("%.3g", target) + " (3 % of the mean luminance); bias RMS " +
-        fmt("%.3g", std::sqrt(biasSquared)) + ". Time to reach it (noise only): optimal " +
-        fmt("%.3g s", tOpt) + ", uniform " +
-        fmt("%.3g s", runs.at("render_uniform").at("time_to_target_noise").number()) + ", 1 path/pixel " +
-        fmt("%.3g s", runs.at("render_default").at("time_to_target_noise").number()) +
-        fmt("; ratios uniform/optimal %.2f, default/optimal %.2f.",
-            result["ratio_uniform_over_optimal"].number(), result["ratio_default_over_optimal"].number()) +
-        " With bias: optimal " +
-        fmt("%.3g s", runs.at("render_optimal").at("time_to_target_total").number()) + ", uniform " +
-        fmt("%.3g s", runs.at("render_uniform").at("time_to_target_total").number()) + ", 1 path/pixel " +
-        fmt("%.3g s", runs.at("render_default").at("time_to_target_total").number()) +
-        " (inf: the bias alone exceeds the target).</p>";
-    return result;
+    html += caption("lower is better; each point is a checkpoint of the render (after 1, 2, 4, ... iterations) with its "
+                    "error bar, against the converged image of the optimal rays (noise only: BDPM's bias is common to "
+                    "both). The errors fall as 1/sqrt(time); dashed lines extrapolate that law to the target where a "
+                    "render stopped before reaching it. The optimal rays are made for the worst pixel, so they should "
+                    "win on the worst region, not necessarily on the RMS.");
+    html += timeTable + "</table>";
+    errorJson[fmt("R%.4f", d.radius)] = radiusJson;
+    (void)out;
+    return html;
 }
 
 }  // namespace
 
 void writeReport(const std::string& out) {
-    const Json manifest = loadJsonChecked(out + "/profile.json");
-    std::vector<double> radii, sweep;
-    for (const Json& r : manifest.at("radii").items()) radii.push_back(r.number());
-    for (const Json& n : manifest.at("sweep").items()) sweep.push_back(n.number());
-    const ExrImage reference = loadExrChecked(out + "/reference/reference.exr", {"mean", "mean_stderr"});
+    const Manifest manifest = loadManifest(out);
+    const CheckResult result = evaluateClaims(out);
+    Report report(out);
     std::string html =
         "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>bdpm-verify report</title><style>"
-        "body{font-family:sans-serif;max-width:1100px;margin:auto;line-height:1.4}figure{display:inline-"
-        "block;"
-        "margin:6px}table{border-collapse:collapse}td,th{border:1px solid #aaa;padding:3px 6px}"
-        ".PASS{color:#070}.FAIL{color:#b00}.SKIP{color:#777}</style></head><body>"
-        "<h1>Optimal number of rays in bidirectional photon mapping: verification report</h1>"
-        "<p>Profile <b>" +
-        escape(manifest.at("profile").string()) + "</b>, scene " + escape(manifest.at("scene").string()) +
-        ". Every number below is read from the EXR and JSON files that <code>bdpm</code> wrote; the "
-        "formulas are those of Ershov &amp; Voloboy (GraphiCon 2021), METHOD.md sections 3-8. sigma(p) = "
-        "D(p) tau "
-        "[Eq. (1)] is the variance reached in a fixed time: lower is better, and homogeneous sigma is the "
-        "paper's "
-        "optimum.</p>";
-
-    html +=
-        "<h2>Claims</h2><table><tr><th>claim</th><th>verdict</th><th>statistic</th><th>threshold</th>"
-        "<th>why</th></tr>";
-    try {
-        for (const ClaimResult& c : evaluateClaims(out)) {
-            const std::string verdict = c.skipped ? "SKIP" : c.pass ? "PASS" : "FAIL";
-            html += "<tr><td>" + escape(c.name) + "</td><td class=\"" + verdict + "\">" + verdict +
-                    "</td><td>" + escape(c.statistic) + "</td><td>" + escape(c.threshold) + "</td><td>" +
-                    escape(c.why) + "</td></tr>";
-        }
-    } catch (const std::exception& e) {
-        html += "<tr><td colspan=\"5\">inputs missing or malformed: " + escape(e.what()) + "</td></tr>";
-    }
-    html += "</table><h3>Threshold table</h3><table><tr><th>name</th><th>value</th><th>reason</th></tr>";
-    for (const Threshold& t : thresholdTable())
-        html += "<tr><td>" + std::string(t.name) + "</td><td>" + fmt("%g", t.value) + "</td><td>" +
-                escape(t.reason) + "</td></tr>";
-    html += "</table>";
-
+        "body{font-family:sans-serif;max-width:1200px;margin:auto;line-height:1.4}figure{display:inline-block;"
+        "margin:6px;vertical-align:top}table{border-collapse:collapse;margin:8px 0}td,th{border:1px solid #aaa;"
+        "padding:3px 6px;vertical-align:top;font-size:13px}.PASS{color:#070;font-weight:bold}.FAIL{color:#b00;"
+        "font-weight:bold}.UNDECIDED{color:#a60;font-weight:bold}.SKIP{color:#777}.see{background:#f4f4f4;"
+        "padding:6px}</style></head><body><h1>Optimal number of rays in bidirectional photon mapping: "
+        "verification report</h1><p>Profile <b>" +
+        escapeHtml(manifest.profile) + "</b>, scene " + escapeHtml(manifest.scene) +
+        fmt(", seed %u. ", manifest.seed) +
+        "Every number is read from the EXR and JSON files that <code>bdpm</code> wrote; the formulas are those of "
+        "Ershov &amp; Voloboy (GraphiCon 2021) as paper_notes.md in the repository restores them. sigma(p) = D(p) "
+        "tau [Eq. (1)] is the variance reached in a fixed time (lower is better); tau is the CPU time of an "
+        "iteration, measured with every compared render interleaved in one process.</p>";
+    html += claimsSection(result);
     Json errorJson = Json::object();
-    for (double radius : radii) {
-        const std::string dir = radiusFolder(out, radius);
-        const std::string tag = fmt("R%.4f", radius);
-        html += "<h2>Radius " + fmt("%g", radius) + " of the scene size</h2>";
-        const RenderRun opt = loadComparedRender(dir, "render_optimal");
-        const RenderRun converged = loadRender(dir + "/render_converged");
-        const ExrImage coeffs = loadExrChecked(dir + "/estimate_check/coeffs.exr", {"V", "B", "C"});
-        const TimingSums sums = measuredTimeSums(dir);
-        const Json optimal = loadJsonChecked(dir + "/optimal/optimal.json");
-        const int w = opt.width, h = opt.height;
-        html += "<p>Optimal rays: N_L* = " + fmt("%g", optimal.at("light_paths").number()) +
-                ", n_C = " + fmt("%g", optimal.at("n_C").number()) + " (mean after rounding " +
-                fmt("%.3g", opt.meanCameraRaysUsed) + "), predicted sigma " +
-                fmt("%.3g", optimal.at("sigma_predicted").number()) + ", sigma_inf " +
-                fmt("%.3g", optimal.at("sigma_inf").number()) + " (per-thread seconds).</p>";
-        html += image(out, tag + "_render", w, h, 1, toneMapPreview(converged.mean), "converged BDPM image");
-        // N_C(p) on a scale that ends at its 99th percentile: a few pixels under the light take far more
-        // rays.
-        std::vector<float> rays(opt.cameraPathsTarget);
-        std::sort(rays.begin(), rays.end());
-        const double raysUpper = rays.empty() ? 1 : std::max(1.0f, rays[size_t(0.99 * (rays.size() - 1))]);
-        html += image(out, tag + "_nc", w, h, 3, falseColour(opt.cameraPathsTarget, 0, raysUpper),
-                      fmt("N_C(p) from (5), 0 to %.3g (99th percentile; max ", raysUpper) +
-                          fmt("%.3g)", rays.empty() ? 0.0 : rays.back()));
-        html += colourBar(out, tag + "_nc_bar", 0, raysUpper);
-        // Predicted and measured sqrt(sigma) on one colour scale (the paper's Figure 3).
-        std::vector<float> predicted(w * h), measured(w * h);
-        const std::vector<float>&V = coeffs.channel("V", ""), &B = coeffs.channel("B", ""),
-              &C = coeffs.channel("C", "");
-        std::vector<double> sorted;
-        for (int i = 0; i < w * h; ++i) {
-            const bool valid = opt.objectId[i] >= 0 && opt.cameraPaths[i] > 0;
-            predicted[i] = valid
-                               ? float(std::sqrt(std::max(0.0, varianceExact(V[i], B[i], C[i], opt.lightPaths,
-                                                                             opt.cameraPaths[i])) *
-                                                 opt.wallMean))
-                               : NAN;
-            measured[i] = valid ? float(std::sqrt(opt.variance[i] * opt.wallMean)) : NAN;
-            if (valid) sorted.push_back(measured[i]);
-        }
-        std::sort(sorted.begin(), sorted.end());
-        const double upper = sorted.empty() ? 1 : sorted[size_t(0.99 * (sorted.size() - 1))];
-        html += "<br>" + image(out, tag + "_sigma_predicted", w, h, 3, falseColour(predicted, 0, upper),
-                               "predicted sqrt(sigma), (D) with the integer N_C(p)");
-        html += image(out, tag + "_sigma_measured", w, h, 3, falseColour(measured, 0, upper),
-                      "measured sqrt(sigma) = sqrt(variance x wall time)");
-        html += colourBar(out, tag + "_bar", 0, upper);
-
-        // sigma against n_C: measured (wall seconds) and (S) at N_L*(n_C) scaled to wall time.
-        Series measuredNc{"measured mean sigma (wall s)", "#d95f02", {}, {}, false};
-        Series modelNc{"sigma_min(n_C) of (S), scaled by wall/cpu", "#1b9e77", {}, {}, true};
-        Series timeMeasured{"measured T_L+T_C+T_M against (9)", "#d95f02", {}, {}, false};
-        Series timeLine{"measured = (9)", "#888", {}, {}, true};
-        std::string regionRows;
-        for (double n : sweep) {
-            const RenderRun run = loadComparedRender(dir, "render_" + sweepName(n));
-            measuredNc.x.push_back(n);
-            measuredNc.y.push_back(meanSigmaOf(run));
-            modelNc.x.push_back(n);
-            modelNc.y.push_back(sigmaMin(sums, n) * run.wallMean / run.cpuMean);
-            const double model = iterationTime(sums, run.lightPaths, n);
-            timeMeasured.x.push_back(model);
-            timeMeasured.y.push_back(run.cpuMean);
-            timeLine.x.push_back(model);
-            timeLine.y.push_back(model);
-            // Region means of sqrt(sigma) (the paper's table).
-            regionRows += "<tr><td>" + fmt("%g", n) + "</td>";
-            for (size_t region = 0; region < run.objects.size(); ++region) {
-                double sum = 0;
-                int count = 0;
-                for (size_t i = 0; i < run.variance.size(); ++i)
-                    if (int(run.objectId[i]) == int(region) && run.cameraPaths[i] > 0) {
-                        sum += std::sqrt(run.variance[i] * run.wallMean);
-                        ++count;
-                    }
-                regionRows += "<td>" + (count ? fmt("%.3g", sum / count) : std::string("-")) + "</td>";
-            }
-            regionRows += "</tr>";
-        }
-        std::sort(timeLine.x.begin(), timeLine.x.end());
-        std::sort(timeLine.y.begin(), timeLine.y.end());
-        html += "<h3>Noise against the number of rays</h3>";
-        html += plot("sigma against n_C, N_L = N_L*(n_C)", "n_C", "sigma", {measuredNc, modelNc}, true);
-        Series measuredNl{"measured mean sigma", "#d95f02", {}, {}, false};
-        for (const char* name : {"render_nl_third", "render_optimal", "render_nl_triple"}) {
-            const RenderRun run = loadComparedRender(dir, name);
-            measuredNl.x.push_back(run.lightPaths);
-            measuredNl.y.push_back(meanSigmaOf(run));
-        }
-        Series modelNl{"(S) at n_C, scaled by wall/cpu", "#1b9e77", {}, {}, true};
-        const double nC = optimal.at("n_C").number();
-        for (double f = 0.25; f <= 4.01; f *= 1.25) {
-            const double nl = optimal.at("light_paths").number() * f;
-            modelNl.x.push_back(nl);
-            modelNl.y.push_back(sigmaOfRays(sums, nl, nC) * opt.wallMean / opt.cpuMean);
-        }
-        html += plot("sigma against N_L at the optimal n_C", "N_L", "sigma", {measuredNl, modelNl}, true);
-        html += plot("measured against modelled iteration time (9)", "(9), s", "measured, s",
-                     {timeMeasured, timeLine}, true);
-        html += "<h3>Region means of sqrt(sigma)</h3><table><tr><th>n_C</th>";
-        for (const std::string& name : opt.objects) html += "<th>" + escape(name) + "</th>";
-        html +=
-            "</tr>" + regionRows +
-            "</table><p>The paper (its own units; only the pattern carries over): R = 0.0083: walls 1.6, "
-            "ceiling "
-            "0.7, small box 0.22 at n_C = 5; 1.45 / 1.5 / 0.6 at n_C = 50. R = 0.0015: 1.8 / 0.9 / 0.3, then "
-            "1.47 / 1.46 / 0.75. The regions should come closer together as n_C grows, the small box "
-            "below.</p>";
-        html += "<h3>Speed against error</h3>";
-        errorJson[tag] = errorVsTime(dir, reference, html);
-    }
+    for (double radius : manifest.radii) html += radiusSection(report, out, manifest, loadRadius(out, manifest, radius), errorJson);
     html += "</body></html>\n";
     writeFileAtomic(out + "/error_vs_time.json", errorJson.dump() + "\n");
     writeFileAtomic(out + "/report.html", html);
 }
 
-}  // namespace verify
-}  // namespace bdpm
+}  // namespace bdpm::verify

@@ -7,6 +7,7 @@
 #include "ref/cli/arguments.h"
 #include "ref/io/json.h"
 #include "ref/render/bdpm_renderer.h"
+#include "ref/render/render_outputs.h"
 #include "ref/scene/scene.h"
 
 namespace bdpm::cli {
@@ -18,6 +19,7 @@ int mergeCommand(const std::vector<std::string>& args);
 int predictCommand(const std::vector<std::string>& args);
 int timingCommand(const std::vector<std::string>& args);
 int optimiseCommand(const std::vector<std::string>& args);
+int renderSetCommand(const std::vector<std::string>& args);
 
 // Options shared by every command that renders with BDPM (render, estimate, timing).
 std::vector<OptionSpec> bdpmRenderOptions(const std::string& defaultIterations,
@@ -36,8 +38,6 @@ int threadCountFrom(const Arguments& args);
 std::vector<IterationRecord> runIterations(BdpmRenderer& renderer, int firstIteration, int count,
                                            const std::string& label,
                                            ContributionObserver* observer = nullptr);
-// Per-iteration records as JSON (T_L, T_C, T_M, wall and the counters).
-Json iterationRecordsJson(const std::vector<IterationRecord>& records);
 // Parameters and settings common to every summary.
 Json runParametersJson(const Arguments& args, const Scene& scene, const RenderSettings& settings,
                        double radius, int threads);

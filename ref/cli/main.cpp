@@ -14,6 +14,7 @@ const char* kUsage =
     "usage: bdpm COMMAND [options]   (bdpm COMMAND --help lists its options)\n"
     "commands:\n"
     "  render SCENE --out DIR      BDPM render: render.exr, render.png, render.json\n"
+    "  render-set SCENE --set FILE --out DIR   several renders interleaved iteration by iteration\n"
     "  reference SCENE --out DIR   path-traced ground truth: reference.exr, .png, .json\n"
     "  estimate SCENE --out DIR    per-pixel V, B, C: coeffs.exr, coeffs.json, coeffs.state\n"
     "  merge DIR1 DIR2 --out DIR   merge estimates made with different seeds\n"
@@ -30,6 +31,7 @@ int main(int argc, char** argv) {
     const std::string command = argc >= 2 ? argv[1] : "";
     try {
         if (command == "render") return bdpm::cli::renderCommand(args);
+        if (command == "render-set") return bdpm::cli::renderSetCommand(args);
         if (command == "reference") return bdpm::cli::referenceCommand(args);
         if (command == "estimate") return bdpm::cli::estimateCommand(args);
         if (command == "merge") return bdpm::cli::mergeCommand(args);

@@ -5,38 +5,76 @@
 #include "ref/cli/commands.h"
 #include "ref/cli/run_support.h"
 #include "ref/core/error.h"
+#include "ref/io/camera_map.h"
+#include "ref/io/run_schema.h"
 #include "ref/render/path_tracer.h"
+#include "ref/render/render_outputs.h"
+#include "ref/render/render_set_file.h"
 #include "ref/scene/scene_parser.h"
 
 namespace bdpm::cli {
 namespace {
-DirectLight parseDirectLight(const std::string& name) {
-    if (name == "photons") return DirectLight::Photons;
-    if (name == "shadow") return DirectLight::NextEvent;
-    throw InputError("command line: --direct '" + name + "': expected photons or shadow");
+
+// Writes one member of a render set into dir: render.exr/.png/.json and checkpoints.exr.
+void writeRenderFolder(const std::string& dir, const Scene& scene, const std::vector<int>& objectOfPixel,
+                       const RenderSet& set, size_t m, int threads, const Json& options) {
+    const BdpmRenderer& renderer = set.renderer(m);
+    const RenderSettings& settings = set.member(m).settings;
+    const PixelAccumulators& pixels = renderer.accumulators();
+    ExrImage image = renderImage(scene, settings, pixels, set.iterationsDone(m), objectOfPixel);
+    std::vector<double> mean(image.channels.at(schema::kMean).begin(), image.channels.at(schema::kMean).end());
+    std::vector<double> variance(image.channels.at(schema::kVariance).begin(),
+                                 image.channels.at(schema::kVariance).end());
+    std::vector<double> raysUsed(image.channels.at(schema::kCameraPathsUsed).begin(),
+                                 image.channels.at(schema::kCameraPathsUsed).end());
+    Json summary = Json::object();
+    summary["command"] = "render";
+    summary["name"] = set.member(m).name;
+    summary["parameters"] = renderParametersJson(scene, settings, renderer.radius(), threads);
+    summary["parameters"]["options"] = options;
+    summary["parameters"]["camera_map"] = set.member(m).cameraMap;
+    summary["iterations_requested"] = set.member(m).iterations;
+    summary["iterations_done"] = set.iterationsDone(m);
+    summary["interrupted"] = interrupted();
+    summary["iterations"] = iterationRecordsJson(set.records(m));
+    summary["checkpoints"] = checkpointsJson(set.checkpoints(m));
+    summary["mean_luminance"] = imageMean(mean);
+    summary["mean_variance"] = imageMean(variance);
+    summary["mean_camera_rays_used"] = imageMean(raysUsed);
+    summary["region_mean_luminance"] = regionMeans(scene, objectOfPixel, mean);
+    summary["region_mean_variance"] = regionMeans(scene, objectOfPixel, variance);
+    addRegionLabels(image, summary, scene, objectOfPixel);
+    writeExr(dir + "/" + schema::kCheckpointsExr, checkpointImage(scene, set.checkpoints(m)));
+    writeRunOutputs(dir, "render", image, schema::kMean, summary);
 }
 
-RoundingRule parseRounding(const std::string& name) {
-    if (name == "paper") return RoundingRule::Paper;
-    if (name == "fractional") return RoundingRule::Fractional;
-    if (name == "stochastic") return RoundingRule::Stochastic;
-    throw InputError("command line: --rounding '" + name + "': expected paper, fractional or stochastic");
-}
-
-const char* directLightName(DirectLight directLight) {
-    return directLight == DirectLight::Photons ? "photons" : "shadow";
-}
-
-const char* roundingName(RoundingRule rule) {
-    switch (rule) {
-        case RoundingRule::Paper:
-            return "paper";
-        case RoundingRule::Fractional:
-            return "fractional";
-        case RoundingRule::Stochastic:
-            return "stochastic";
+// Renders the set with progress on stderr and Ctrl-C between rotations, then writes member m into folder(m).
+int renderAndWrite(const Scene& scene, std::vector<RenderSetMember> members, int threads, const Json& options,
+                   const std::string& label, const std::function<std::string(size_t)>& folder) {
+    const SceneGeometry geometry(scene);
+    ThreadPool pool(threads);
+    RenderSet set(geometry, std::move(members), pool);
+    installInterruptHandler();
+    Progress progress(label, set.rotations());
+    int rotationsDone = 0;
+    set.run([] { return interrupted(); },
+            [&](int done, int) {
+                rotationsDone = done;
+                progress.update(done);
+            });
+    progress.finish(rotationsDone);
+    const std::vector<int> objectOfPixel = firstHitObjects(geometry);
+    for (size_t m = 0; m < set.size(); ++m) {
+        prepareOutputFolder(folder(m));
+        writeRenderFolder(folder(m), scene, objectOfPixel, set, m, threads, options);
     }
-    return "";
+    return interrupted() ? 130 : 0;
+}
+
+Json optionsJson(const Arguments& args) {
+    Json options = Json::object();
+    for (const auto& [name, value] : args.allValues()) options[name] = value;
+    return options;
 }
 
 }  // namespace
@@ -54,7 +92,7 @@ std::vector<OptionSpec> bdpmRenderOptions(const std::string& defaultIterations,
         {"radius", "0.0083", "merge radius R as a fraction of the scene size"},
         {"bdd", "1", "diffuse depth of camera paths (BDD)"},
         {"direct", "photons",
-         "direct light at x_1..x_BDD: photons (METHOD.md's reading) or shadow (a shadow ray)"},
+         "direct light at x_1..x_BDD: photons (first-generation photons) or shadow (a shadow ray)"},
         {"seed", "1", "random seed"},
         {"threads", "0", "worker threads (0 = all cores)"},
         {"rounding", "paper",
@@ -70,22 +108,7 @@ int threadCountFrom(const Arguments& args) {
 }
 
 std::vector<double> readCameraRayMap(const std::string& path, const Scene& scene) {
-    const ExrImage image = readExr(path);
-    if (image.width != scene.camera.width || image.height != scene.camera.height)
-        throw InputError(path, 0,
-                         "N_C map is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
-                             " but the scene renders " + std::to_string(scene.camera.width) + "x" +
-                             std::to_string(scene.camera.height));
-    const std::string channel = image.has("N_C_real") ? "N_C_real" : "N_C";
-    const std::vector<float>& values = image.channel(channel, path);
-    std::vector<double> rays(values.begin(), values.end());
-    for (size_t p = 0; p < rays.size(); ++p)
-        if (!std::isfinite(rays[p]) || rays[p] < 0)
-            throw InputError(path, 0,
-                             "channel " + channel + " pixel (" + std::to_string(p % image.width) + ", " +
-                                 std::to_string(p / image.width) + ") has invalid ray count " +
-                                 std::to_string(rays[p]));
-    return rays;
+    return bdpm::readCameraRayMap(path, scene.camera.width, scene.camera.height, CameraMapChannel::Real);
 }
 
 RenderSettings renderSettingsFrom(const Arguments& args) {
@@ -93,9 +116,9 @@ RenderSettings renderSettingsFrom(const Arguments& args) {
     settings.lightPathCount = static_cast<uint32_t>(args.integer("light-paths", 1));
     settings.radiusFraction = args.positiveReal("radius");
     settings.diffuseDepth = static_cast<int>(args.integer("bdd", 0));
-    settings.directLight = parseDirectLight(args.text("direct"));
+    settings.directLight = directLightFromName(args.text("direct"), "command line: --direct");
     settings.seed = static_cast<uint64_t>(args.integer("seed", 0));
-    settings.rounding = parseRounding(args.text("rounding"));
+    settings.rounding = roundingRuleFromName(args.text("rounding"), "command line: --rounding");
     settings.timePixels = args.flag("time-pixels");
     return settings;
 }
@@ -122,47 +145,10 @@ std::vector<IterationRecord> runIterations(BdpmRenderer& renderer, int firstIter
     return records;
 }
 
-Json iterationRecordsJson(const std::vector<IterationRecord>& records) {
-    Json list = Json::array();
-    for (const IterationRecord& record : records) {
-        Json entry = Json::object();
-        entry["iteration"] = record.iteration;
-        entry["T_L"] = record.lightSeconds;
-        entry["T_C"] = record.cameraSeconds;
-        entry["T_M"] = record.mergeSeconds;
-        entry["wall"] = record.wallSeconds;
-        entry["light_rays"] = record.lightRays;
-        entry["photons"] = record.photons;
-        entry["camera_paths"] = record.cameraPaths;
-        entry["camera_rays"] = record.cameraRays;
-        entry["shadow_rays"] = record.shadowRays;
-        entry["queries"] = record.queries;
-        entry["photons_tested"] = record.photonsTested;
-        entry["photons_found"] = record.photonsFound;
-        list.push(entry);
-    }
-    return list;
-}
-
 Json runParametersJson(const Arguments& args, const Scene& scene, const RenderSettings& settings,
                        double radius, int threads) {
-    Json parameters = Json::object();
-    for (const auto& [name, value] : args.allValues()) parameters["options"][name] = value;
-    parameters["scene"] = scene.sourcePath;
-    parameters["width"] = scene.camera.width;
-    parameters["height"] = scene.camera.height;
-    parameters["scene_size"] = scene.sceneSize();
-    parameters["radius_fraction"] = settings.radiusFraction;
-    parameters["radius"] = radius;
-    parameters["light_paths"] = static_cast<uint64_t>(settings.lightPathCount);
-    parameters["bdd"] = settings.diffuseDepth;
-    parameters["direct"] = directLightName(settings.directLight);
-    parameters["seed"] = settings.seed;
-    parameters["threads"] = threads;
-    parameters["rounding"] = roundingName(settings.rounding);
-    double targetSum = 0;
-    for (double rays : settings.cameraRays) targetSum += rays;
-    parameters["mean_camera_rays_target"] = targetSum / static_cast<double>(settings.cameraRays.size());
+    Json parameters = renderParametersJson(scene, settings, radius, threads);
+    parameters["options"] = optionsJson(args);
     return parameters;
 }
 
@@ -170,80 +156,46 @@ int renderCommand(const std::vector<std::string>& argv) {
     Arguments args(
         "render",
         "bdpm render SCENE --out DIR [--iterations K] [--light-paths N] "
-        "[--camera-paths N | --camera-map FILE.exr] [--radius F] [--bdd D] [--seed S] [--threads T] "
-        "[--rounding paper|fractional|stochastic] [--time-pixels]",
+        "[--camera-paths N | --camera-map FILE.exr] [--radius F] [--bdd D] [--direct photons|shadow] "
+        "[--seed S] [--threads T] [--rounding paper|fractional|stochastic] [--time-pixels]",
         bdpmRenderOptions("16", "10000", "4"));
     if (!args.parseOrPrintHelp(argv)) return 0;
     args.requireSceneAndOut();
     const Scene scene = parseSceneFile(args.positional()[0]);
-    const RenderSettings settings = renderSettingsFrom(args, scene);
-    const int iterations = static_cast<int>(args.integer("iterations", 1));
-    const int threads = threadCountFrom(args);
     const std::string outDir = args.text("out");
     prepareOutputFolder(outDir);
+    const int iterations = static_cast<int>(args.integer("iterations", 1));
+    const std::string map = args.given("camera-map") ? args.text("camera-map") : "";
+    return renderAndWrite(scene, {{"render", renderSettingsFrom(args, scene), iterations, map}},
+                          threadCountFrom(args), optionsJson(args), "render", [&](size_t) { return outDir; });
+}
 
-    // Render K iterations.
-    const SceneGeometry geometry(scene);
-    ThreadPool pool(threads);
-    BdpmRenderer renderer(geometry, settings, pool);
-    installInterruptHandler();
-    const std::vector<IterationRecord> records = runIterations(renderer, 0, iterations, "render");
-
-    // Per-pixel outputs.
-    const PixelAccumulators& pixels = renderer.accumulators();
-    const int pixelCount = scene.pixelCount();
-    const std::vector<double> mean = pixels.meanLuminance();
-    std::vector<double> variance(pixelCount), stderrOfMean(pixelCount), cameraRaysUsed(pixelCount),
-        iterationsCounted(pixelCount), cameraTime(pixelCount), mergeTime(pixelCount);
-    const double doneIterations = static_cast<double>(std::max<size_t>(1, records.size()));
-    for (int p = 0; p < pixelCount; ++p) {
-        const RunningStats& estimate = pixels.iterationEstimate[p];
-        variance[p] = estimate.variance();
-        stderrOfMean[p] = estimate.standardError();
-        iterationsCounted[p] = static_cast<double>(estimate.count());
-        cameraRaysUsed[p] = static_cast<double>(pixels.cameraPathCount[p]) / doneIterations;
-        const double paths = static_cast<double>(pixels.cameraPathCount[p]);
-        cameraTime[p] = paths > 0 ? pixels.cameraSeconds[p] / paths : 0.0;
-        mergeTime[p] = paths > 0 ? pixels.mergeSeconds[p] / (paths * settings.lightPathCount) : 0.0;
-    }
-    ExrImage image;
-    image.width = scene.camera.width;
-    image.height = scene.camera.height;
-    addChannel(image, "mean", mean);
-    addChannel(image, "variance", variance);
-    addChannel(image, "mean_stderr", stderrOfMean);
-    addChannel(image, "N_C", cameraRaysUsed);
-    addChannel(image, "N_C_target", settings.cameraRays);
-    addChannel(image, "iterations", iterationsCounted);
-    for (int batch = 0; batch < kVarianceBatches; ++batch) {
-        std::vector<double> batchVariance(pixelCount);
-        for (int p = 0; p < pixelCount; ++p)
-            batchVariance[p] = pixels.batchEstimate[static_cast<size_t>(batch) * pixelCount + p].variance();
-        addChannel(image, "variance_batch" + std::to_string(batch), batchVariance);
-    }
-    if (settings.timePixels) {
-        addChannel(image, "t_C", cameraTime);
-        addChannel(image, "t_M", mergeTime);
-    }
-
-    // Summary.
-    Json summary = Json::object();
-    summary["command"] = "render";
-    summary["parameters"] = runParametersJson(args, scene, settings, renderer.radius(), threads);
-    summary["iterations_requested"] = iterations;
-    summary["iterations_done"] = static_cast<uint64_t>(records.size());
-    summary["interrupted"] = interrupted();
-    summary["iterations"] = iterationRecordsJson(records);
-    summary["mean_luminance"] = imageMean(mean);
-    summary["mean_variance"] = imageMean(variance);
-    summary["mean_camera_rays_used"] = imageMean(cameraRaysUsed);
-    const std::vector<int> objectOfPixel = firstHitObjects(geometry);
-    summary["region_mean_luminance"] = regionMeans(scene, objectOfPixel, mean);
-    summary["region_mean_variance"] = regionMeans(scene, objectOfPixel, variance);
-    addRegionLabels(image, summary, scene, objectOfPixel);
-    writeRunOutputs(outDir, "render", image, "mean", summary);
-    std::fprintf(stderr, "render: wrote %s/render.exr, render.png, render.json\n", outDir.c_str());
-    return interrupted() ? 130 : 0;
+int renderSetCommand(const std::vector<std::string>& argv) {
+    std::vector<OptionSpec> options = bdpmRenderOptions("16", "10000", "4");
+    options.push_back({"set", "", "JSON file listing the members (required; see bdpm render-set --help)"});
+    Arguments args("render-set",
+                   "bdpm render-set SCENE --set FILE.json --out DIR [--iterations K] [render options]\n"
+                   "  renders every member of FILE.json iteration by iteration in a fixed rotation, so that\n"
+                   "  their times are comparable, into DIR/NAME/ (render.exr, render.json, checkpoints.exr).\n"
+                   "  FILE.json: {\"members\": [{\"name\": N, \"light_paths\": L, \"camera_map\": EXR |\n"
+                   "  \"camera_paths\": C, \"rounding\": R, \"seed\": S, \"iterations\": K,\n"
+                   "  \"time_pixels\": B}, ...]}; missing fields take the options' values. A member with\n"
+                   "  fewer iterations than the longest spreads them evenly over the rotations.",
+                   options);
+    if (!args.parseOrPrintHelp(argv)) return 0;
+    args.requireSceneAndOut();
+    args.require({"set"});
+    const Scene scene = parseSceneFile(args.positional()[0]);
+    std::vector<RenderSetMember> members =
+        readRenderSetFile(args.text("set"), scene, renderSettingsFrom(args, scene),
+                          static_cast<int>(args.integer("iterations", 1)),
+                          args.given("camera-map") ? args.text("camera-map") : "");
+    const std::string outDir = args.text("out");
+    prepareOutputFolder(outDir);
+    std::vector<std::string> names;
+    for (const RenderSetMember& member : members) names.push_back(member.name);
+    return renderAndWrite(scene, std::move(members), threadCountFrom(args), optionsJson(args), "render-set",
+                          [&](size_t m) { return outDir + "/" + names[m]; });
 }
 
 int referenceCommand(const std::vector<std::string>& argv) {

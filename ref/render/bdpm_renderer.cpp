@@ -1,5 +1,8 @@
 #include "ref/render/bdpm_renderer.h"
 
+#include <time.h>
+
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 
@@ -12,12 +15,31 @@ double secondsBetween(Clock::time_point start, Clock::time_point end) {
     return std::chrono::duration<double>(end - start).count();
 }
 
+// CPU time of the calling thread: read at job boundaries only (a system call, ~0.3 us).
+double threadCpuSeconds() {
+    timespec now;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+    return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
+}
+
+// What two consecutive readings of threadCpuSeconds() measure: the median of 101 pairs.
+double measureCpuClockCost() {
+    std::vector<double> costs;
+    for (int k = 0; k < 101; ++k) {
+        const double start = threadCpuSeconds();
+        costs.push_back(threadCpuSeconds() - start);
+    }
+    std::nth_element(costs.begin(), costs.begin() + 50, costs.end());
+    return costs[50];
+}
+
 // Fixed job sizes: the split of work into jobs, unlike their schedule, is part of the result's definition.
 constexpr uint32_t kLightPathsPerJob = 256;
 constexpr int kPixelsPerJob = 32;
 
 struct ThreadTally {
     double lightSeconds = 0, cameraSeconds = 0;
+    double lightCpuSeconds = 0, cameraCpuSeconds = 0, mergeCpuSeconds = 0;
     LightTraceCounters light;
     CameraTraceCounters camera;
     uint64_t cameraPaths = 0;
@@ -29,7 +51,8 @@ void PixelAccumulators::reset(int pixelCount) {
     pathLuminanceSum.assign(pixelCount, 0.0);
     cameraPathCount.assign(pixelCount, 0);
     iterationEstimate.assign(pixelCount, RunningStats());
-    batchEstimate.assign(static_cast<size_t>(kVarianceBatches) * pixelCount, RunningStats());
+    pathEstimate.assign(pixelCount, WeightedRunningStats());
+    batchEstimate.assign(static_cast<size_t>(kVarianceBatches) * pixelCount, WeightedRunningStats());
     cameraSeconds.assign(pixelCount, 0.0);
     mergeSeconds.assign(pixelCount, 0.0);
 }
@@ -53,6 +76,7 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
     merge_.radius = settings_.radiusFraction * geometry.scene().sceneSize();
     if (!(merge_.radius > 0)) throw std::invalid_argument("merge radius must be positive");
     accumulators_.reset(pixelCount);
+    if (settings_.timePixels) cpuClockCost_ = measureCpuClockCost();
 }
 
 int BdpmRenderer::cameraPathsOfPixel(int pixelIndex, int iteration) const {
@@ -72,21 +96,25 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     photonChunks_.resize(lightJobs);
     pool_.run(lightJobs, [&](size_t job, int thread) {
         const Clock::time_point start = Clock::now();
+        const double cpuStart = threadCpuSeconds();
         const uint32_t first = static_cast<uint32_t>(job) * kLightPathsPerJob;
         const uint32_t count = std::min(kLightPathsPerJob, lightPathCount - first);
         photonChunks_[job].clear();
         traceLightPaths(geometry_, settings_.seed, static_cast<uint64_t>(iteration), first, count,
                         photonChunks_[job], tallies[thread].light);
         tallies[thread].lightSeconds += secondsBetween(start, Clock::now());
+        tallies[thread].lightCpuSeconds += threadCpuSeconds() - cpuStart;
     });
 
     // Photon grid over all photons of the iteration.
     const Clock::time_point gridStart = Clock::now();
+    const double gridCpuStart = threadCpuSeconds();
     photons_.clear();
     for (size_t job = 0; job < lightJobs; ++job)
         photons_.insert(photons_.end(), photonChunks_[job].begin(), photonChunks_[job].end());
     grid_.build(photons_, merge_.radius);
     const double gridSeconds = secondsBetween(gridStart, Clock::now());
+    const double gridCpuSeconds = threadCpuSeconds() - gridCpuStart;
 
     // Camera paths and merging, pixel by pixel.
     const int width = scene.camera.width;
@@ -95,15 +123,20 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     const size_t cameraJobs = (pixelCount + kPixelsPerJob - 1) / kPixelsPerJob;
     pool_.run(cameraJobs, [&](size_t job, int thread) {
         const Clock::time_point jobStart = Clock::now();
+        const double cpuStart = threadCpuSeconds();
         ThreadTally& tally = tallies[thread];
         const double mergeBefore = tally.camera.mergeSeconds;
         const int firstPixel = static_cast<int>(job) * kPixelsPerJob;
         const int endPixel = std::min(pixelCount, firstPixel + kPixelsPerJob);
         for (int pixel = firstPixel; pixel < endPixel; ++pixel) {
-            const Clock::time_point pixelStart = settings_.timePixels ? Clock::now() : Clock::time_point();
-            const double pixelMergeBefore = tally.camera.mergeSeconds;
             const int pathCount = cameraPathsOfPixel(pixel, iteration);
             if (observer) observer->beginPixel(thread, pixel, pathCount);
+            // The per-pixel timers cover the pixel's camera paths only: what a pixel costs whatever its rays
+            // (rounding, accumulating) is the fixed cost of an iteration, not a cost per camera path.
+            const bool timePixel = settings_.timePixels && pathCount > 0;
+            const Clock::time_point pixelStart = timePixel ? Clock::now() : Clock::time_point();
+            const double pixelCpuStart = timePixel ? threadCpuSeconds() : 0.0;
+            const double pixelMergeBefore = tally.camera.mergeSeconds;
             double pixelSum = 0.0;
             for (int path = 0; path < pathCount; ++path) {
                 PathRng rng(settings_.seed, static_cast<uint64_t>(iteration), RngRole::CameraPath,
@@ -127,33 +160,51 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
                 // L(c) = (1/N_L) sum_i F(l_i, c).
                 pixelSum += pathSum * inverseLightPaths;
             }
+            if (timePixel) {
+                // The pixel's thread CPU time, which a busy machine does not inflate (less what reading the
+                // clock costs), split between camera paths and merging as the phase timers split its elapsed
+                // time.
+                const double pixelSeconds = secondsBetween(pixelStart, Clock::now());
+                const double pixelCpu = std::max(0.0, threadCpuSeconds() - pixelCpuStart - cpuClockCost_);
+                const double pixelMerge = tally.camera.mergeSeconds - pixelMergeBefore;
+                const double share = pixelSeconds > 0 ? std::min(1.0, pixelMerge / pixelSeconds) : 0.0;
+                accumulators_.mergeSeconds[pixel] += pixelCpu * share;
+                accumulators_.cameraSeconds[pixel] += pixelCpu * (1 - share);
+            }
             if (observer) observer->endPixel(thread, pixel);
             tally.cameraPaths += pathCount;
             accumulators_.pathLuminanceSum[pixel] += pixelSum;
             accumulators_.cameraPathCount[pixel] += pathCount;
             // I(p) = (1/N_C(p)) sum_j L(c_j), recorded where the pixel had camera paths.
             if (pathCount > 0) {
-                accumulators_.iterationEstimate[pixel].add(pixelSum / pathCount);
+                const double estimate = pixelSum / pathCount;
+                accumulators_.iterationEstimate[pixel].add(estimate);
+                accumulators_.pathEstimate[pixel].add(estimate, pathCount);
                 accumulators_
-                    .batchEstimate[static_cast<size_t>(iteration % kVarianceBatches) * pixelCount + pixel]
-                    .add(pixelSum / pathCount);
-            }
-            if (settings_.timePixels) {
-                const double pixelMerge = tally.camera.mergeSeconds - pixelMergeBefore;
-                accumulators_.mergeSeconds[pixel] += pixelMerge;
-                accumulators_.cameraSeconds[pixel] += secondsBetween(pixelStart, Clock::now()) - pixelMerge;
+                    .batchEstimate[static_cast<size_t>(schema::varianceBatchOf(iteration)) * pixelCount + pixel]
+                    .add(estimate, pathCount);
             }
         }
-        tally.cameraSeconds +=
-            secondsBetween(jobStart, Clock::now()) - (tally.camera.mergeSeconds - mergeBefore);
+        // The job's CPU time is split between T_C and T_M as its phase timers split it.
+        const double jobSeconds = secondsBetween(jobStart, Clock::now());
+        const double jobMergeSeconds = tally.camera.mergeSeconds - mergeBefore;
+        const double jobCpuSeconds = threadCpuSeconds() - cpuStart;
+        const double mergeShare = jobSeconds > 0 ? std::min(1.0, jobMergeSeconds / jobSeconds) : 0.0;
+        tally.cameraSeconds += jobSeconds - jobMergeSeconds;
+        tally.cameraCpuSeconds += jobCpuSeconds * (1 - mergeShare);
+        tally.mergeCpuSeconds += jobCpuSeconds * mergeShare;
     });
 
     // Sum the per-thread timers and counters.
     IterationRecord record;
     record.iteration = iteration;
     record.lightSeconds = gridSeconds;
+    record.lightCpuSeconds = gridCpuSeconds;
     for (const ThreadTally& tally : tallies) {
         record.lightSeconds += tally.lightSeconds;
+        record.lightCpuSeconds += tally.lightCpuSeconds;
+        record.cameraCpuSeconds += tally.cameraCpuSeconds;
+        record.mergeCpuSeconds += tally.mergeCpuSeconds;
         record.cameraSeconds += tally.cameraSeconds;
         record.mergeSeconds += tally.camera.mergeSeconds;
         record.lightRays += tally.light.rays;

@@ -7,6 +7,7 @@
 
 #include "ref/camera/camera_paths.h"
 #include "ref/camera/pinhole.h"
+#include "ref/io/run_schema.h"
 #include "ref/light/light_paths.h"
 #include "ref/optimiser/ray_rounding.h"
 #include "ref/photon/photon_grid.h"
@@ -34,6 +35,9 @@ struct IterationRecord {
     double lightSeconds = 0;   // T_L: tracing light paths and building the grid
     double cameraSeconds = 0;  // T_C: camera paths without merging
     double mergeSeconds = 0;   // T_M: grid queries and merging
+    // The same phases in thread CPU time (CLOCK_THREAD_CPUTIME_ID), summed over threads: unlike the phase
+    // timers they do not count the time a thread waits while another process has the core.
+    double lightCpuSeconds = 0, cameraCpuSeconds = 0, mergeCpuSeconds = 0;
     double wallSeconds = 0;
     uint64_t lightRays = 0, photons = 0;
     uint64_t cameraPaths = 0, cameraRays = 0, shadowRays = 0, queries = 0, photonsTested = 0,
@@ -53,18 +57,19 @@ public:
     virtual void endPixel(int threadIndex, int pixelIndex) = 0;
 };
 
-// Iteration k also goes into batch k mod kVarianceBatches: the batches' variances are independent estimates
-// of the same variance, so their spread gives the standard error of any statistic of the variance map.
-constexpr int kVarianceBatches = 8;
+using schema::kVarianceBatches;
 
 // Per-pixel results accumulated over the iterations rendered so far.
 struct PixelAccumulators {
     std::vector<double> pathLuminanceSum;         // sum of L(c) over all camera paths
     std::vector<uint64_t> cameraPathCount;        // camera paths traced
     std::vector<RunningStats> iterationEstimate;  // I_k(p) across iterations (pixels with N_C > 0)
-    std::vector<RunningStats> batchEstimate;      // the same per batch: index batch * pixelCount + p
-    std::vector<double> cameraSeconds;            // per-pixel T_C when timed
-    std::vector<double> mergeSeconds;             // per-pixel T_M when timed
+    // I_k(p) weighted by its N_k(p) camera paths: the variance per camera path, also when N_k changes between
+    // iterations (fractional allocation); per pixel, and per variance batch (index batch * pixelCount + p).
+    std::vector<WeightedRunningStats> pathEstimate;
+    std::vector<WeightedRunningStats> batchEstimate;
+    std::vector<double> cameraSeconds;            // per-pixel T_C when timed (thread CPU time)
+    std::vector<double> mergeSeconds;             // per-pixel T_M when timed (thread CPU time)
 
     void reset(int pixelCount);
     // The image: each pixel averaged per camera path [METHOD.md section 8].
@@ -92,6 +97,7 @@ private:
     std::vector<std::vector<Photon>> photonChunks_;
     std::vector<Photon> photons_;
     PixelAccumulators accumulators_;
+    double cpuClockCost_ = 0;  // taken off every per-pixel CPU time
 };
 
 }  // namespace bdpm

@@ -40,6 +40,35 @@ void RunningStats::merge(const RunningStats& other) {
     count_ += other.count_;
 }
 
+void WeightedRunningStats::add(double value, double weight) {
+    if (!(weight > 0)) return;
+    // West's update: like Welford's, with the weight in place of the count.
+    ++count_;
+    weightSum_ += weight;
+    const double delta = value - mean_;
+    mean_ += delta * (weight / weightSum_);
+    m2_ += weight * delta * (value - mean_);
+}
+
+void WeightedRunningStats::merge(const WeightedRunningStats& other) {
+    if (other.count_ == 0) return;
+    if (count_ == 0) {
+        *this = other;
+        return;
+    }
+    // Chan et al. with weights: M2 = M2_a + M2_b + delta^2 W_a W_b / W.
+    const double total = weightSum_ + other.weightSum_;
+    const double delta = other.mean_ - mean_;
+    mean_ += delta * (other.weightSum_ / total);
+    m2_ += other.m2_ + delta * delta * (weightSum_ * other.weightSum_ / total);
+    weightSum_ = total;
+    count_ += other.count_;
+}
+
+double WeightedRunningStats::variancePerWeight() const {
+    return count_ < 2 ? 0.0 : m2_ / static_cast<double>(count_ - 1);
+}
+
 double RunningStats::variance() const { return count_ < 2 ? 0.0 : m2_ / static_cast<double>(count_ - 1); }
 
 double RunningStats::standardError() const {

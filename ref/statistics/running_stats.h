@@ -31,4 +31,29 @@ private:
     double m2_ = 0;
 };
 
+// Weighted mean and weighted sum of squared deviations (West 1979), for values x_k of weight w_k whose
+// variance is v / w_k: a pixel's iteration estimate I_k averages N_k camera paths, so v is the variance per
+// camera path whether N_k is fixed (the paper's rounding) or changes between iterations (fractional
+// allocation). Values of weight 0 (no camera path) are skipped.
+class WeightedRunningStats {
+public:
+    void add(double value, double weight);
+    // Afterwards *this describes the union of both streams (order-independent up to rounding).
+    void merge(const WeightedRunningStats& other);
+
+    int64_t count() const { return count_; }  // values with weight > 0
+    double weightSum() const { return weightSum_; }
+    double mean() const { return mean_; }  // sum w x / sum w
+    // M2 = sum of w (x - mean)^2.
+    double sumWeightedSquaredDeviations() const { return m2_; }
+    // Unbiased variance per unit weight M2 / (n - 1), E = v; 0 for fewer than two values.
+    double variancePerWeight() const;
+
+private:
+    int64_t count_ = 0;
+    double weightSum_ = 0;
+    double mean_ = 0;
+    double m2_ = 0;
+};
+
 }  // namespace bdpm
