@@ -574,6 +574,53 @@ TEST_CASE("io: JSON numbers round-trip bit-exactly", "[io]") {
     CHECK_THROWS_AS(Json::parse("-12345678901234567890e300"), JsonParseError);
 }
 
+TEST_CASE("io: JSON integers are exact to 64 bits", "[io]") {
+    // A double holds 53 bits: 2^53 + 1 through a double would read back as 2^53.
+    const int64_t aboveDouble = (int64_t(1) << 53) + 1;
+    CHECK(Json(aboveDouble).dump() == "9007199254740993");
+    CHECK(Json::parse("9007199254740993").integer() == aboveDouble);
+    CHECK(Json::parse(Json(aboveDouble).dump()).integer() == aboveDouble);
+    // The ends of both ranges, written and read back.
+    const int64_t lowest = std::numeric_limits<int64_t>::min(), highest = std::numeric_limits<int64_t>::max();
+    const uint64_t highestUnsigned = std::numeric_limits<uint64_t>::max();
+    CHECK(Json(lowest).dump() == "-9223372036854775808");
+    CHECK(Json(highest).dump() == "9223372036854775807");
+    CHECK(Json(highestUnsigned).dump() == "18446744073709551615");
+    CHECK(Json::parse(Json(lowest).dump()).integer() == lowest);
+    CHECK(Json::parse(Json(highest).dump()).integer() == highest);
+    CHECK(Json::parse(Json(highestUnsigned).dump()).unsignedInteger() == highestUnsigned);
+    // Every integer type is an exact integer; random 64-bit values of both signs round-trip (fixed seed).
+    CHECK(Json(int(-5)).dump() == "-5");
+    CHECK(Json(static_cast<unsigned char>(200)).integer() == 200);
+    CHECK(Json(7LL).isInteger());
+    CHECK(!Json(7.0).isInteger());
+    std::mt19937_64 random(12);
+    for (int k = 0; k < 10000; ++k) {
+        const uint64_t bits = random();
+        int64_t asSigned = 0;
+        std::memcpy(&asSigned, &bits, sizeof(asSigned));
+        REQUIRE(Json::parse(Json(bits).dump()).unsignedInteger() == bits);
+        REQUIRE(Json::parse(Json(asSigned).dump()).integer() == asSigned);
+    }
+    // number() of a large integer is its nearest double.
+    CHECK(Json(aboveDouble).number() == 9007199254740992.0);
+    // A whole double converts exactly; a fraction, a value out of range or a negative unsigned throws.
+    CHECK(Json(3.0).integer() == 3);
+    CHECK(Json::parse("1e3").integer() == 1000);
+    CHECK(Json::parse("-0").integer() == 0);
+    CHECK(bitsOf(Json::parse("-0").number()) == bitsOf(-0.0));
+    CHECK_THROWS_AS(Json(2.5).integer(), std::runtime_error);
+    CHECK_THROWS_AS(Json(1e300).integer(), std::runtime_error);
+    CHECK_THROWS_AS(Json::parse("9223372036854775808").integer(), std::runtime_error);
+    CHECK_THROWS_AS(Json(int64_t(-1)).unsignedInteger(), std::runtime_error);
+    CHECK_THROWS_AS(Json("7").integer(), std::runtime_error);
+    // Beyond 2^64 the digits are a double again (as before), not an error.
+    const Json huge = Json::parse("18446744073709551616");
+    CHECK(!huge.isInteger());
+    CHECK(huge.number() == 0x1p64);
+    CHECK_THROWS_AS(huge.unsignedInteger(), std::runtime_error);
+}
+
 TEST_CASE("io: JSON nested structures round-trip and pretty-print with indent 2", "[io]") {
     Json document;
     document["name"] = "box";

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <system_error>
 
@@ -55,6 +56,13 @@ void appendNumber(std::string& out, double value) {
     // Shortest representation that reads back to the same double (never more than 17 digits).
     char buffer[32];
     const std::to_chars_result result = std::to_chars(buffer, buffer + sizeof(buffer), value);
+    out.append(buffer, result.ptr);
+}
+
+void appendInteger(std::string& out, bool negative, uint64_t magnitude) {
+    if (negative) out += '-';
+    char buffer[24];
+    const std::to_chars_result result = std::to_chars(buffer, buffer + sizeof(buffer), magnitude);
     out.append(buffer, result.ptr);
 }
 
@@ -230,7 +238,7 @@ private:
                 expectLiteral("null", start);
                 return Json();
             default:
-                if (c == '-' || (c >= '0' && c <= '9')) return Json(parseNumber());
+                if (c == '-' || (c >= '0' && c <= '9')) return parseNumber();
                 fail(std::string("unexpected ") + describe(c) + ", expected a JSON value");
         }
     }
@@ -423,7 +431,7 @@ private:
         }
     }
 
-    double parseNumber() {
+    Json parseNumber() {
         const size_t start = pos_;
         auto isDigit = [this] { return !atEnd() && peek() >= '0' && peek() <= '9'; };
         if (peek() == '-') ++pos_;
@@ -434,6 +442,7 @@ private:
         } else {
             while (isDigit()) ++pos_;
         }
+        const size_t integerEnd = pos_;
         if (!atEnd() && peek() == '.') {
             ++pos_;
             if (!isDigit()) fail("expected a digit after the decimal point");
@@ -445,9 +454,22 @@ private:
             if (!isDigit()) fail("expected a digit in the exponent");
             while (isDigit()) ++pos_;
         }
-        // from_chars is locale-independent and correctly rounded.
         const char* first = text_.data() + start;
         const char* last = text_.data() + pos_;
+        // A whole number in [-2^63, 2^64) stays exact; "-0" is left to the double, whose sign it keeps.
+        if (integerEnd == pos_) {
+            const bool negative = *first == '-';
+            uint64_t magnitude = 0;
+            const std::from_chars_result digits =
+                std::from_chars(first + (negative ? 1 : 0), last, magnitude);
+            const bool fits = digits.ec == std::errc() && (!negative || magnitude <= (uint64_t(1) << 63));
+            if (fits && !(negative && magnitude == 0)) {
+                if (!negative) return Json(magnitude);
+                return Json(magnitude == (uint64_t(1) << 63) ? std::numeric_limits<int64_t>::min()
+                                                             : -static_cast<int64_t>(magnitude));
+            }
+        }
+        // from_chars is locale-independent and correctly rounded.
         double value = 0;
         const std::from_chars_result result = std::from_chars(first, last, value);
         if (result.ec == std::errc::result_out_of_range) {
@@ -458,7 +480,7 @@ private:
         } else if (result.ec != std::errc() || result.ptr != last) {
             failAt(start, "invalid number " + std::string(first, last));
         }
-        return value;
+        return Json(value);
     }
 
     const std::string& text_;
@@ -493,6 +515,30 @@ Json Json::object() {
 double Json::number() const {
     if (type_ != Type::Number) throwTypeMismatch(type_, Type::Number);
     return number_;
+}
+
+int64_t Json::integer() const {
+    if (type_ != Type::Number) throwTypeMismatch(type_, Type::Number);
+    if (isInteger_) {
+        if (negative_ ? magnitude_ > (uint64_t(1) << 63) : magnitude_ >= (uint64_t(1) << 63))
+            throw std::runtime_error("JSON number " + dump(0) + " is outside the 64-bit signed range");
+        return negative_ ? static_cast<int64_t>(uint64_t(0) - magnitude_) : static_cast<int64_t>(magnitude_);
+    }
+    // A double is exact here when it is whole and inside [-2^63, 2^63).
+    if (number_ != std::floor(number_) || !(number_ >= -0x1p63 && number_ < 0x1p63))
+        throw std::runtime_error("JSON number " + dump(0) + " is not a 64-bit signed integer");
+    return static_cast<int64_t>(number_);
+}
+
+uint64_t Json::unsignedInteger() const {
+    if (type_ != Type::Number) throwTypeMismatch(type_, Type::Number);
+    if (isInteger_) {
+        if (negative_ && magnitude_ != 0) throw std::runtime_error("JSON number " + dump(0) + " is negative");
+        return magnitude_;
+    }
+    if (number_ != std::floor(number_) || !(number_ >= 0 && number_ < 0x1p64))
+        throw std::runtime_error("JSON number " + dump(0) + " is not a 64-bit unsigned integer");
+    return static_cast<uint64_t>(number_);
 }
 
 bool Json::boolean() const {
@@ -567,7 +613,10 @@ void Json::dumpTo(std::string& out, int indent, int depth) const {
             out += bool_ ? "true" : "false";
             break;
         case Type::Number:
-            appendNumber(out, number_);
+            if (isInteger_)
+                appendInteger(out, negative_, magnitude_);
+            else
+                appendNumber(out, number_);
             break;
         case Type::String:
             appendString(out, string_);

@@ -6,6 +6,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace bdpm {
@@ -32,10 +33,16 @@ public:
     Json(std::nullptr_t) {}
     Json(bool value) : type_(Type::Bool), bool_(value) {}
     Json(double value) : type_(Type::Number), number_(value) {}
-    Json(int value) : type_(Type::Number), number_(value) {}
-    Json(unsigned value) : type_(Type::Number), number_(value) {}
-    Json(int64_t value) : type_(Type::Number), number_(static_cast<double>(value)) {}
-    Json(uint64_t value) : type_(Type::Number), number_(static_cast<double>(value)) {}
+    // Integers are kept exactly (a double holds only 53 bits): seeds, counts and N_L read back unchanged.
+    template <class Integer,
+              std::enable_if_t<std::is_integral_v<Integer> && !std::is_same_v<Integer, bool>, int> = 0>
+    Json(Integer value)
+        : type_(Type::Number),
+          number_(static_cast<double>(value)),
+          isInteger_(true),
+          negative_(isNegative(value)),
+          magnitude_(isNegative(value) ? uint64_t(0) - static_cast<uint64_t>(value)
+                                       : static_cast<uint64_t>(value)) {}
     Json(const char* value) : type_(Type::String), string_(value) {}
     Json(std::string value) : type_(Type::String), string_(std::move(value)) {}
     Json(const std::vector<double>& values);
@@ -51,7 +58,12 @@ public:
     bool isObject() const { return type_ == Type::Object; }
 
     // Typed access; throws std::runtime_error naming the expected type on a mismatch.
+    // number() of an integer beyond 2^53 is its nearest double; integer() and unsignedInteger() are exact
+    // and throw unless the value is a whole number in their range.
     double number() const;
+    bool isInteger() const { return isInteger_; }
+    int64_t integer() const;
+    uint64_t unsignedInteger() const;
     bool boolean() const;
     const std::string& string() const;
     const std::vector<Json>& items() const;
@@ -68,19 +80,32 @@ public:
     // Number of items of an array or members of an object; throws for other types.
     size_t size() const;
 
-    // Numbers are written with the shortest digits (at most 17) that read back to the same double;
-    // NaN and infinity as null. Object keys are sorted. indent <= 0 writes one line without spaces.
+    // Integers are written with all their digits; other numbers with the shortest digits (at most 17) that
+    // read back to the same double; NaN and infinity as null. Object keys are sorted. indent <= 0 writes one
+    // line without spaces.
     std::string dump(int indent = 2) const;
     // Strict RFC 8259 (any value at the top level; invalid UTF-8, duplicate keys, numbers out of double
-    // range and nesting deeper than 512 are rejected too). Throws JsonParseError at the first error.
+    // range and nesting deeper than 512 are rejected too). A number without fraction or exponent in
+    // [-2^63, 2^64) is kept as an exact integer ("-0" stays the double -0). Throws JsonParseError at the
+    // first error.
     static Json parse(const std::string& text);
 
 private:
+    template <class Integer>
+    static bool isNegative(Integer value) {
+        if constexpr (std::is_signed_v<Integer>)
+            return value < 0;
+        else
+            return false;
+    }
     void dumpTo(std::string& out, int indent, int depth) const;
 
     Type type_ = Type::Null;
     bool bool_ = false;
     double number_ = 0;
+    bool isInteger_ = false;  // then the value is exactly (negative_ ? -1 : 1) * magnitude_
+    bool negative_ = false;
+    uint64_t magnitude_ = 0;
     std::string string_;
     std::vector<Json> items_;
     std::map<std::string, Json> members_;
