@@ -16,12 +16,18 @@
 #include <fstream>
 #include <limits>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "ref/core/error.h"
+#include "ref/io/camera_ray_map.h"
+#include "ref/io/coefficient_maps.h"
 #include "ref/io/exr_io.h"
 #include "ref/io/json.h"
+#include "ref/io/optimal_rays_json.h"
 #include "ref/io/png_writer.h"
+#include "ref/io/run_outputs.h"
+#include "ref/io/run_schema.h"
 
 using bdpm::ExrImage;
 using bdpm::InputError;
@@ -778,4 +784,112 @@ TEST_CASE("io: readJsonFile and writeFileAtomic name the file on failure", "[io]
     const std::vector<std::string> names = dir.entries();
     CHECK_FALSE(hasTemporary(names));
     CHECK(names == std::vector<std::string>{"bad.json", "good.json", "plain", "taken"});
+}
+
+TEST_CASE("io: jsonAtPath walks keys and array indices and names the missing step", "[io]") {
+    const Json document = Json::parse(R"({"a": {"list": [10, {"name": "x"}]}, "n": 2159})");
+    CHECK(bdpm::jsonText(bdpm::jsonAtPath(document, {"n"})) == "2159");
+    CHECK(bdpm::jsonText(bdpm::jsonAtPath(document, {"a", "list", "1", "name"})) == "x");
+    CHECK(bdpm::jsonText(bdpm::jsonAtPath(document, {"a", "list"})) == R"([10,{"name":"x"}])");
+    CHECK(&bdpm::jsonAtPath(document, {}) == &document);
+    CHECK(messageOf<std::runtime_error>([&] {
+              bdpm::jsonAtPath(document, {"a", "lost"});
+          }) == "no key 'lost' in 'a'");
+    CHECK(messageOf<std::runtime_error>([&] {
+              bdpm::jsonAtPath(document, {"a", "list", "2"});
+          }) == "no index '2' in the array 'a.list' of 2 items");
+    CHECK_THROWS_AS(bdpm::jsonAtPath(document, {"a", "list", "-1"}), std::runtime_error);
+    CHECK(messageOf<std::runtime_error>([&] {
+              bdpm::jsonAtPath(document, {"n", "x"});
+          }) == "'x' asked of 'n', which is a number");
+}
+
+TEST_CASE("io: readCameraRayMap reads the named channel and rejects bad maps naming file and pixel", "[io]") {
+    ScratchDir dir;
+    ExrImage image;
+    image.width = 3;
+    image.height = 2;
+    image.channels["N_C_real"] = {0.0f, 1.5f, 2.0f, 3.0f, 4.0f, 5.25f};
+    image.channels["N_C"] = {1, 2, 2, 3, 4, 5};
+    const std::string path = dir.file("map.exr");
+    bdpm::writeExr(path, image);
+    // The channel is the caller's choice: no fallback from one to the other.
+    CHECK(bdpm::readCameraRayMap(path, "N_C_real", 3, 2) == std::vector<double>{0, 1.5, 2, 3, 4, 5.25});
+    CHECK(bdpm::readCameraRayMap(path, "N_C", 3, 2) == std::vector<double>{1, 2, 2, 3, 4, 5});
+    CHECK(messageOf<InputError>([&] {
+              bdpm::readCameraRayMap(path, "N_C_paper", 3, 2);
+          }).find(path + ": no channel 'N_C_paper'") == 0);
+    CHECK(messageOf<InputError>([&] { bdpm::readCameraRayMap(path, "N_C", 2, 3); }) ==
+          path + ": image is 3x2 but the scene is 2x3");
+    for (const float bad :
+         {-1.0f, std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+        image.channels["N_C"][4] = bad;
+        bdpm::writeExr(path, image);
+        const std::string message = messageOf<InputError>([&] { bdpm::readCameraRayMap(path, "N_C", 3, 2); });
+        INFO(message);
+        CHECK(message.find(path + ": channel N_C pixel (1, 1) has invalid ray count") == 0);
+    }
+}
+
+TEST_CASE("io: coefficientMaps takes A by its definition and names a bad one", "[io]") {
+    ExrImage coeffs;
+    coeffs.width = 2;
+    coeffs.height = 1;
+    coeffs.channels = {
+        {"V", {4, 6}}, {"A_exact", {1, 2}}, {"B", {2, 3}}, {"C", {1, 1}}, {"object_id", {0, 0}}};
+    const bdpm::SmoothingSettings perPixel;
+    CHECK(bdpm::coefficientMaps(coeffs, "paper", perPixel, "c.exr").A == std::vector<double>{4, 6});
+    const bdpm::CoefficientMaps exact = bdpm::coefficientMaps(coeffs, "exact", perPixel, "c.exr");
+    CHECK(exact.A == std::vector<double>{1, 2});
+    CHECK(exact.B == std::vector<double>{2, 3});
+    CHECK(exact.C == std::vector<double>{1, 1});
+    CHECK(messageOf<InputError>([&] { bdpm::coefficientMaps(coeffs, "both", perPixel, "c.exr"); }) ==
+          "c.exr: A definition 'both': expected paper or exact");
+    coeffs.channels.erase("C");
+    CHECK_THROWS_AS(bdpm::coefficientMaps(coeffs, "paper", perPixel, "c.exr"), InputError);
+}
+
+TEST_CASE("io: region means, region labels and the three files of a run", "[io]") {
+    const std::vector<std::string> names = {"floor", "wall", "unseen"};
+    const Json means = bdpm::regionMeans(names, {0, 1, 1, -1}, {1.0, 2.0, 4.0, 100.0});
+    CHECK(means.dump(0) == R"({"floor":1,"wall":3})");
+    CHECK(bdpm::imageMean({1.0, 2.0, 6.0}) == 3.0);
+    CHECK(bdpm::imageMean({}) == 0.0);
+
+    ScratchDir dir;
+    ExrImage image;
+    image.width = 2;
+    image.height = 2;
+    bdpm::addChannel(image, "mean", {0.5, 1.0, 0.25, 0.0});
+    Json summary = Json::object();
+    bdpm::addRegionLabels(image, summary, names, {0, 1, 1, -1});
+    bdpm::writeRunOutputs(dir.file(""), "x.exr", "x.png", "x.json", image, "mean", summary);
+    CHECK(dir.entries() == std::vector<std::string>{"x.exr", "x.json", "x.png"});
+    const ExrImage back = bdpm::readExr(dir.file("x.exr"));
+    CHECK(back.channels.at("object_id") == std::vector<float>{0, 1, 1, -1});
+    CHECK(back.attributes.at("bdpm.objects") == R"(["floor","wall","unseen"])");
+    CHECK(bdpm::readJsonFile(dir.file("x.json")).at("objects").size() == 3);
+}
+
+TEST_CASE("io: addOptimalRays writes every result key of optimal.json, N_L as an exact integer", "[io]") {
+    bdpm::OptimalRays rays;
+    rays.lightPathCount = (uint64_t(1) << 53) + 1;
+    rays.meanCameraRays = 5;
+    Json summary = Json::object();
+    bdpm::addOptimalRays(summary, rays, {1.0, 2.0});
+    namespace key = bdpm::run_schema::key;
+    std::set<std::string> expected;
+    for (const std::string& name : bdpm::run_schema::optimalJsonKeys()) expected.insert(name);
+    // What the command adds itself: its inputs.
+    for (const char* name : {key::kCommand, key::kCoeffs, key::kTiming, key::kEps, key::kCameraRaysMin,
+                             key::kCameraRaysMax, key::kADefinition, key::kSmooth, key::kSmoothTolerance})
+        expected.erase(name);
+    std::set<std::string> written;
+    for (const auto& entry : summary.members()) written.insert(entry.first);
+    CHECK(written == expected);
+    CHECK(Json::parse(summary.dump()).at(key::kLightPaths).unsignedInteger() == rays.lightPathCount);
+    CHECK(summary.at(key::kMeanCameraRaysPaperRounding).number() == 1.5);
+    rays.lightTermKept = true;
+    bdpm::addOptimalRays(summary, rays, {1.0});
+    CHECK(summary.at(key::kExactVariant).size() == 5);
 }

@@ -330,3 +330,14 @@ TEST_CASE("optimiser: fractional allocation averages to x within 1/K", "[optimis
     CHECK(roundCameraRays(RoundingRule::Stochastic, 2.5, 1, 4, 8) == stochasticRound(2.5, 1, 4, 8));
     CHECK(roundCameraRays(RoundingRule::Paper, 2.5, 1, 4, 8) == 3);
 }
+
+TEST_CASE("optimiser: roundCameraRayMap applies a rule to each pixel of a map", "[optimiser][rounding]") {
+    const std::vector<double> map = {0.2, 1.5, 2.49, 7.0, 0.0};
+    const std::vector<double> paper = roundCameraRayMap(RoundingRule::Paper, map, 3, 0);
+    CHECK(paper == std::vector<double>{1, 2, 2, 7, 1});
+    for (const RoundingRule rule : {RoundingRule::Fractional, RoundingRule::Stochastic}) {
+        const std::vector<double> rounded = roundCameraRayMap(rule, map, 3, 5);
+        for (size_t p = 0; p < map.size(); ++p) CHECK(rounded[p] == roundCameraRays(rule, map[p], 3, 5, p));
+    }
+    CHECK_THROWS_AS(roundCameraRayMap(RoundingRule::Paper, {-1.0}, 0, 0), InputError);
+}

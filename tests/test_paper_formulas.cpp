@@ -7,6 +7,7 @@
 
 #include "ref/core/error.h"
 #include "ref/core/rng.h"
+#include "ref/optimiser/noise_prediction.h"
 #include "ref/optimiser/paper_formulas.h"
 
 using namespace bdpm;
@@ -464,4 +465,21 @@ TEST_CASE("formulas: the exact variant of (5) keeping C", "[formulas]") {
         CHECK(nothing.rays[0] == 0.0);
         CHECK_THROWS_AS(cameraRayMapWithLightTerm(model.A, model.B, model.C, lightPaths, 0.0), InputError);
     }
+}
+
+TEST_CASE("formulas: predictVariance applies (D), (D') and (4) pixel by pixel", "[formulas]") {
+    const std::vector<double> V = {4, 10, 7}, B = {1, 2, 0.5}, C = {0.5, 3, 0}, rays = {2, 0, 5};
+    const PredictedVariance predicted = predictVariance(V, B, C, 100, rays);
+    for (const size_t p : {size_t(0), size_t(2)}) {
+        CHECK(predicted.exact[p] == varianceExact(V[p], B[p], C[p], 100, rays[p]));
+        CHECK(predicted.paper[p] == variancePaper(V[p], B[p], C[p], 100, rays[p]));
+        CHECK(predicted.noLightTerm[p] == varianceNoLightTerm(V[p], B[p], 100, rays[p]));
+        // (D') with A = V - B - C is (D) exactly (rounding only).
+        CHECK(predicted.paperWithExactCross[p] == Approx(predicted.exact[p]).epsilon(1e-15));
+    }
+    // No camera path, no estimate.
+    CHECK(std::isnan(predicted.exact[1]));
+    CHECK(std::isnan(predicted.noLightTerm[1]));
+    CHECK_THROWS_AS(predictVariance(V, B, {1.0}, 100, rays), InputError);
+    CHECK_THROWS_AS(predictVariance(V, B, C, 0.5, rays), InputError);
 }

@@ -4,19 +4,20 @@
 #include <stdexcept>
 
 #include "ref/core/error.h"
+#include "ref/io/run_schema.h"
 
 namespace bdpm {
 
 void addSmoothing(Json& object, const SmoothingSettings& settings) {
-    object["smooth"] = settings.radius;
-    object["smooth_tolerance"] = settings.errorTolerance;
+    object[run_schema::key::kSmooth] = settings.radius;
+    object[run_schema::key::kSmoothTolerance] = settings.errorTolerance;
 }
 
 SmoothingSettings smoothingFromJson(const Json& object, const std::string& path) {
     SmoothingSettings settings;
     try {
-        const double radius = object.at("smooth").number();
-        settings.errorTolerance = object.at("smooth_tolerance").number();
+        const double radius = object.at(run_schema::key::kSmooth).number();
+        settings.errorTolerance = object.at(run_schema::key::kSmoothTolerance).number();
         if (!(radius >= 0) || radius != std::floor(radius))
             throw std::runtime_error("smooth " + std::to_string(radius) + " must be an integer >= 0");
         if (!(settings.errorTolerance >= 0) || !std::isfinite(settings.errorTolerance))
@@ -40,14 +41,26 @@ std::vector<double> smoothedCoefficient(const ExrImage& coeffs, const std::strin
                                  std::to_string(p / coeffs.width) + ")");
     const std::vector<double> asDouble(values.begin(), values.end());
     if (settings.radius == 0) return asDouble;
-    const std::vector<float>& objects = coeffs.channel("object_id", path);
+    const std::vector<float>& objects = coeffs.channel(run_schema::channel::kObjectId, path);
     std::vector<double> errors;
     if (settings.errorTolerance > 0) {
-        const std::vector<float>& stderrs = coeffs.channel(name + "_stderr", path);
+        const std::vector<float>& stderrs = coeffs.channel(run_schema::channel::standardError(name), path);
         errors.assign(stderrs.begin(), stderrs.end());
     }
     return smoothWithinObjects(asDouble, errors, std::vector<int>(objects.begin(), objects.end()),
                                coeffs.width, coeffs.height, settings);
+}
+
+CoefficientMaps coefficientMaps(const ExrImage& coeffs, const std::string& aDefinition,
+                                const SmoothingSettings& settings, const std::string& path) {
+    using namespace run_schema::channel;
+    if (aDefinition != "paper" && aDefinition != "exact")
+        throw InputError(path, 0, "A definition '" + aDefinition + "': expected paper or exact");
+    CoefficientMaps maps;
+    maps.A = smoothedCoefficient(coeffs, aDefinition == "paper" ? kV : kAExact, settings, path);
+    maps.B = smoothedCoefficient(coeffs, kB, settings, path);
+    maps.C = smoothedCoefficient(coeffs, kC, settings, path);
+    return maps;
 }
 
 }  // namespace bdpm

@@ -22,4 +22,15 @@ SmoothingSettings smoothingFromJson(const Json& object, const std::string& path)
 std::vector<double> smoothedCoefficient(const ExrImage& coeffs, const std::string& name,
                                         const SmoothingSettings& settings, const std::string& path);
 
+// The maps that choose the rays, each smoothed as `settings` says. A is the paper's A of (D'): V when
+// aDefinition is "paper" (our reading), V - B - C (channel A_exact, for which (D') is exact) when it is
+// "exact"; negative estimates are kept (the formulas clamp them and count them).
+struct CoefficientMaps {
+    std::vector<double> A, B, C;
+};
+// Throws InputError naming path on an aDefinition other than paper or exact, a missing channel or a
+// non-finite value.
+CoefficientMaps coefficientMaps(const ExrImage& coeffs, const std::string& aDefinition,
+                                const SmoothingSettings& settings, const std::string& path);
+
 }  // namespace bdpm

@@ -40,6 +40,15 @@ const std::vector<float>& ExrImage::channel(const std::string& name, const std::
     throw InputError(path, 0, "no channel '" + name + "' (has: " + available + ")");
 }
 
+void ExrImage::requireSize(int expectedWidth, int expectedHeight, const std::string& expectedFrom,
+                           const std::string& path) const {
+    if (width == expectedWidth && height == expectedHeight) return;
+    throw InputError(path, 0,
+                     "image is " + std::to_string(width) + "x" + std::to_string(height) + " but " +
+                         expectedFrom + " is " + std::to_string(expectedWidth) + "x" +
+                         std::to_string(expectedHeight));
+}
+
 void writeExr(const std::string& path, const ExrImage& image) {
     // The temporary lives in the target's folder so that rename() cannot cross file systems.
     const std::string temporary = path + ".tmp-" + std::to_string(static_cast<long>(::getpid()));

@@ -18,6 +18,9 @@ struct ExrImage {
     bool has(const std::string& name) const { return channels.count(name) != 0; }
     // Throws InputError naming path and channel when the channel is missing.
     const std::vector<float>& channel(const std::string& name, const std::string& path) const;
+    // Throws InputError "PATH: image is WxH but EXPECTEDFROM is WxH" unless the image is width x height.
+    void requireSize(int expectedWidth, int expectedHeight, const std::string& expectedFrom,
+                     const std::string& path) const;
 };
 
 // Writes every channel as FLOAT with ZIP compression, plus the string attributes, to PATH.tmp-<pid> in the

@@ -660,6 +660,33 @@ void Json::dumpTo(std::string& out, int indent, int depth) const {
 
 Json Json::parse(const std::string& text) { return Parser(text).parseDocument(); }
 
+const Json& jsonAtPath(const Json& root, const std::vector<std::string>& path) {
+    const Json* value = &root;
+    std::string reached;
+    for (const std::string& step : path) {
+        const std::string where = reached.empty() ? "the top level" : "'" + reached + "'";
+        if (value->isObject()) {
+            if (!value->contains(step)) throw std::runtime_error("no key '" + step + "' in " + where);
+            value = &value->at(step);
+        } else if (value->isArray()) {
+            size_t index = 0;
+            const std::from_chars_result parsed =
+                std::from_chars(step.data(), step.data() + step.size(), index);
+            if (parsed.ec != std::errc() || parsed.ptr != step.data() + step.size() || index >= value->size())
+                throw std::runtime_error("no index '" + step + "' in the array " + where + " of " +
+                                         std::to_string(value->size()) + " items");
+            value = &value->at(index);
+        } else {
+            throw std::runtime_error("'" + step + "' asked of " + where + ", which is " +
+                                     typeName(value->type()));
+        }
+        reached += (reached.empty() ? "" : ".") + step;
+    }
+    return *value;
+}
+
+std::string jsonText(const Json& value) { return value.isString() ? value.string() : value.dump(0); }
+
 Json readJsonFile(const std::string& path) {
     std::ifstream file(path, std::ios::binary);
     if (!file) throw InputError(path, 0, std::string("cannot open: ") + std::strerror(errno));

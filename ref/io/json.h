@@ -111,6 +111,12 @@ private:
     std::map<std::string, Json> members_;
 };
 
+// The value reached from root by path: object keys, or decimal indices into arrays (what `bdpm query`
+// takes). Throws std::runtime_error naming the first step that does not exist.
+const Json& jsonAtPath(const Json& root, const std::vector<std::string>& path);
+// A value as a shell script reads it: a string's own characters, anything else as one-line JSON.
+std::string jsonText(const Json& value);
+
 // Reads and parses a JSON file; throws InputError "PATH:LINE:COLUMN: message" on a syntax error and
 // "PATH: message" when the file cannot be read.
 Json readJsonFile(const std::string& path);

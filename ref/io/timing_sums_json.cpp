@@ -3,29 +3,30 @@
 #include <stdexcept>
 
 #include "ref/core/error.h"
+#include "ref/io/run_schema.h"
 
 namespace bdpm {
 
 void addTimingSums(Json& object, const TimingSums& sums) {
-    object["t_L"] = sums.tL;
-    object["Abar"] = sums.Abar;
-    object["Bbar"] = sums.Bbar;
-    object["hat_A_tC"] = sums.hatAtC;
-    object["hat_A_tM"] = sums.hatAtM;
-    object["hat_B_tC"] = sums.hatBtC;
-    object["hat_B_tM"] = sums.hatBtM;
+    object[run_schema::key::kLightPathTime] = sums.tL;
+    object[run_schema::key::kAbar] = sums.Abar;
+    object[run_schema::key::kBbar] = sums.Bbar;
+    object[run_schema::key::kHatAtC] = sums.hatAtC;
+    object[run_schema::key::kHatAtM] = sums.hatAtM;
+    object[run_schema::key::kHatBtC] = sums.hatBtC;
+    object[run_schema::key::kHatBtM] = sums.hatBtM;
 }
 
 TimingSums timingSumsFromJson(const Json& object, const std::string& path) {
     TimingSums sums;
     try {
-        sums.tL = object.at("t_L").number();
-        sums.Abar = object.at("Abar").number();
-        sums.Bbar = object.at("Bbar").number();
-        sums.hatAtC = object.at("hat_A_tC").number();
-        sums.hatAtM = object.at("hat_A_tM").number();
-        sums.hatBtC = object.at("hat_B_tC").number();
-        sums.hatBtM = object.at("hat_B_tM").number();
+        sums.tL = object.at(run_schema::key::kLightPathTime).number();
+        sums.Abar = object.at(run_schema::key::kAbar).number();
+        sums.Bbar = object.at(run_schema::key::kBbar).number();
+        sums.hatAtC = object.at(run_schema::key::kHatAtC).number();
+        sums.hatAtM = object.at(run_schema::key::kHatAtM).number();
+        sums.hatBtC = object.at(run_schema::key::kHatBtC).number();
+        sums.hatBtM = object.at(run_schema::key::kHatBtM).number();
     } catch (const std::runtime_error& error) {
         throw InputError(path, 0, error.what());
     }

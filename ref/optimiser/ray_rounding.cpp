@@ -57,4 +57,12 @@ uint32_t roundCameraRays(RoundingRule rule, double value, uint64_t seed, uint64_
     throw InputError("ray_rounding: unknown rounding rule");
 }
 
+std::vector<double> roundCameraRayMap(RoundingRule rule, const std::vector<double>& values, uint64_t seed,
+                                      uint64_t iteration) {
+    std::vector<double> rounded(values.size());
+    for (size_t p = 0; p < values.size(); ++p)
+        rounded[p] = roundCameraRays(rule, values[p], seed, iteration, p);
+    return rounded;
+}
+
 }  // namespace bdpm

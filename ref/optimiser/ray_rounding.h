@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 namespace bdpm {
 
@@ -32,5 +33,10 @@ uint32_t fractionalAllocation(double value, uint64_t seed, uint64_t iteration, u
 // The rule chosen at run time.
 uint32_t roundCameraRays(RoundingRule rule, double value, uint64_t seed, uint64_t iteration,
                          uint64_t pixelIndex);
+
+// The rule applied to a whole map (pixel index p = position in the map) for one iteration, e.g.
+// optimal.exr's N_C_paper and N_C_fractional.
+std::vector<double> roundCameraRayMap(RoundingRule rule, const std::vector<double>& values, uint64_t seed,
+                                      uint64_t iteration);
 
 }  // namespace bdpm

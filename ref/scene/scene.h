@@ -55,6 +55,12 @@ struct Scene {
     // The paper's "scene size": the largest edge of the bounding box [METHOD.md section 1, reading].
     double sceneSize() const { return bounds().largestEdge(); }
     int pixelCount() const { return camera.width * camera.height; }
+    // The object names in index order: the region labels of every output.
+    std::vector<std::string> objectNames() const {
+        std::vector<std::string> names;
+        for (const SceneObject& object : objects) names.push_back(object.name);
+        return names;
+    }
     int objectIndex(const std::string& name) const {
         for (size_t i = 0; i < objects.size(); ++i)
             if (objects[i].name == name) return static_cast<int>(i);

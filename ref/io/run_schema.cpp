@@ -1,0 +1,133 @@
+#include "ref/io/run_schema.h"
+
+namespace bdpm::run_schema {
+
+std::string channel::varianceBatch(int batch) { return "variance_batch" + std::to_string(batch); }
+
+std::string channel::standardError(const std::string& name) { return name + "_stderr"; }
+
+std::vector<std::string> renderChannels(bool timePixels) {
+    using namespace channel;
+    std::vector<std::string> names = {kMean,       kVariance, kMeanStderr, kCameraPaths, kCameraPathsTarget,
+                                      kIterations, kObjectId};
+    for (int batch = 0; batch < kVarianceBatches; ++batch) names.push_back(varianceBatch(batch));
+    if (timePixels) names.insert(names.end(), {kCameraTime, kMergeTime});
+    return names;
+}
+
+std::vector<std::string> referenceChannels() {
+    using namespace channel;
+    return {kMean, kVariance, kMeanStderr, kSamples, kObjectId};
+}
+
+std::vector<std::string> coefficientChannels() {
+    using namespace channel;
+    std::vector<std::string> names = {kV, kB, kC, kAExact, kMean, kVariance, kIterations, kObjectId};
+    for (const char* name : {kV, kB, kC, kAExact, kMean}) names.push_back(standardError(name));
+    return names;
+}
+
+std::vector<std::string> predictedChannels() {
+    using namespace channel;
+    return {kVarianceExact,       kVariancePaper, kVariancePaperExactA,
+            kVarianceNoLightTerm, kCameraPaths,   kObjectId};
+}
+
+std::vector<std::string> timingChannels() {
+    using namespace channel;
+    return {kCameraTime, kMergeTime, kCameraPathsA, kCameraPathsB, kObjectId};
+}
+
+std::vector<std::string> optimalChannels() {
+    using namespace channel;
+    return {kCameraRaysReal, kCameraRaysPaper, kCameraRaysFractional, kObjectId};
+}
+
+std::vector<std::string> renderJsonKeys() {
+    using namespace key;
+    return {kCommand,
+            kParameters,
+            kIterationsRequested,
+            kIterationsDone,
+            kInterrupted,
+            kIterationRecords,
+            kMeanLuminance,
+            kMeanVariance,
+            kMeanCameraRaysUsed,
+            kRegionMeanLuminance,
+            kRegionMeanVariance,
+            kObjects};
+}
+
+std::vector<std::string> referenceJsonKeys() {
+    using namespace key;
+    return {kCommand,  kScene,       kSamplesRequested, kSamplesDone,         kSeed,   kThreads,
+            kRayCount, kInterrupted, kMeanLuminance,    kRegionMeanLuminance, kObjects};
+}
+
+std::vector<std::string> coefficientJsonKeys() {
+    using namespace key;
+    return {
+        kCommand, kParameters, kIterationsDone, kInterrupted,         kIterationRecords, kVbar,
+        kBbar,    kCbar,       kAbarExact,      kMeanLuminance,       kMeanVariance,     kRegionV,
+        kRegionB, kRegionC,    kRegionAExact,   kRegionMeanLuminance, kRegionVariance,   kNegativeEstimates,
+        kObjects};
+}
+
+std::vector<std::string> timingJsonKeys() {
+    using namespace key;
+    return {kCommand,    kCoeffs,           kScene,     kADefinition,    kSmooth,        kSmoothTolerance,
+            kLightPaths, kIterationsPerRun, kRayScaleA, kRayScaleB,      kLightPathTime, kAbar,
+            kBbar,       kHatAtC,           kHatAtM,    kHatBtC,         kHatBtM,        kLightPathsLow,
+            kQueryTime,  kPaperSingleLevel, kSpread,    kPixelTimerRuns, kDirectSums};
+}
+
+std::vector<std::string> optimalJsonKeys() {
+    using namespace key;
+    return {kCommand,
+            kCoeffs,
+            kTiming,
+            kEps,
+            kCameraRaysMin,
+            kCameraRaysMax,
+            kADefinition,
+            kSmooth,
+            kSmoothTolerance,
+            kLightPathTime,
+            kAbar,
+            kBbar,
+            kHatAtC,
+            kHatAtM,
+            kHatBtC,
+            kHatBtM,
+            kSigmaInf,
+            kLightPathsInf,
+            kCameraRaysForTolerance,
+            kMeanCameraRays,
+            kMeanCameraRaysClamped,
+            kLightPathsReal,
+            kLightPaths,
+            kLightPathsClamped,
+            kSigmaPredicted,
+            kTauPredicted,
+            kMeanCameraRaysPaperRounding,
+            kNegativePixels,
+            kEmptyPixels,
+            kLightTermKept};
+}
+
+std::vector<std::string> iterationRecordKeys() {
+    using namespace key;
+    return {kIteration, kLightSeconds,  kCameraSeconds,   kMergeSeconds, kWallSeconds,
+            kLightRays, kPhotons,       kCameraPathCount, kCameraRays,   kShadowRays,
+            kQueries,   kPhotonsTested, kPhotonsFound};
+}
+
+std::vector<std::string> runParameterKeys() {
+    using namespace key;
+    return {
+        kOptions,      kScene,       kWidth, kHeight,  kSceneSize, kRadiusFraction,      kRadius, kLightPaths,
+        kDiffuseDepth, kDirectLight, kSeed,  kThreads, kRounding,  kMeanCameraRaysTarget};
+}
+
+}  // namespace bdpm::run_schema

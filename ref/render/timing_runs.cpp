@@ -1,0 +1,182 @@
+#include "ref/render/timing_runs.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "ref/core/error.h"
+#include "ref/io/run_schema.h"
+#include "ref/io/timing_sums_json.h"
+
+namespace bdpm {
+namespace {
+
+double clampedMean(const std::vector<double>& X) {
+    double sum = 0;
+    for (double value : X) sum += std::max(0.0, value);
+    return X.empty() ? 0.0 : sum / static_cast<double>(X.size());
+}
+
+// One run of section 5: N_C(p) = k X(p), stochastically rounded, K iterations.
+TimingRunMeasurement timingRun(const SceneGeometry& geometry, ThreadPool& pool, const RenderSettings& base,
+                               const std::vector<double>& X, const TimingRunSettings& settings,
+                               bool pixelTimers, const std::string& label, RunMonitor& monitor) {
+    TimingRunMeasurement result;
+    result.label = label;
+    result.pixelTimers = pixelTimers;
+    const double Xbar = clampedMean(X);
+    result.run.rayScale = Xbar > 0 ? settings.meanCameraRays / Xbar : 0.0;
+    if (!(result.run.rayScale > 0)) throw InputError(label + ": the coefficient map is zero everywhere");
+    RenderSettings run = base;
+    run.rounding = RoundingRule::Stochastic;
+    run.timePixels = pixelTimers;
+    run.cameraRays.resize(X.size());
+    for (size_t p = 0; p < X.size(); ++p) run.cameraRays[p] = result.run.rayScale * std::max(0.0, X[p]);
+    BdpmRenderer renderer(geometry, run, pool);
+    const std::vector<IterationRecord> records =
+        renderIterations(renderer, 0, settings.iterations, label, monitor);
+    if (records.empty()) throw InputError(label + ": interrupted before the first iteration");
+    for (const IterationRecord& record : records) {
+        result.run.cameraTime += record.cameraSeconds;
+        result.run.mergeTime += record.mergeSeconds;
+        result.run.lightTime += record.lightSeconds;
+        result.cameraTimeSum.add(cameraTimeSumFromRun(record.cameraSeconds, result.run.rayScale, 1));
+        result.mergeTimeSum.add(
+            mergeTimeSumFromRun(record.mergeSeconds, result.run.rayScale, run.lightPathCount, 1));
+    }
+    result.run.lightPathCount = run.lightPathCount;
+    result.run.iterationCount = static_cast<double>(records.size());
+    const PixelAccumulators& pixels = renderer.accumulators();
+    result.pixels.lightPathCount = run.lightPathCount;
+    result.pixels.cameraSeconds = pixels.cameraSeconds;
+    result.pixels.mergeSeconds = pixels.mergeSeconds;
+    result.pixels.cameraPaths.assign(pixels.cameraPathCount.begin(), pixels.cameraPathCount.end());
+    return result;
+}
+
+// The per-pixel timers of the A- and B-runs of one level, pooled.
+PixelTimerTotals pooled(const TimingRunMeasurement& runA, const TimingRunMeasurement& runB) {
+    PixelTimerTotals totals = runA.pixels;
+    for (size_t p = 0; p < totals.cameraPaths.size(); ++p) {
+        totals.cameraSeconds[p] += runB.pixels.cameraSeconds[p];
+        totals.mergeSeconds[p] += runB.pixels.mergeSeconds[p];
+        totals.cameraPaths[p] += runB.pixels.cameraPaths[p];
+    }
+    return totals;
+}
+
+std::vector<double> perIteration(const TimingRunMeasurement& measurement) {
+    std::vector<double> paths = measurement.pixels.cameraPaths;
+    for (double& value : paths) value /= measurement.run.iterationCount;
+    return paths;
+}
+
+Json spreadJson(const RunningStats& stats) {
+    Json spread = Json::object();
+    spread[run_schema::key::kSpreadMean] = stats.mean();
+    spread[run_schema::key::kSpreadStddev] = std::sqrt(stats.variance());
+    spread[run_schema::key::kSpreadIterations] = stats.count();
+    return spread;
+}
+
+// numerator / denominator key by key over the four hat sums, as "ratio_<key>".
+void addRatios(Json& object, const TimingSums& numerator, const TimingSums& denominator) {
+    using namespace run_schema::key;
+    const std::string prefix = kRatioPrefix;
+    object[prefix + kHatAtC] = numerator.hatAtC / denominator.hatAtC;
+    object[prefix + kHatAtM] = numerator.hatAtM / denominator.hatAtM;
+    object[prefix + kHatBtC] = numerator.hatBtC / denominator.hatBtC;
+    object[prefix + kHatBtM] = numerator.hatBtM / denominator.hatBtM;
+}
+
+// The A- and B-runs at both levels, with or without per-pixel timers.
+struct RunSet {
+    TimingRunMeasurement a, b, aLow, bLow;
+};
+
+}  // namespace
+
+TimingMeasurement measureTimingSums(const SceneGeometry& geometry, ThreadPool& pool,
+                                    const std::vector<double>& A, const std::vector<double>& B,
+                                    const TimingRunSettings& settings, RunMonitor& monitor) {
+    if (settings.iterations < 1) throw InputError("timing runs: iterations must be >= 1");
+    if (!(settings.meanCameraRays > 0)) throw InputError("timing runs: the mean camera rays must be > 0");
+    const bool twoLevels = settings.lowLightPaths > 0;
+    if (twoLevels && settings.lowLightPaths >= settings.base.lightPathCount)
+        throw InputError("timing runs: the low N_L must be below N_L");
+    RenderSettings low = settings.base;
+    low.lightPathCount = settings.lowLightPaths;
+
+    TimingMeasurement result;
+    const auto makeRuns = [&](bool pixelTimers) {
+        const std::string suffix = pixelTimers ? ", per-pixel timers" : "";
+        RunSet set;
+        set.a = timingRun(geometry, pool, settings.base, A, settings, pixelTimers, "timing A-run" + suffix,
+                          monitor);
+        set.b = timingRun(geometry, pool, settings.base, B, settings, pixelTimers, "timing B-run" + suffix,
+                          monitor);
+        if (twoLevels) {
+            set.aLow = timingRun(geometry, pool, low, A, settings, pixelTimers,
+                                 "timing A-run, low N_L" + suffix, monitor);
+            set.bLow = timingRun(geometry, pool, low, B, settings, pixelTimers,
+                                 "timing B-run, low N_L" + suffix, monitor);
+        }
+        for (const TimingRunMeasurement* run : {&set.a, &set.b, &set.aLow, &set.bLow})
+            if (!run->label.empty()) result.runs.push_back(*run);
+        return set;
+    };
+    const double Abar = clampedMean(A), Bbar = clampedMean(B);
+    const auto recover = [&](const RunSet& set) {
+        return twoLevels
+                   ? recoverTimingSumsTwoLevels(set.a.run, set.aLow.run, set.b.run, set.bLow.run, Abar, Bbar)
+                   : recoverTimingSums(set.a.run, set.b.run, Abar, Bbar);
+    };
+
+    // The time sums, from runs without per-pixel timers.
+    const RunSet untimed = makeRuns(false);
+    result.paperSums = recoverTimingSums(untimed.a.run, untimed.b.run, Abar, Bbar);
+    result.sums = recover(untimed);
+    if (twoLevels) {
+        result.queryTimeA = splitQueryCost(untimed.a.run, untimed.aLow.run).queryTimeSum;
+        result.queryTimeB = splitQueryCost(untimed.b.run, untimed.bLow.run).queryTimeSum;
+    }
+    result.cameraPathsA = perIteration(untimed.a);
+    result.cameraPathsB = perIteration(untimed.b);
+
+    // The maps t_C(p), t_M(p), from the same runs with per-pixel timers.
+    const RunSet timed = makeRuns(true);
+    result.timedSums = recover(timed);
+    result.pixelTimes = twoLevels
+                            ? pixelTimesTwoLevels(pooled(timed.a, timed.b), pooled(timed.aLow, timed.bLow))
+                            : pixelTimesOneLevel(pooled(timed.a, timed.b));
+    result.mapSums = timingSumsOfMaps(A, B, result.pixelTimes, result.timedSums.tL);
+    return result;
+}
+
+Json timingMeasurementJson(const TimingMeasurement& measurement, const TimingRunSettings& settings) {
+    using namespace run_schema::key;
+    Json summary = Json::object();
+    summary[kLightPaths] = settings.base.lightPathCount;
+    summary[kIterationsPerRun] = settings.iterations;
+    const TimingRunMeasurement& runA = measurement.runs.at(0);
+    const TimingRunMeasurement& runB = measurement.runs.at(1);
+    summary[kRayScaleA] = runA.run.rayScale;
+    summary[kRayScaleB] = runB.run.rayScale;
+    addTimingSums(summary, measurement.sums);
+    summary[kLightPathsLow] = settings.lowLightPaths;
+    summary[kQueryTime][kHatAq] = measurement.queryTimeA;
+    summary[kQueryTime][kHatBq] = measurement.queryTimeB;
+    addTimingSums(summary[kPaperSingleLevel], measurement.paperSums);
+    summary[kSpread][kHatAtC] = spreadJson(runA.cameraTimeSum);
+    summary[kSpread][kHatAtM] = spreadJson(runA.mergeTimeSum);
+    summary[kSpread][kHatBtC] = spreadJson(runB.cameraTimeSum);
+    summary[kSpread][kHatBtM] = spreadJson(runB.mergeTimeSum);
+    Json& timed = summary[kPixelTimerRuns];
+    addTimingSums(timed, measurement.timedSums);
+    addRatios(timed[kTimerOverhead], measurement.timedSums, measurement.sums);
+    Json& direct = summary[kDirectSums];
+    addTimingSums(direct, measurement.mapSums);
+    addRatios(direct, measurement.mapSums, measurement.timedSums);
+    return summary;
+}
+
+}  // namespace bdpm
