@@ -20,66 +20,12 @@
 
 #include "ref/io/exr_io.h"
 #include "ref/io/json.h"
+#include "tests/cli_test_support.h"
 
 namespace {
 
 namespace fs = std::filesystem;
-
-const std::string kBinary = std::string(BDPM_BINARY_DIR) + "/bdpm";
-const std::string kCornell = std::string(BDPM_SOURCE_DIR) + "/scenes/cornell_paper.scene";
-
-// A fresh folder /tmp/bdpm-test-cli-<pid>-<n>, removed with its contents at the end of the test.
-class TempFolder {
-public:
-    TempFolder() {
-        static int count = 0;
-        path_ = "/tmp/bdpm-test-cli-" + std::to_string(::getpid()) + "-" + std::to_string(count++);
-        fs::remove_all(path_);
-        fs::create_directories(path_);
-    }
-    ~TempFolder() {
-        std::error_code ignored;
-        fs::remove_all(path_, ignored);
-    }
-    TempFolder(const TempFolder&) = delete;
-    TempFolder& operator=(const TempFolder&) = delete;
-
-    std::string file(const std::string& name) const { return path_ + "/" + name; }
-
-private:
-    std::string path_;
-};
-
-std::string readText(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::ostringstream text;
-    text << in.rdbuf();
-    return text.str();
-}
-
-void writeText(const std::string& path, const std::string& text) {
-    std::ofstream out(path, std::ios::binary);
-    out << text;
-}
-
-std::string quoted(const std::string& word) { return "'" + word + "'"; }
-
-struct RunResult {
-    int status = -1;  // exit status, -1 if the process did not exit normally
-    std::string out, err;
-};
-
-// Runs `bdpm ARGS` through the shell with stdout and stderr captured in files of folder.
-RunResult runBdpm(const std::string& args, const TempFolder& folder) {
-    const std::string outPath = folder.file("stdout.txt"), errPath = folder.file("stderr.txt");
-    const int wait = std::system(
-        (quoted(kBinary) + " " + args + " >" + quoted(outPath) + " 2>" + quoted(errPath)).c_str());
-    RunResult result;
-    if (wait != -1 && WIFEXITED(wait)) result.status = WEXITSTATUS(wait);
-    result.out = readText(outPath);
-    result.err = readText(errPath);
-    return result;
-}
+using namespace bdpm::test;
 
 // Names in dir that a run may leave behind: outputs, their temporaries and the write probe.
 std::vector<std::string> entriesOf(const std::string& dir) {
@@ -140,13 +86,14 @@ std::string writeScene(const TempFolder& folder, const std::vector<std::string>&
     return path;
 }
 
-// A one-channel N_C map with every pixel 1 except `pixel`, which gets `value`.
+// A one-channel N_C_real map (what --camera-map reads by default) with every pixel 1 except `pixel`, which
+// gets `value`.
 std::string writeCameraMap(const TempFolder& folder, int width, int height, int pixel, float value) {
     bdpm::ExrImage image;
     image.width = width;
     image.height = height;
-    image.channels["N_C"].assign(static_cast<size_t>(width) * height, 1.0f);
-    if (pixel >= 0) image.channels["N_C"][pixel] = value;
+    image.channels["N_C_real"].assign(static_cast<size_t>(width) * height, 1.0f);
+    if (pixel >= 0) image.channels["N_C_real"][pixel] = value;
     const std::string path = folder.file("map.exr");
     bdpm::writeExr(path, image);
     return path;
@@ -496,25 +443,6 @@ TEST_CASE("cli: SIGINT during a long render writes complete outputs and exits wi
     CHECK(fs::file_size(outDir + "/render.png") > 0);
     requireNoLeftovers(outDir);
 }
-
-namespace {
-
-// The Cornell box at 24x24, for end-to-end runs of the pipeline in well under a second each.
-std::string smallCornell(const TempFolder& folder) {
-    std::string text = readText(kCornell);
-    const size_t at = text.find("resolution 256 256");
-    REQUIRE(at != std::string::npos);
-    text.replace(at, std::string("resolution 256 256").size(), "resolution 24 24");
-    writeText(folder.file("small.scene"), text);
-    return folder.file("small.scene");
-}
-
-void requireSuccess(const RunResult& run) {
-    INFO("stderr: " << run.err);
-    REQUIRE(run.status == 0);
-}
-
-}  // namespace
 
 TEST_CASE("cli: estimate --resume continues the same random numbers and merge adds estimates",
           "[cli][pipeline]") {

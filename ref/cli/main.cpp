@@ -21,7 +21,8 @@ const char* kUsage =
     "                              predicted one-iteration variance: predicted.exr\n"
     "  timing SCENE --coeffs FILE --out DIR   time sums of the paper's section 5: timing.json, timing.exr\n"
     "  optimize --coeffs FILE --timing FILE --eps E --out DIR   optimal N_L, n_C, N_C(p): "
-    "optimal.exr/.json\n";
+    "optimal.exr/.json\n"
+    "  query FILE.json KEY [KEY...]   one value of a summary, for scripts\n";
 
 }  // namespace
 
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
         if (command == "predict") return bdpm::cli::predictCommand(args);
         if (command == "timing") return bdpm::cli::timingCommand(args);
         if (command == "optimize") return bdpm::cli::optimiseCommand(args);
+        if (command == "query") return bdpm::cli::queryCommand(args);
         if (command == "--help" || command == "-h" || command == "help") {
             std::cout << kUsage;
             return 0;

@@ -3,13 +3,17 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 
 #include "ref/core/error.h"
-#include "ref/io/png_writer.h"
+#include "ref/io/camera_ray_map.h"
+#include "ref/io/run_schema.h"
+#include "ref/render/render_json.h"
+#include "ref/scene/scene_parser.h"
 
 namespace bdpm::cli {
 namespace {
@@ -27,7 +31,88 @@ std::string formatSeconds(double seconds) {
     return text;
 }
 
+std::string preparedOutputFolder(const std::string& dir) {
+    prepareOutputFolder(dir);
+    return dir;
+}
+
 }  // namespace
+
+std::vector<OptionSpec> bdpmRenderOptions(const std::string& defaultIterations,
+                                          const std::string& defaultLightPaths,
+                                          const std::string& defaultCameraPaths) {
+    return {
+        {"out", "", "output folder (required)"},
+        {"iterations", defaultIterations, "iterations K"},
+        {"light-paths", defaultLightPaths, "light paths per iteration N_L"},
+        {"camera-paths", defaultCameraPaths, "uniform camera paths per pixel N_C"},
+        {"camera-map", "", "EXR with N_C(p) per pixel (see --camera-map-channel); overrides --camera-paths"},
+        {"camera-map-channel", run_schema::channel::kCameraRaysReal,
+         "channel of --camera-map: N_C_real is optimal.exr's real map (5), rounded by --rounding"},
+        {"radius", "0.0083", "merge radius R as a fraction of the scene size"},
+        {"bdd", "1", "diffuse depth of camera paths (BDD)"},
+        {"direct", "shadow",
+         "direct light at x_1..x_BDD: shadow = a shadow ray to the light, all photons merged at x_{BDD+1} "
+         "(C/N_L small, as (4)-(9) assume); photons = first-generation photons at x_1..x_BDD"},
+        {"seed", "1", "random seed"},
+        {"threads", "0", "worker threads (0 = all cores)"},
+        {"rounding", "paper",
+         "integer N_C(p): paper = max(1, round(x)); fractional = floor/ceil averaging x over iterations; "
+         "stochastic"},
+        {"time-pixels", "", "also time each pixel's camera paths and merges (t_C, t_M channels)", true},
+    };
+}
+
+int threadCountFrom(const Arguments& args) {
+    const long long threads = args.integer("threads", 0);
+    return threads == 0 ? ThreadPool::hardwareThreads() : static_cast<int>(threads);
+}
+
+Json optionsJson(const Arguments& args) {
+    Json options = Json::object();
+    for (const auto& [name, value] : args.allValues()) options[name] = value;
+    return options;
+}
+
+RenderSettings renderSettingsFrom(const Arguments& args) {
+    RenderSettings settings;
+    settings.lightPathCount = static_cast<uint32_t>(args.integer("light-paths", 1));
+    settings.radiusFraction = args.positiveReal("radius");
+    settings.diffuseDepth = static_cast<int>(args.integer("bdd", 0));
+    if (!directLightFromName(args.text("direct"), settings.directLight))
+        throw InputError("command line: --direct '" + args.text("direct") + "': expected shadow or photons");
+    settings.seed = static_cast<uint64_t>(args.integer("seed", 0));
+    if (!roundingFromName(args.text("rounding"), settings.rounding))
+        throw InputError("command line: --rounding '" + args.text("rounding") +
+                         "': expected paper, fractional or stochastic");
+    settings.timePixels = args.flag("time-pixels");
+    return settings;
+}
+
+RenderSettings renderSettingsFrom(const Arguments& args, const Scene& scene) {
+    RenderSettings settings = renderSettingsFrom(args);
+    if (args.given("camera-map")) {
+        settings.cameraRays = readCameraRayMap(args.text("camera-map"), args.text("camera-map-channel"),
+                                               scene.camera.width, scene.camera.height);
+    } else {
+        settings.cameraRays.assign(scene.pixelCount(), static_cast<double>(args.integer("camera-paths", 1)));
+    }
+    return settings;
+}
+
+Scene sceneFrom(const Arguments& args) {
+    args.requireSceneAndOut();
+    return parseSceneFile(args.positional()[0]);
+}
+
+SceneRun::SceneRun(const Arguments& args, const Scene& runScene)
+    : scene(runScene),
+      threads(threadCountFrom(args)),
+      outDir(preparedOutputFolder(args.text("out"))),
+      geometry(runScene),
+      pool(threads) {
+    installInterruptHandler();
+}
 
 void prepareOutputFolder(const std::string& dir) {
     std::error_code error;
@@ -49,6 +134,8 @@ void installInterruptHandler() {
 
 bool interrupted() { return interruptFlag; }
 
+int exitStatus() { return interrupted() ? 130 : 0; }
+
 Progress::Progress(std::string label, long long total)
     : label_(std::move(label)), total_(total), start_(std::chrono::steady_clock::now()), lastPrint_(start_) {}
 
@@ -68,46 +155,16 @@ void Progress::finish(long long done) {
                  formatSeconds(elapsed).c_str(), done < total_ ? " (interrupted)" : "");
 }
 
-Json regionMeans(const Scene& scene, const std::vector<int>& objectOfPixel,
-                 const std::vector<double>& values) {
-    std::vector<double> sums(scene.objects.size(), 0.0);
-    std::vector<long long> counts(scene.objects.size(), 0);
-    for (size_t p = 0; p < values.size(); ++p) {
-        if (objectOfPixel[p] < 0) continue;
-        sums[objectOfPixel[p]] += values[p];
-        ++counts[objectOfPixel[p]];
-    }
-    Json regions = Json::object();
-    for (size_t k = 0; k < scene.objects.size(); ++k)
-        if (counts[k] > 0) regions[scene.objects[k].name] = sums[k] / static_cast<double>(counts[k]);
-    return regions;
+void ProgressMonitor::begin(const std::string& label, long long total) { progress_.emplace(label, total); }
+
+bool ProgressMonitor::advance(long long done) {
+    if (progress_) progress_->update(done);
+    return !interrupted();
 }
 
-double imageMean(const std::vector<double>& values) {
-    double sum = 0;
-    for (double value : values) sum += value;
-    return values.empty() ? 0.0 : sum / static_cast<double>(values.size());
-}
-
-void addChannel(ExrImage& image, const std::string& name, const std::vector<double>& values) {
-    image.channels[name].assign(values.begin(), values.end());
-}
-
-void addRegionLabels(ExrImage& image, Json& summary, const Scene& scene,
-                     const std::vector<int>& objectOfPixel) {
-    image.channels["object_id"].assign(objectOfPixel.begin(), objectOfPixel.end());
-    Json names = Json::array();
-    for (const SceneObject& object : scene.objects) names.push(object.name);
-    summary["objects"] = names;
-    image.attributes["bdpm.objects"] = names.dump(0);
-}
-
-void writeRunOutputs(const std::string& dir, const std::string& name, const ExrImage& image,
-                     const std::string& previewChannel, const Json& summary) {
-    writeExr(dir + "/" + name + ".exr", image);
-    writePng(dir + "/" + name + ".png", image.width, image.height, 1,
-             toneMapPreview(image.channels.at(previewChannel)));
-    writeFileAtomic(dir + "/" + name + ".json", summary.dump() + "\n");
+void ProgressMonitor::end(long long done) {
+    if (progress_) progress_->finish(done);
+    progress_.reset();
 }
 
 }  // namespace bdpm::cli

@@ -1,15 +1,55 @@
-// What every long-running command shares: the output folder, Ctrl-C, progress, and region labels.
+// What every `bdpm` command shares: the render options and settings, the scene, the output folder, the
+// geometry and thread pool, Ctrl-C and progress. Commands parse their options, start a SceneRun and call
+// library code.
 #pragma once
 
 #include <chrono>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "ref/io/exr_io.h"
+#include "ref/cli/arguments.h"
 #include "ref/io/json.h"
-#include "ref/camera/first_hit_objects.h"
+#include "ref/render/bdpm_renderer.h"
+#include "ref/render/render_loop.h"
+#include "ref/render/thread_pool.h"
+#include "ref/scene/scene.h"
+#include "ref/scene/scene_geometry.h"
 
 namespace bdpm::cli {
+
+// Options shared by every command that renders with BDPM (render, estimate, timing): --out, --iterations,
+// --light-paths, --camera-paths, --camera-map and --camera-map-channel, --radius, --bdd, --direct, --seed,
+// --threads, --rounding, --time-pixels.
+std::vector<OptionSpec> bdpmRenderOptions(const std::string& defaultIterations,
+                                          const std::string& defaultLightPaths,
+                                          const std::string& defaultCameraPaths);
+// The render settings other than the camera rays (N_L, R, BDD, direct light, seed, rounding, per-pixel
+// timers); throws InputError naming the option and value.
+RenderSettings renderSettingsFrom(const Arguments& args);
+// The same with the camera rays: --camera-map (its --camera-map-channel) or a uniform --camera-paths.
+RenderSettings renderSettingsFrom(const Arguments& args, const Scene& scene);
+// --threads, 0 meaning every core.
+int threadCountFrom(const Arguments& args);
+// Every option as given or defaulted, as text: the "options" of a summary's parameters.
+Json optionsJson(const Arguments& args);
+
+// The one positional SCENE (with --out required), parsed.
+Scene sceneFrom(const Arguments& args);
+
+// The start of every command that renders `scene`, once its options are checked (so that a bad option
+// leaves no output folder): reads --threads, creates --out and checks it is writable, builds the geometry,
+// starts the workers and installs the Ctrl-C handler. scene must outlive the SceneRun.
+class SceneRun {
+public:
+    SceneRun(const Arguments& args, const Scene& scene);
+
+    const Scene& scene;
+    const int threads;
+    const std::string outDir;
+    const SceneGeometry geometry;
+    ThreadPool pool;
+};
 
 // Creates dir if needed and checks a file can be written there; throws InputError naming dir.
 void prepareOutputFolder(const std::string& dir);
@@ -17,6 +57,8 @@ void prepareOutputFolder(const std::string& dir);
 // Installs a SIGINT handler that only sets a flag; long loops poll interrupted() between iterations.
 void installInterruptHandler();
 bool interrupted();
+// The exit status of a command that may have been interrupted: 130 after Ctrl-C, else 0.
+int exitStatus();
 
 // Progress on stderr, at most about once per second: done/total, elapsed, estimated remaining.
 class Progress {
@@ -31,20 +73,15 @@ private:
     std::chrono::steady_clock::time_point start_, lastPrint_;
 };
 
-// JSON object: region name -> mean of values over the pixels whose first hit is that object.
-Json regionMeans(const Scene& scene, const std::vector<int>& objectOfPixel,
-                 const std::vector<double>& values);
-// Mean over all pixels.
-double imageMean(const std::vector<double>& values);
+// Reports every run of the library to stderr through Progress and stops it on Ctrl-C.
+class ProgressMonitor : public RunMonitor {
+public:
+    void begin(const std::string& label, long long total) override;
+    bool advance(long long done) override;
+    void end(long long done) override;
 
-// Adds a double map as a FLOAT channel.
-void addChannel(ExrImage& image, const std::string& name, const std::vector<double>& values);
-// The region labels as an EXR channel and JSON list, shared by every output.
-void addRegionLabels(ExrImage& image, Json& summary, const Scene& scene,
-                     const std::vector<int>& objectOfPixel);
-
-// Writes DIR/NAME.exr, DIR/NAME.png (preview of previewChannel) and DIR/NAME.json.
-void writeRunOutputs(const std::string& dir, const std::string& name, const ExrImage& image,
-                     const std::string& previewChannel, const Json& summary);
+private:
+    std::optional<Progress> progress_;  // the current run's
+};
 
 }  // namespace bdpm::cli
