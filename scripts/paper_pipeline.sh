@@ -11,7 +11,7 @@ bdpm=$1 scene=$2 out=$3 radius=${4:-0.0083}
   --light-paths 10000 --radius "$radius" --bdd 1 --seed 2
 "$bdpm" optimize --coeffs "$out/estimate/coeffs.exr" --timing "$out/timing/timing.json" --eps 0.1 \
   --nc-min 5 --nc-max 50 --out "$out/optimal" | tee "$out/chosen.txt"
-light_paths=$(sed -n 's/.*"light_paths": \([0-9]*\),*$/\1/p' "$out/optimal/optimal.json" | head -n 1)
+light_paths=$("$bdpm" query "$out/optimal/optimal.json" light_paths)
 "$bdpm" render "$scene" --out "$out/render" --camera-map "$out/optimal/optimal.exr" --light-paths "$light_paths" \
   --iterations 32 --radius "$radius" --bdd 1 --seed 3
 "$bdpm" predict --coeffs "$out/estimate/coeffs.exr" --out "$out/predicted" --light-paths "$light_paths" \

@@ -8,8 +8,9 @@ rm -rf "$out"
 "$build/bdpm-verify" run --profile "$profile" --seed "$seed" "$scene" "$out" > /dev/null || exit $?
 "$build/bdpm-verify" report "$out" || exit $?
 for chosen in "$out"/R*/optimal/optimal.json; do
-  echo "$(dirname "$(dirname "$chosen")"): N_L = $(sed -n 's/^  "light_paths": \([0-9]*\),$/\1/p' "$chosen"), \
-n_C = $(sed -n 's/^  "n_C": \(.*\),$/\1/p' "$chosen"), predicted sigma = $(sed -n 's/^  "sigma_predicted": \(.*\),$/\1/p' "$chosen")"
+  value() { "$build/bdpm" query "$chosen" "$1"; }
+  echo "$(dirname "$(dirname "$chosen")"): N_L = $(value light_paths), n_C = $(value n_C), \
+predicted sigma = $(value sigma_predicted)"
 done
 "$build/bdpm-verify" check "$out"
 status=$?

@@ -304,7 +304,9 @@ TEST_CASE("cli: --help lists every command and every option with its default", "
                                  {"camera-paths", "4"},
                                  {"camera-map", ""},
                                  {"radius", "0.0083"},
+                                 {"camera-map-channel", "N_C_real"},
                                  {"bdd", "1"},
+                                 {"direct", "shadow"},
                                  {"seed", "1"},
                                  {"threads", "0"},
                                  {"rounding", "paper"},
@@ -551,4 +553,20 @@ TEST_CASE("cli: estimate -> timing -> optimize -> render -> predict runs end to 
     for (size_t p = 0; p < predicted.channels.at("D").size(); ++p)
         REQUIRE(predicted.channels.at("D_paper_exactA")[p] ==
                 Approx(predicted.channels.at("D")[p]).epsilon(1e-5).margin(1e-30));
+}
+
+TEST_CASE("cli: query prints one value of a summary, as the scripts read it", "[cli]") {
+    TempFolder folder;
+    const std::string summary = folder.file("s.json");
+    writeText(summary,
+              R"({"light_paths": 9007199254740993, "n_C": 5.5, "name": "box", "list": [1, {"a": true}]})");
+    const RunResult integer = runBdpm("query " + summary + " light_paths", folder);
+    CHECK(integer.status == 0);
+    CHECK(integer.out == "9007199254740993\n");  // exact: the scripts pass it on as --light-paths
+    CHECK(runBdpm("query " + summary + " name", folder).out == "box\n");
+    CHECK(runBdpm("query " + summary + " list 1 a", folder).out == "true\n");
+    CHECK(runBdpm("query " + summary + " list", folder).out == "[1,{\"a\":true}]\n");
+    requireInputError(runBdpm("query " + summary + " sigma", folder), summary + ": ", {"'sigma'"},
+                      folder.file("none"));
+    requireInputError(runBdpm("query " + summary, folder), "command line: ", {"key"}, folder.file("none"));
 }
