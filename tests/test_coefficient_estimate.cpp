@@ -1,7 +1,5 @@
 // `bdpm estimate` and `bdpm merge` as library functions (ref/statistics/coefficient_estimate.h): the loop,
 // the outputs and their round trip through the files, resume and merge.
-#include <unistd.h>
-
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <set>
@@ -11,6 +9,7 @@
 #include "ref/io/run_schema.h"
 #include "ref/render/render_json.h"
 #include "ref/statistics/coefficient_estimate.h"
+#include "tests/cli_test_support.h"
 #include "tests/render_test_support.h"
 
 using namespace bdpm;
@@ -18,21 +17,6 @@ using namespace bdpm::test;
 namespace schema = bdpm::run_schema;
 
 namespace {
-
-// A fresh folder removed at the end of the test.
-struct Folder {
-    std::string path;
-    Folder() {
-        static int count = 0;
-        path = "/tmp/bdpm-test-estimate-" + std::to_string(::getpid()) + "-" + std::to_string(count++);
-        std::filesystem::remove_all(path);
-        std::filesystem::create_directories(path);
-    }
-    ~Folder() {
-        std::error_code ignored;
-        std::filesystem::remove_all(path, ignored);
-    }
-};
 
 struct Setup {
     Scene scene = loadScene("box_closed.scene", 8, 6);
@@ -80,9 +64,9 @@ TEST_CASE("estimate: continued iterations equal one run, and the outputs round-t
     const std::vector<int> objects = noObjects(setup.scene);
     const CoefficientOutputs outputs = coefficientOutputs(whole, setup.scene.objectNames(), objects,
                                                           parametersOf(setup, 4), Json::array(), false);
-    Folder folder;
-    writeCoefficientOutputs(folder.path, whole, outputs);
-    const ExrImage image = readExr(folder.path + "/" + schema::file::kCoeffsExr);
+    TempFolder folder;
+    writeCoefficientOutputs(folder.path(), whole, outputs);
+    const ExrImage image = readExr(folder.path() + "/" + schema::file::kCoeffsExr);
     std::set<std::string> channels;
     for (const auto& entry : image.channels) channels.insert(entry.first);
     const std::vector<std::string> declared = schema::coefficientChannels();
@@ -97,7 +81,7 @@ TEST_CASE("estimate: continued iterations equal one run, and the outputs round-t
                 static_cast<float>(pixel.luminance.variance()));
         REQUIRE(image.channels.at(schema::channel::kIterations)[p] == 4.0f);
     }
-    const Json summary = readJsonFile(folder.path + "/" + schema::file::kCoeffsJson);
+    const Json summary = readJsonFile(folder.path() + "/" + schema::file::kCoeffsJson);
     double Vbar = 0;
     for (int p = 0; p < width * height; ++p) Vbar += whole.pixel(p % width, p / width).pairVariance.mean();
     CHECK(summary.at(schema::key::kVbar).number() == Approx(Vbar / (width * height)).epsilon(1e-14));
@@ -105,7 +89,7 @@ TEST_CASE("estimate: continued iterations equal one run, and the outputs round-t
     CHECK(summary.at(schema::key::kRegionB).contains("room"));
     // The state file reloads to the same accumulator.
     const VarianceAccumulator reloaded =
-        VarianceAccumulator::load(folder.path + "/" + schema::file::kCoeffsState);
+        VarianceAccumulator::load(folder.path() + "/" + schema::file::kCoeffsState);
     CHECK(reloaded.pixel(3, 2).exactA.mean() == whole.pixel(3, 2).exactA.mean());
 }
 
@@ -114,9 +98,9 @@ TEST_CASE("estimate: resume and merge accept only the same estimate, and merge e
     Setup setup;
     const int width = setup.scene.camera.width, height = setup.scene.camera.height;
     const std::vector<int> objects = noObjects(setup.scene);
-    Folder seed1, seed2;
+    TempFolder seed1, seed2;
     for (const auto& [dir, seed] :
-         {std::make_pair(seed1.path, uint64_t(1)), std::make_pair(seed2.path, uint64_t(2))}) {
+         {std::make_pair(seed1.path(), uint64_t(1)), std::make_pair(seed2.path(), uint64_t(2))}) {
         VarianceAccumulator accumulator(width, height, 60, 3);
         estimate(setup, accumulator, seed, 2);
         const Json records = Json(std::vector<double>{1.0, 2.0});
@@ -125,20 +109,20 @@ TEST_CASE("estimate: resume and merge accept only the same estimate, and merge e
                                                    parametersOf(setup, seed), records, false));
     }
 
-    const SavedEstimate resumed = estimateToResume(seed1.path, parametersOf(setup, 1));
+    const SavedEstimate resumed = estimateToResume(seed1.path(), parametersOf(setup, 1));
     CHECK(resumed.accumulator.iterationCount() == 2);
     CHECK(resumed.iterationRecords.size() == 2);
-    CHECK_THROWS_WITH(estimateToResume(seed1.path, parametersOf(setup, 2)), Catch::Contains("--seed"));
+    CHECK_THROWS_WITH(estimateToResume(seed1.path(), parametersOf(setup, 2)), Catch::Contains("--seed"));
     Json otherRadius = parametersOf(setup, 1);
     otherRadius[schema::key::kRadiusFraction] = 0.1;
-    CHECK_THROWS_WITH(estimateToResume(seed1.path, otherRadius), Catch::Contains("radius_fraction"));
+    CHECK_THROWS_WITH(estimateToResume(seed1.path(), otherRadius), Catch::Contains("radius_fraction"));
 
-    const SavedEstimate merged = mergeEstimates({seed1.path, seed2.path});
+    const SavedEstimate merged = mergeEstimates({seed1.path(), seed2.path()});
     CHECK(merged.accumulator.iterationCount() == 4);
     CHECK(merged.iterationRecords.size() == 4);
     CHECK(merged.parameters.at(schema::key::kSeed).dump(0) == "[1,2]");
-    CHECK_THROWS_WITH(mergeEstimates({seed1.path, seed1.path}), Catch::Contains("already merged"));
-    CHECK_THROWS_AS(mergeEstimates({seed1.path}), InputError);
+    CHECK_THROWS_WITH(mergeEstimates({seed1.path(), seed1.path()}), Catch::Contains("already merged"));
+    CHECK_THROWS_AS(mergeEstimates({seed1.path()}), InputError);
 
     Json expected = parametersOf(setup, 1), actual = expected;
     actual[schema::key::kDirectLight] = "shadow";  // uniformSettings keeps RenderSettings' photons

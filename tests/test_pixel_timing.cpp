@@ -6,33 +6,16 @@
 #include "ref/core/rng.h"
 #include "ref/optimiser/optimiser.h"
 #include "ref/optimiser/pixel_timing.h"
+#include "tests/timing_test_support.h"
 
 using namespace bdpm;
+using namespace bdpm::test;
 
 namespace {
 
-// A synthetic renderer's costs per pixel: t_C per camera path, q per grid query (one per camera path
-// whatever N_L), t_M per (camera path, light path) pair; and the maps A, B that choose the rays.
-struct Costs {
-    std::vector<double> A, B, tC, q, tM;
-};
-
-Costs syntheticCosts(int pixels) {
-    Costs costs;
-    PathRng rng(9, 0, RngRole::Test, 0);
-    for (int p = 0; p < pixels; ++p) {
-        costs.A.push_back(100 * rng.uniform());
-        costs.B.push_back(rng.uniform());
-        costs.tC.push_back(1e-6 * (1 + rng.uniform()));
-        costs.q.push_back(2e-7 * (1 + rng.uniform()));
-        costs.tM.push_back(1e-11 * (1 + rng.uniform()));
-    }
-    return costs;
-}
-
 // What per-pixel timers measure in K iterations with N_C(p) = k X(p) (real, as an expectation).
-PixelTimerTotals measured(const Costs& costs, const std::vector<double>& X, double k, double lightPaths,
-                          double iterations) {
+PixelTimerTotals measured(const SyntheticCosts& costs, const std::vector<double>& X, double k,
+                          double lightPaths, double iterations) {
     PixelTimerTotals totals;
     totals.lightPathCount = lightPaths;
     for (size_t p = 0; p < X.size(); ++p) {
@@ -42,20 +25,6 @@ PixelTimerTotals measured(const Costs& costs, const std::vector<double>& X, doub
         totals.mergeSeconds.push_back(paths * (costs.q[p] + lightPaths * costs.tM[p]));
     }
     return totals;
-}
-
-// The totals of the same run, as the time sums see them.
-TimingRun runOf(const PixelTimerTotals& totals, double k, double iterations) {
-    TimingRun run;
-    run.rayScale = k;
-    run.lightPathCount = totals.lightPathCount;
-    run.iterationCount = iterations;
-    for (size_t p = 0; p < totals.cameraPaths.size(); ++p) {
-        run.cameraTime += totals.cameraSeconds[p];
-        run.mergeTime += totals.mergeSeconds[p];
-    }
-    run.lightTime = iterations * totals.lightPathCount * 3e-7;
-    return run;
 }
 
 PixelTimerTotals pooled(PixelTimerTotals a, const PixelTimerTotals& b) {
@@ -71,7 +40,7 @@ PixelTimerTotals pooled(PixelTimerTotals a, const PixelTimerTotals& b) {
 
 TEST_CASE("pixel timing: two N_L recover t_C + q and t_M pixel by pixel; one N_L folds q into t_M",
           "[optimiser][timing]") {
-    const Costs costs = syntheticCosts(300);
+    const SyntheticCosts costs = syntheticCosts(300, 9);
     const double kA = 0.1, kB = 10, high = 10000, low = 1000;
     const PixelTimerTotals aHigh = measured(costs, costs.A, kA, high, 4),
                            aLow = measured(costs, costs.A, kA, low, 4);
@@ -88,8 +57,9 @@ TEST_CASE("pixel timing: two N_L recover t_C + q and t_M pixel by pixel; one N_L
         REQUIRE(one.mergeTime[p] == Approx(costs.tM[p] + costs.q[p] / high).epsilon(1e-9));
     }
     // The maps' sums are the two-level time sums of the same runs (the cross-check of timing.json).
-    const TimingSums fromRuns = recoverTimingSumsTwoLevels(runOf(aHigh, kA, 4), runOf(aLow, kA, 4),
-                                                           runOf(bHigh, kB, 4), runOf(bLow, kB, 4), 0, 0);
+    const TimingSums fromRuns = recoverTimingSumsTwoLevels(
+        syntheticRun(costs, costs.A, kA, high, 4), syntheticRun(costs, costs.A, kA, low, 4),
+        syntheticRun(costs, costs.B, kB, high, 4), syntheticRun(costs, costs.B, kB, low, 4), 0, 0);
     const TimingSums fromMaps = timingSumsOfMaps(costs.A, costs.B, two, fromRuns.tL);
     CHECK(fromMaps.hatAtC == Approx(fromRuns.hatAtC).epsilon(1e-9));
     CHECK(fromMaps.hatAtM == Approx(fromRuns.hatAtM).epsilon(1e-9));

@@ -49,6 +49,13 @@ Maps testMaps(int pixels) {
     return maps;
 }
 
+// The closed box at 8x6 with its coefficient maps.
+struct Setup {
+    Scene scene = loadScene("box_closed.scene", 8, 6);
+    SceneGeometry geometry{scene};
+    Maps maps = testMaps(scene.pixelCount());
+};
+
 bool allZero(const std::vector<double>& values) {
     for (double value : values)
         if (value != 0) return false;
@@ -64,10 +71,9 @@ double sumOf(const std::vector<double>& values) {
 }  // namespace
 
 TEST_CASE("render loop: a monitor sees every run and stops it between iterations", "[render][timing]") {
-    const Scene scene = loadScene("box_closed.scene", 8, 6);
-    const SceneGeometry geometry(scene);
+    const Setup setup;
     ThreadPool pool(1);
-    BdpmRenderer renderer(geometry, uniformSettings(scene, 50, 1, 0.05, 1, 3), pool);
+    BdpmRenderer renderer(setup.geometry, uniformSettings(setup.scene, 50, 1, 0.05, 1, 3), pool);
     CountingMonitor monitor(2);
     int after = 0;
     const std::vector<IterationRecord> records =
@@ -83,10 +89,11 @@ TEST_CASE("render loop: a monitor sees every run and stops it between iterations
 
 TEST_CASE("timing runs: sums from runs without per-pixel timers, maps from the same runs with them",
           "[render][timing]") {
-    const Scene scene = loadScene("box_closed.scene", 8, 6);
-    const SceneGeometry geometry(scene);
+    const Setup setup;
+    const Scene& scene = setup.scene;
+    const SceneGeometry& geometry = setup.geometry;
+    const Maps& maps = setup.maps;
     ThreadPool pool(2);
-    const Maps maps = testMaps(scene.pixelCount());
     TimingRunSettings settings;
     settings.base = uniformSettings(scene, 400, 1, 0.05, 1, 11);
     settings.meanCameraRays = 3;
@@ -152,12 +159,12 @@ TEST_CASE("timing runs: sums from runs without per-pixel timers, maps from the s
 }
 
 TEST_CASE("timing runs: the paper's single pair, and refused settings", "[render][timing]") {
-    const Scene scene = loadScene("box_closed.scene", 8, 6);
-    const SceneGeometry geometry(scene);
+    const Setup setup;
+    const SceneGeometry& geometry = setup.geometry;
+    const Maps& maps = setup.maps;
     ThreadPool pool(1);
-    const Maps maps = testMaps(scene.pixelCount());
     TimingRunSettings settings;
-    settings.base = uniformSettings(scene, 100, 1, 0.05, 1, 2);
+    settings.base = uniformSettings(setup.scene, 100, 1, 0.05, 1, 2);
     settings.iterations = 1;
     RunMonitor quiet;
     const TimingMeasurement single = measureTimingSums(geometry, pool, maps.A, maps.B, settings, quiet);

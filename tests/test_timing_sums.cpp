@@ -5,43 +5,12 @@
 #include "ref/core/error.h"
 #include "ref/core/rng.h"
 #include "ref/optimiser/optimiser.h"
+#include "tests/timing_test_support.h"
 
 using namespace bdpm;
+using namespace bdpm::test;
 
 namespace {
-
-// A synthetic renderer's costs: t_C(p) per camera path, q(p) per grid query, t_M(p) per (camera, light) pair.
-struct SyntheticCosts {
-    std::vector<double> A, B, tC, q, tM;
-};
-
-SyntheticCosts syntheticCosts(int pixels) {
-    SyntheticCosts costs;
-    PathRng rng(5, 0, RngRole::Test, 0);
-    for (int p = 0; p < pixels; ++p) {
-        costs.A.push_back(100 * rng.uniform());
-        costs.B.push_back(rng.uniform());
-        costs.tC.push_back(1e-6 * (1 + rng.uniform()));
-        costs.q.push_back(2e-7 * (1 + rng.uniform()));
-        costs.tM.push_back(1e-11 * (1 + rng.uniform()));
-    }
-    return costs;
-}
-
-// The times one run with N_C(p) = k X(p) measures in K iterations.
-TimingRun syntheticRun(const SyntheticCosts& costs, const std::vector<double>& X, double k, double lightPaths,
-                       double iterations) {
-    TimingRun run;
-    run.rayScale = k;
-    run.lightPathCount = lightPaths;
-    run.iterationCount = iterations;
-    for (size_t p = 0; p < X.size(); ++p) {
-        run.cameraTime += iterations * k * X[p] * costs.tC[p];
-        run.mergeTime += iterations * k * X[p] * (costs.q[p] + lightPaths * costs.tM[p]);
-    }
-    run.lightTime = iterations * lightPaths * 3e-7;
-    return run;
-}
 
 double weightedSum(const std::vector<double>& X, const std::vector<double>& t) {
     double sum = 0;
@@ -53,7 +22,7 @@ double weightedSum(const std::vector<double>& X, const std::vector<double>& t) {
 
 TEST_CASE("timing: two runs at different N_L recover the per-pair and per-query sums",
           "[optimiser][timing]") {
-    const SyntheticCosts costs = syntheticCosts(500);
+    const SyntheticCosts costs = syntheticCosts(500, 5);
     const double kA = 0.1, kB = 10;
     const TimingRun aHigh = syntheticRun(costs, costs.A, kA, 10000, 4),
                     aLow = syntheticRun(costs, costs.A, kA, 1000, 4);
@@ -82,7 +51,7 @@ TEST_CASE("timing: two runs at different N_L recover the per-pair and per-query 
 }
 
 TEST_CASE("timing: the two-level split rejects runs it cannot compare", "[optimiser][timing]") {
-    const SyntheticCosts costs = syntheticCosts(10);
+    const SyntheticCosts costs = syntheticCosts(10, 5);
     const TimingRun high = syntheticRun(costs, costs.A, 0.1, 10000, 2);
     CHECK_THROWS_AS(splitQueryCost(high, syntheticRun(costs, costs.A, 0.2, 1000, 2)), InputError);
     CHECK_THROWS_AS(splitQueryCost(high, syntheticRun(costs, costs.A, 0.1, 10000, 2)), InputError);

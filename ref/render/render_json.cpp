@@ -5,51 +5,46 @@
 namespace bdpm {
 namespace {
 
-struct DirectLightName {
-    DirectLight value;
+template <class Enum>
+struct NamedValue {
+    Enum value;
     const char* name;
 };
-constexpr DirectLightName kDirectLightNames[] = {{DirectLight::NextEvent, "shadow"},
-                                                 {DirectLight::Photons, "photons"}};
+constexpr NamedValue<DirectLight> kDirectLightNames[] = {{DirectLight::NextEvent, "shadow"},
+                                                         {DirectLight::Photons, "photons"}};
+constexpr NamedValue<RoundingRule> kRoundingNames[] = {{RoundingRule::Paper, "paper"},
+                                                       {RoundingRule::Fractional, "fractional"},
+                                                       {RoundingRule::Stochastic, "stochastic"}};
 
-struct RoundingName {
-    RoundingRule value;
-    const char* name;
-};
-constexpr RoundingName kRoundingNames[] = {{RoundingRule::Paper, "paper"},
-                                           {RoundingRule::Fractional, "fractional"},
-                                           {RoundingRule::Stochastic, "stochastic"}};
+template <class Enum, size_t N>
+const char* nameIn(const NamedValue<Enum> (&table)[N], Enum value) {
+    for (const NamedValue<Enum>& entry : table)
+        if (entry.value == value) return entry.name;
+    return "";
+}
+
+template <class Enum, size_t N>
+bool valueIn(const NamedValue<Enum> (&table)[N], const std::string& name, Enum& value) {
+    for (const NamedValue<Enum>& entry : table)
+        if (name == entry.name) {
+            value = entry.value;
+            return true;
+        }
+    return false;
+}
 
 }  // namespace
 
-const char* directLightName(DirectLight directLight) {
-    for (const DirectLightName& entry : kDirectLightNames)
-        if (entry.value == directLight) return entry.name;
-    return "";
-}
+const char* directLightName(DirectLight directLight) { return nameIn(kDirectLightNames, directLight); }
 
-const char* roundingName(RoundingRule rule) {
-    for (const RoundingName& entry : kRoundingNames)
-        if (entry.value == rule) return entry.name;
-    return "";
-}
+const char* roundingName(RoundingRule rule) { return nameIn(kRoundingNames, rule); }
 
 bool directLightFromName(const std::string& name, DirectLight& directLight) {
-    for (const DirectLightName& entry : kDirectLightNames)
-        if (name == entry.name) {
-            directLight = entry.value;
-            return true;
-        }
-    return false;
+    return valueIn(kDirectLightNames, name, directLight);
 }
 
 bool roundingFromName(const std::string& name, RoundingRule& rule) {
-    for (const RoundingName& entry : kRoundingNames)
-        if (name == entry.name) {
-            rule = entry.value;
-            return true;
-        }
-    return false;
+    return valueIn(kRoundingNames, name, rule);
 }
 
 Json iterationRecordsJson(const std::vector<IterationRecord>& records) {
