@@ -103,15 +103,15 @@ TEST_CASE("timing runs: sums from runs without per-pixel timers, maps from the s
     const TimingMeasurement measurement =
         measureTimingSums(geometry, pool, maps.A, maps.B, settings, monitor);
 
-    // A and B at both N_L, first without, then with per-pixel timers.
+    // A and B at both N_L, each without and then at once with per-pixel timers.
     REQUIRE(measurement.runs.size() == 8);
     CHECK(monitor.labels.size() == 8);
     for (size_t k = 0; k < 8; ++k) {
         const TimingRunMeasurement& run = measurement.runs[k];
         INFO("run " << run.label);
-        CHECK(run.pixelTimers == (k >= 4));
+        CHECK(run.pixelTimers == (k % 2 == 1));
         CHECK(run.run.iterationCount == 2);
-        CHECK(run.run.lightPathCount == (k % 4 < 2 ? 400 : 40));
+        CHECK(run.run.lightPathCount == (k < 4 ? 400 : 40));
         // Without per-pixel timers no pixel clock ran: the totals carry no timer overhead.
         if (!run.pixelTimers) {
             CHECK(allZero(run.pixels.cameraSeconds));
@@ -119,7 +119,7 @@ TEST_CASE("timing runs: sums from runs without per-pixel timers, maps from the s
         } else {
             CHECK(sumOf(run.pixels.cameraSeconds) > 0);
             // The timed twin has the same random numbers, hence exactly the same camera paths.
-            CHECK(run.pixels.cameraPaths == measurement.runs[k - 4].pixels.cameraPaths);
+            CHECK(run.pixels.cameraPaths == measurement.runs[k - 1].pixels.cameraPaths);
         }
     }
     // N_C(p) = k X(p) with k = mean rays / mean(max(X, 0)), stochastically rounded per iteration.
@@ -127,6 +127,8 @@ TEST_CASE("timing runs: sums from runs without per-pixel timers, maps from the s
     for (double a : maps.A) Abar += a / maps.A.size();
     const double kA = settings.meanCameraRays / Abar;
     CHECK(measurement.runs[0].run.rayScale == Approx(kA).epsilon(1e-15));
+    CHECK(measurement.rayScaleA == measurement.runs[0].run.rayScale);
+    CHECK(measurement.spreadAtC.count() == 2);
     for (int p = 0; p < scene.pixelCount(); ++p) {
         double expected = 0;
         for (int k = 0; k < 2; ++k)

@@ -106,24 +106,25 @@ TimingMeasurement measureTimingSums(const SceneGeometry& geometry, ThreadPool& p
     RenderSettings low = settings.base;
     low.lightPathCount = settings.lowLightPaths;
 
+    // Each run without per-pixel timers is followed at once by its twin with them, so that a slow drift of
+    // the machine's speed affects both alike and their ratio shows the timers' own cost.
     TimingMeasurement result;
-    const auto makeRuns = [&](bool pixelTimers) {
-        const std::string suffix = pixelTimers ? ", per-pixel timers" : "";
-        RunSet set;
-        set.a = timingRun(geometry, pool, settings.base, A, settings, pixelTimers, "timing A-run" + suffix,
-                          monitor);
-        set.b = timingRun(geometry, pool, settings.base, B, settings, pixelTimers, "timing B-run" + suffix,
-                          monitor);
-        if (twoLevels) {
-            set.aLow = timingRun(geometry, pool, low, A, settings, pixelTimers,
-                                 "timing A-run, low N_L" + suffix, monitor);
-            set.bLow = timingRun(geometry, pool, low, B, settings, pixelTimers,
-                                 "timing B-run, low N_L" + suffix, monitor);
-        }
-        for (const TimingRunMeasurement* run : {&set.a, &set.b, &set.aLow, &set.bLow})
-            if (!run->label.empty()) result.runs.push_back(*run);
-        return set;
+    RunSet untimed, timed;
+    const auto makePair = [&](const RenderSettings& level, const std::vector<double>& X,
+                              const std::string& label, TimingRunMeasurement& withoutTimers,
+                              TimingRunMeasurement& withTimers) {
+        withoutTimers = timingRun(geometry, pool, level, X, settings, false, label, monitor);
+        withTimers =
+            timingRun(geometry, pool, level, X, settings, true, label + ", per-pixel timers", monitor);
+        result.runs.push_back(withoutTimers);
+        result.runs.push_back(withTimers);
     };
+    makePair(settings.base, A, "timing A-run", untimed.a, timed.a);
+    makePair(settings.base, B, "timing B-run", untimed.b, timed.b);
+    if (twoLevels) {
+        makePair(low, A, "timing A-run, low N_L", untimed.aLow, timed.aLow);
+        makePair(low, B, "timing B-run, low N_L", untimed.bLow, timed.bLow);
+    }
     const double Abar = clampedMean(A), Bbar = clampedMean(B);
     const auto recover = [&](const RunSet& set) {
         return twoLevels
@@ -131,8 +132,7 @@ TimingMeasurement measureTimingSums(const SceneGeometry& geometry, ThreadPool& p
                    : recoverTimingSums(set.a.run, set.b.run, Abar, Bbar);
     };
 
-    // The time sums, from runs without per-pixel timers.
-    const RunSet untimed = makeRuns(false);
+    // The time sums, from the runs without per-pixel timers.
     result.paperSums = recoverTimingSums(untimed.a.run, untimed.b.run, Abar, Bbar);
     result.sums = recover(untimed);
     if (twoLevels) {
@@ -141,9 +141,14 @@ TimingMeasurement measureTimingSums(const SceneGeometry& geometry, ThreadPool& p
     }
     result.cameraPathsA = perIteration(untimed.a);
     result.cameraPathsB = perIteration(untimed.b);
+    result.rayScaleA = untimed.a.run.rayScale;
+    result.rayScaleB = untimed.b.run.rayScale;
+    result.spreadAtC = untimed.a.cameraTimeSum;
+    result.spreadAtM = untimed.a.mergeTimeSum;
+    result.spreadBtC = untimed.b.cameraTimeSum;
+    result.spreadBtM = untimed.b.mergeTimeSum;
 
-    // The maps t_C(p), t_M(p), from the same runs with per-pixel timers.
-    const RunSet timed = makeRuns(true);
+    // The maps t_C(p), t_M(p), from the twins with per-pixel timers.
     result.timedSums = recover(timed);
     result.pixelTimes = twoLevels
                             ? pixelTimesTwoLevels(pooled(timed.a, timed.b), pooled(timed.aLow, timed.bLow))
@@ -157,19 +162,17 @@ Json timingMeasurementJson(const TimingMeasurement& measurement, const TimingRun
     Json summary = Json::object();
     summary[kLightPaths] = settings.base.lightPathCount;
     summary[kIterationsPerRun] = settings.iterations;
-    const TimingRunMeasurement& runA = measurement.runs.at(0);
-    const TimingRunMeasurement& runB = measurement.runs.at(1);
-    summary[kRayScaleA] = runA.run.rayScale;
-    summary[kRayScaleB] = runB.run.rayScale;
+    summary[kRayScaleA] = measurement.rayScaleA;
+    summary[kRayScaleB] = measurement.rayScaleB;
     addTimingSums(summary, measurement.sums);
     summary[kLightPathsLow] = settings.lowLightPaths;
     summary[kQueryTime][kHatAq] = measurement.queryTimeA;
     summary[kQueryTime][kHatBq] = measurement.queryTimeB;
     addTimingSums(summary[kPaperSingleLevel], measurement.paperSums);
-    summary[kSpread][kHatAtC] = spreadJson(runA.cameraTimeSum);
-    summary[kSpread][kHatAtM] = spreadJson(runA.mergeTimeSum);
-    summary[kSpread][kHatBtC] = spreadJson(runB.cameraTimeSum);
-    summary[kSpread][kHatBtM] = spreadJson(runB.mergeTimeSum);
+    summary[kSpread][kHatAtC] = spreadJson(measurement.spreadAtC);
+    summary[kSpread][kHatAtM] = spreadJson(measurement.spreadAtM);
+    summary[kSpread][kHatBtC] = spreadJson(measurement.spreadBtC);
+    summary[kSpread][kHatBtM] = spreadJson(measurement.spreadBtM);
     Json& timed = summary[kPixelTimerRuns];
     addTimingSums(timed, measurement.timedSums);
     addRatios(timed[kTimerOverhead], measurement.timedSums, measurement.sums);

@@ -42,11 +42,14 @@ struct TimingMeasurement {
     PixelTimes pixelTimes;  // t_C(p), t_M(p) from the runs with per-pixel timers, split like the sums
     TimingSums mapSums;     // timingSumsOfMaps of pixelTimes, with timedSums' t_L
     std::vector<double> cameraPathsA, cameraPathsB;  // camera paths per iteration of the high A-, B-runs
-    std::vector<TimingRunMeasurement> runs;          // every run, in the order made
+    double rayScaleA = 0, rayScaleB = 0;             // k_A, k_B
+    // The per-iteration values of the four sums in the high runs without per-pixel timers: their spread.
+    RunningStats spreadAtC, spreadAtM, spreadBtC, spreadBtM;
+    std::vector<TimingRunMeasurement> runs;  // every run, in the order made
 };
 
-// Makes the runs: A and B at N_L, then at lowLightPaths (if > 0), each first without and then with
-// per-pixel timers (the same random numbers, so the same work). A and B are the coefficient maps that
+// Makes the runs: A and B at N_L, then at lowLightPaths (if > 0), each without per-pixel timers and at once
+// again with them (the same random numbers, so the same work). A and B are the coefficient maps that
 // choose the rays. Throws InputError when a map is zero everywhere, on invalid settings, or when the monitor
 // stops a run before its first iteration.
 TimingMeasurement measureTimingSums(const SceneGeometry& geometry, ThreadPool& pool,
