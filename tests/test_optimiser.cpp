@@ -1,4 +1,4 @@
-// The optimiser (METHOD.md sections 6-7) and the integer rays per pixel (section 8).
+// The optimiser (paper_notes.md 2.5-2.7) and the integer rays per pixel (2.8).
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>

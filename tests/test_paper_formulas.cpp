@@ -1,4 +1,4 @@
-// The paper's formulas (METHOD.md sections 3-6) against brute force and closed forms.
+// The paper's formulas (paper_notes.md section 2) against brute force and closed forms.
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>

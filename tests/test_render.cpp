@@ -48,7 +48,8 @@ TEST_CASE("Inside a closed sphere every BDD converges to the analytic radiance",
     const SphereCase sphere = sphereCase();
     REQUIRE(sphere.allowance < 2e-3);
     const SceneGeometry geometry(sphere.scene);
-    // Both sources of direct light at x_1..x_BDD: first-generation photons (METHOD.md's reading) and shadow rays.
+    // Both sources of direct light at x_1..x_BDD (paper_notes.md 1.4): first-generation photons and shadow
+    // rays.
     for (const auto& [diffuseDepth, directLight] :
          std::vector<std::pair<int, DirectLight>>{{0, DirectLight::Photons},
                                                   {1, DirectLight::Photons},

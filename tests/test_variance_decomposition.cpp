@@ -1,4 +1,5 @@
-// Tests of the per-pixel V, B, C estimators (METHOD sections 3 and 9), their accumulation, merge and files.
+// Tests of the per-pixel V, B, C estimators (paper_notes.md sections 2.2 and 3), their accumulation, merge
+// and files.
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -205,7 +206,8 @@ DenseSums denseSums(const std::vector<double>& matrix, int lightCount, int camer
     return sums;
 }
 
-// [METHOD 9] the literal estimators from unshifted sums, as printed (the reference for the rearrangement).
+// [paper_notes.md 3.2] the literal estimators from unshifted sums, as written there (the reference for the
+// rearrangement).
 struct LiteralTerms {
     long double v, b, c;
 };
@@ -311,7 +313,7 @@ TEST_CASE("decomposition: the sparse collector gives the sums of the dense matri
     }
 }
 
-TEST_CASE("decomposition: the ANOVA arrangement equals the literal METHOD 9 estimators for any shift",
+TEST_CASE("decomposition: the ANOVA arrangement equals the literal estimators for any shift",
           "[decomposition]") {
     PathRng rng(12, 0, RngRole::Test, 1);
     PixelPairCollector collector;

@@ -88,7 +88,7 @@ struct Bounds3 {
     bool empty() const { return lower.x > upper.x || lower.y > upper.y || lower.z > upper.z; }
     Vec3 extent() const { return upper - lower; }
     Vec3 centre() const { return (lower + upper) * 0.5; }
-    // Largest edge of the box: the paper's "scene size" [METHOD.md section 1, reading].
+    // Largest edge of the box: the paper's "scene size" [paper_notes.md 1.1, reading].
     double largestEdge() const { return empty() ? 0.0 : maxComponent(extent()); }
     double surfaceArea() const {
         if (empty()) return 0.0;

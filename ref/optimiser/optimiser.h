@@ -1,4 +1,4 @@
-// The choice of the rays of one BDPM iteration (paper Sec. 4-5, METHOD.md sections 6-7): the time sums from
+// The choice of the rays of one BDPM iteration (paper Sec. 4-5, paper_notes.md 2.5-2.7): the time sums from
 // timing runs, then n_C for (1 + eps) times the limiting noise, N_L from (6), and the camera-ray map (5).
 #pragma once
 
@@ -10,7 +10,7 @@
 
 namespace bdpm {
 
-// One timing run of METHOD.md section 7: N_C(p) = k X(p) camera paths (X = A or B, stochastically rounded),
+// One timing run of paper_notes.md 2.6: N_C(p) = k X(p) camera paths (X = A or B, stochastically rounded),
 // N_L light paths per iteration, the partial times summed over its iterations.
 struct TimingRun {
     double cameraTime = 0.0;      // T_C, seconds

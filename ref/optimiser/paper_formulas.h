@@ -1,4 +1,4 @@
-// The formulas of the paper's sections 2-5 (METHOD.md sections 3-7), one function per formula.
+// The formulas of the paper's sections 2-5 (paper_notes.md section 2), one function per formula.
 // Pure: no rendering code, only the standard library, so the verifier can link this alone.
 //
 // Units: F in radiance; V, A, B, C in radiance^2; t_L in seconds per light path, t_C(p) in seconds per camera
@@ -129,7 +129,7 @@ double lightPathsInf(const TimingSums& sums);
 // With a = t_L Abar, b = t_L Bbar, h = hat(A t_C), m = hat(B t_M), E = eps sigma_inf,
 // P = a sqrt(m) + b sqrt(h), Q = P + hypot(P, sqrt(a b E)):
 //   v = b E / Q,  1/n_C = E (v + 2 sqrt(m)) / Q,  N_L = sqrt(h) / (v + sqrt(m)),
-// which is METHOD.md section 6's v-form multiplied through by b (so it also holds at b = 0).
+// which is the v-form of paper_notes.md 2.5 multiplied through by b (so it also holds at b = 0).
 // Defined answers: eps = 0 or sigma_inf = 0 -> n_C = +inf, N_L = N_L,inf; b = 0 -> n_C = a/E, N_L =
 // sqrt(h/m); a = 0 and (b = 0 or h = 0) -> sigma_min does not depend on n_C: n_C = 0 (any n_C; the caller
 // clamps up); h = 0 -> N_L = 0 (the caller clamps to 1). Throws InputError for eps < 0, inf or NaN, or

@@ -22,7 +22,7 @@ void requireRayCount(double value) {
 
 uint32_t paperRound(double value) {
     requireRayCount(value);
-    // [METHOD.md section 8, reading]
+    // [paper_notes.md 2.8, reading]
     return std::max<uint32_t>(1u, static_cast<uint32_t>(std::round(value)));
 }
 

@@ -1,4 +1,4 @@
-// Integer camera rays per pixel from the real N_C(p) of (5) (METHOD.md sections 7-8).
+// Integer camera rays per pixel from the real N_C(p) of (5) (paper_notes.md 2.6 and 2.8).
 // Every rule is a pure function of (value, seed, iteration, pixelIndex); random numbers come from PathRng
 // with RngRole::CameraRayCount, so the counts do not depend on threads or schedule.
 #pragma once
@@ -14,15 +14,15 @@ enum class RoundingRule {
     Fractional,  // floor(x) or ceil(x) so that the average over K iterations is x within 1/K
 };
 
-// [METHOD.md section 8, reading] max(1, round(x)), round half away from zero. Throws InputError for x < 0,
+// [paper_notes.md 2.8, reading] max(1, round(x)), round half away from zero. Throws InputError for x < 0,
 // NaN or x >= 2^32 - 1.
 uint32_t paperRound(double value);
 
-// [METHOD.md section 7] Unbiased stochastic rounding: floor(x) + [u < x - floor(x)], u the uniform of
+// [paper_notes.md 2.6] Unbiased stochastic rounding: floor(x) + [u < x - floor(x)], u the uniform of
 // PathRng(seed, iteration, CameraRayCount, pixelIndex) at dimension 0. Fresh u every iteration.
 uint32_t stochasticRound(double value, uint64_t seed, uint64_t iteration, uint64_t pixelIndex);
 
-// [METHOD.md section 8] Fractional allocation across iterations by a phase-shifted error-diffusion
+// [paper_notes.md 2.8] Fractional allocation across iterations by a phase-shifted error-diffusion
 // (Beatty) sequence: count_k = floor(x) + floor((k + 1) f + phi) - floor(k f + phi), f = frac(x), with a
 // per-pixel phase phi = PathRng(seed, 0, CameraRayCount, pixelIndex) at dimension 1, fixed over iterations.
 // The sum over k = 0..K-1 telescopes to K floor(x) + floor(K f + phi), so the K-iteration average is x within

@@ -52,7 +52,7 @@ struct Scene {
         }
         return b;
     }
-    // The paper's "scene size": the largest edge of the bounding box [METHOD.md section 1, reading].
+    // The paper's "scene size": the largest edge of the bounding box [paper_notes.md 1.1, reading].
     double sceneSize() const { return bounds().largestEdge(); }
     int pixelCount() const { return camera.width * camera.height; }
     // The object names in index order: the region labels of every output.

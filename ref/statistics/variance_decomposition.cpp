@@ -135,7 +135,8 @@ VarianceTerms estimateVarianceTerms(const PixelIterationSums& sums) {
     const double n = a * b;
 
     // Sums of squared deviations of two-way ANOVA; each is >= 0 exactly, so rounding below 0 is clipped.
-    // [METHOD 9] Q, S2, R2, T enter only through these; T'^2/n is O(variance) because the shift ~ the mean.
+    // [paper_notes.md 3.4] Q, S2, R2, T enter only through these; T'^2/n is O(variance) because the shift ~
+    // the mean.
     const double meanOffsetSquares = sums.sum * sums.sum / n;
     const double totalSS = std::max(0.0, sums.sumSquares - meanOffsetSquares);  // sum (F_ij - Fbar)^2
     const double lightSS =
@@ -147,7 +148,7 @@ VarianceTerms estimateVarianceTerms(const PixelIterationSums& sums) {
     const double cameraMS = cameraSS / (b - 1);
     const double residualMS = residualSS / ((a - 1) * (b - 1));
 
-    // [METHOD 9] the four unbiased moment estimators, combined as in [METHOD 3], reduce exactly to:
+    // [paper_notes.md 3.2] the four unbiased moment estimators, combined as in 2.1, reduce exactly to (3.3):
     terms.lightTerm = (lightMS - residualMS) / b;    // C = <<F>_C^2>_L - <<F>>^2
     terms.cameraTerm = (cameraMS - residualMS) / a;  // B = <<F>_L^2>_C - <<F>>^2
     terms.exactA = residualMS;                       // A = V - B - C

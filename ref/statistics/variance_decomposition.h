@@ -1,5 +1,5 @@
-// Per-pixel estimation of the noise terms V, B, C of one BDPM iteration (METHOD sections 3 and 9) from the
-// sparse N_L x N_C matrix F_ij, and their accumulation over iterations with save, load and merge.
+// Per-pixel estimation of the noise terms V, B, C of one BDPM iteration (paper_notes.md sections 2.2 and 3)
+// from the sparse N_L x N_C matrix F_ij, and their accumulation over iterations with save, load and merge.
 #pragma once
 
 #include <cstdint>
@@ -10,7 +10,7 @@
 
 namespace bdpm {
 
-// The four sums of METHOD section 9 over the full N_L x N_C matrix (zeros included) of G_ij = F_ij - shift.
+// The four sums of paper_notes.md 3.2 over the full N_L x N_C matrix (zeros included) of G_ij = F_ij - shift.
 // V, B, C do not depend on the shift; a shift close to the pixel mean keeps every sum O(variance).
 struct PixelIterationSums {
     int64_t lightPathCount = 0;    // N_L
@@ -90,8 +90,8 @@ struct VarianceTerms {
     double exactA = 0;          // A = V - B - C (the exact reading of (D')); never negative
 };
 
-// The unbiased estimators of METHOD section 9, arranged as two-way ANOVA mean squares of the shifted sums
-// (see .notes-decomposition.md): no difference of large uncentred moments is formed.
+// The unbiased estimators of paper_notes.md 3.2, arranged as two-way ANOVA mean squares of the shifted sums
+// (derived in paper_notes.md 3.3-3.4): no difference of large uncentred moments is formed.
 VarianceTerms estimateVarianceTerms(const PixelIterationSums& sums);
 
 // Count, mean and M2 over iterations of every per-iteration estimate of one pixel.
