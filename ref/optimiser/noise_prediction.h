@@ -13,8 +13,8 @@ struct PredictedVariance {
     std::vector<double> noLightTerm;          // (4) with A = V
 };
 
-// Pixel by pixel; a pixel with N_C(p) = 0 has no estimate and gets NaN in every map. Throws InputError on
-// maps of unequal sizes or N_L < 1.
+// [Eqs. (D), (D'), (4)] Pixel by pixel; a pixel with N_C(p) = 0 has no estimate and gets NaN in every map.
+// Throws InputError on maps of unequal sizes or N_L < 1.
 PredictedVariance predictVariance(const std::vector<double>& V, const std::vector<double>& B,
                                   const std::vector<double>& C, double lightPathCount,
                                   const std::vector<double>& cameraPathCount);
