@@ -10,9 +10,8 @@ const std::vector<ClaimSpec>& claimTable() {
         {"1a", "(D) predicts the measured noise where V dominates (Figure 3)",
          "log(measured / predicted) of the variance summed over a cell, averaged over the cells with weights "
          "1/se^2",
-         "cells (render, region) of optimal, uniform, nc5_nl_third, nc5_nl_triple, nc10, nc20, over the pixels "
-         "with N_C(p) >= 3 (where (5) governs; 2c judges the others), >= 16 of them, and V/(N_L N_C) at least half "
-         "of (D); (D) from the independent estimate with the N_C(p) used",
+         "cells (render, region) of optimal, uniform, nc5_nl_third, nc5_nl_triple, nc10, nc20 with >= 16 pixels "
+         "and V/(N_L N_C) at least half of (D); (D) from the independent estimate with the N_C(p) used",
          {-kTenPercent, kTenPercent}, "|log ratio| <= log 1.1",
          "(D) is exact for unbiased V, B, C, so the truth is 0; a 10 % error in D moves N_C(p) of (5) by 10 % "
          "and sigma at the optimum by under 1 %, so 10 % is what 'predicts well' must mean for the method"},
@@ -25,11 +24,11 @@ const std::vector<ClaimSpec>& claimTable() {
          {-kTenPercent, kTenPercent}, "|log ratio| <= log 1.1",
          "as 1a; C is tested only where it moves the prediction by 10 % or more"},
         {"1d", "(4) predicts the measured noise block by block on the optimal render (Figure 3)",
-         "mean square relative error of (4) over square blocks of width/16 pixels (their summed variance), "
+         "mean square relative error of (4) over square blocks of width/8 pixels (their summed variance), "
          "without the noise of the measurement: "
          "mean[((m_a - D4)(m_b - D4) - se_D^2) / D4^2], m_a, m_b the variance measured by two halves of the "
          "batches and D4 the prediction with its standard error se_D",
-         "the blocks of optimal whose every pixel has N_C(p) >= 3 and C/N_L below a tenth of (D) (the premise of "
+         "the blocks of optimal whose every pixel sees the scene with C/N_L below a tenth of (D) (the premise of "
          "(4))", {-INFINITY, 0.04}, "<= 0.04 (RMS 20 %)",
          "a local error of 20 % RMS moves N_C(p) by 20 % and sigma at the optimum by ~2 %; a single pixel's "
          "variance is too noisy to judge (paper_notes.md section 5)"},
@@ -71,8 +70,9 @@ const std::vector<ClaimSpec>& claimTable() {
          {-std::log(1.25), std::log(1.25)}, "within a factor 1.25",
          "the time sums are measured in a few iterations of other maps; 25 % is a model 'quite good'"},
         {"5b", "at small n_C the real time exceeds (9) because rounding raises N_C(p)",
-         "beta = log(t_paper / t_fractional) measured over the same log ratio of (2) with the per-pixel times "
-         "t_C(p), t_M(p) and the integer against the real N_C(p)",
+         "beta = log(t_paper / t_fractional) measured over the same log ratio of (2) with counted work: the camera "
+         "and merge phases as the camera rays, shadow rays, queries and photons tested each render counted, times "
+         "unit costs fitted over every member of the run",
          "nc5 (paper rounding) and nc5_frac (fractional allocation) of one real map, interleaved",
          {0.5, 1.5}, "0.5 <= beta <= 1.5", "beta = 1 when rounding explains the excess, 0 when it has none"},
         {"5c", "(9) agrees worse at small n_C than at large (Tables 3-4)",

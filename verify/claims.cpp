@@ -190,14 +190,7 @@ std::vector<std::string> predictionRenders(const Manifest& m) {
     return names;
 }
 
-// Claim 1 judges the pixels where (5) governs, N_C(p) >= 3 (claim 2c those where rounding does).
-constexpr double kGovernedRays = 3;
 
-std::vector<char> governedIn(const RenderRun& run) {
-    std::vector<char> mask = validIn({&run});
-    for (size_t p = 0; p < mask.size(); ++p) mask[p] = mask[p] && run.cameraPaths[p] >= kGovernedRays;
-    return mask;
-}
 
 // Claim 1a/1b: cells (render, region) where term `dominant` (0 = V, 1 = B) is at least half of (D).
 Judged claimPredictionCells(const RadiusRun& d, const Manifest& m, int dominant, const std::string& id, double alpha) {
@@ -206,7 +199,7 @@ Judged claimPredictionCells(const RadiusRun& d, const Manifest& m, int dominant,
     std::string where;
     for (const std::string& name : predictionRenders(m)) {
         const RenderRun& run = d.render(name);
-        const std::vector<char> valid = governedIn(run);
+        const std::vector<char> valid = validIn({&run});
         for (size_t region = 0; region < run.objects.size(); ++region) {
             const std::vector<char> mask = andRegion(valid, run, static_cast<int>(region));
             if (count(mask) < kMinRegionPixels) continue;
@@ -256,7 +249,7 @@ Judged claimPredictionLightTerm(const RadiusRun& d, const Manifest& m, double al
     int pixels = 0;
     for (const std::string& name : predictionRenders(m)) {
         const RenderRun& run = d.render(name);
-        std::vector<char> mask = governedIn(run);
+        std::vector<char> mask = validIn({&run});
         const int validPixels = count(mask);
         double predicted = 0, errorSquares = 0;
         for (size_t p = 0; p < mask.size(); ++p) {
@@ -289,17 +282,17 @@ Judged claimPredictionLightTerm(const RadiusRun& d, const Manifest& m, double al
     return j;
 }
 
-// Claim 1d: the mean square relative error of (4) over square blocks of width/16 pixels (each block's
-// summed variance; a single pixel's variance is too noisy to judge, paper_notes.md section 5), every pixel of
-// the block governed by (5) and with C/N_L under a tenth of (D), the premise of (4). The batches split into
+// Claim 1d: the mean square relative error of (4) over square blocks of width/8 pixels (each block's summed
+// variance; a single pixel's variance is too noisy to judge, paper_notes.md section 5), every pixel of the
+// block seeing the scene with C/N_L under a tenth of (D), the premise of (4). The batches split into
 // halves a and b give two independent measurements, so (m_a - D)(m_b - D) estimates (m - D)^2 without the
 // measurement's own noise; the prediction's noise (its standard error squared) is taken off. Replicates
 // leave out one pair of batches (one from each half).
 Judged claimPredictionBlocks(const RadiusRun& d, double alpha) {
     const RenderRun& run = d.render(kOptimalMember);
-    const std::vector<char> governed = governedIn(run);
+    const std::vector<char> valid = validIn({&run});
     const size_t half = run.batchVariance.size() / 2;
-    const int side = std::max(2, run.width / 16);
+    const int side = std::max(2, run.width / 8);
     struct Block {
         std::vector<size_t> pixels;
         double predicted = 0, predictedError2 = 0;
@@ -313,7 +306,7 @@ Judged claimPredictionBlocks(const RadiusRun& d, double alpha) {
                 for (int x = bx; x < std::min(run.width, bx + side) && usable; ++x) {
                     const size_t p = static_cast<size_t>(y) * run.width + x;
                     const PixelPrediction pixel = predictPixel(d.checkCoeffs, p, run.lightPaths, run.cameraPaths[p]);
-                    usable = governed[p] && pixel.C < 0.1 * pixel.total();
+                    usable = valid[p] && pixel.C < 0.1 * pixel.total();
                     if (!usable) break;
                     const auto at = [&](const char* name) {
                         return static_cast<double>(d.checkCoeffs.channels.at(name)[p]);
@@ -325,7 +318,7 @@ Judged claimPredictionBlocks(const RadiusRun& d, double alpha) {
                 }
             if (usable && block.predicted > 0) blocks.push_back(block);
         }
-    if (blocks.size() < 16) return nothingToJudge(fmt("%d blocks governed by (5)", int(blocks.size())));
+    if (blocks.size() < 16) return nothingToJudge(fmt("%d blocks that see the scene", int(blocks.size())));
     auto excess = [&](int leftPair) {
         double sum = 0;
         for (const Block& block : blocks) {
@@ -440,7 +433,7 @@ Judged claimSweep(const RadiusRun& d, const Manifest& m, const ReplicatedSums& s
     // Pixels with an expected 3 camera paths per variance batch in every member: a batch variance needs two.
     std::vector<char> mask = validIn(runs);
     for (const RenderRun* run : runs) {
-        const double perBatch = static_cast<double>(run->iterations.size()) / schema::kVarianceBatches;
+        const double perBatch = static_cast<double>(run->iterations.size()) / run_schema::kVarianceBatches;
         for (size_t p = 0; p < mask.size(); ++p) mask[p] = mask[p] && run->cameraPathsTarget[p] * perBatch >= 3;
     }
     if (count(mask) < kMinRegionPixels) return nothingToJudge("fewer than 16 pixels with 3 paths per batch");
@@ -542,22 +535,75 @@ Judged claimTimeModel(const RadiusRun& d, const Manifest& m, const ReplicatedSum
     return j;
 }
 
-Judged claimRoundingTime(const RadiusRun& d, const Manifest& m, const ReplicatedSums& sums, double alpha) {
+// (2) with counted work: the camera and merge phases of every member of the set, per iteration, as a linear
+// function of its camera rays, shadow rays, grid queries and photons tested, plus a constant (the fixed cost);
+// the unit costs by least squares over the members, all measured in the same interleaved run.
+struct CountedWorkModel {
+    std::vector<double> unitCosts;  // constant, per camera ray, shadow ray, query, photon tested
+    double predict(const RenderRun& run) const {
+        const std::vector<double> x = run.meanCounters();
+        double t = unitCosts[0];
+        for (size_t k = 0; k < x.size(); ++k) t += unitCosts[k + 1] * x[k];
+        return t;
+    }
+};
+
+CountedWorkModel fitCountedWork(const RadiusRun& d) {
+    // Normal equations of the least squares fit, in units that keep them well conditioned.
+    const size_t unknowns = 1 + RenderRun::kCounters;
+    std::vector<std::vector<double>> normal(unknowns, std::vector<double>(unknowns + 1, 0.0));
+    std::vector<double> scale(unknowns, 1.0);
+    for (const auto& entry : d.renders) {
+        const std::vector<double> x = entry.second.meanCounters();
+        for (size_t k = 0; k < x.size(); ++k) scale[k + 1] = std::max(scale[k + 1], x[k]);
+    }
+    for (const auto& entry : d.renders) {
+        const RenderRun& run = entry.second;
+        std::vector<double> row = {1.0};
+        for (double x : run.meanCounters()) row.push_back(x);
+        for (size_t k = 0; k < unknowns; ++k) row[k] /= scale[k];
+        double y = 0;
+        for (const IterationTime& it : run.iterations) y += (it.cpuCamera + it.cpuMerge) / run.iterations.size();
+        for (size_t a = 0; a < unknowns; ++a) {
+            for (size_t b = 0; b < unknowns; ++b) normal[a][b] += row[a] * row[b];
+            normal[a][unknowns] += row[a] * y;
+        }
+    }
+    // Gauss-Jordan with partial pivoting.
+    for (size_t c = 0; c < unknowns; ++c) {
+        size_t pivot = c;
+        for (size_t r = c + 1; r < unknowns; ++r)
+            if (std::fabs(normal[r][c]) > std::fabs(normal[pivot][c])) pivot = r;
+        std::swap(normal[c], normal[pivot]);
+        if (normal[c][c] == 0) throw std::logic_error("counted work: singular fit");
+        for (size_t r = 0; r < unknowns; ++r) {
+            if (r == c) continue;
+            const double f = normal[r][c] / normal[c][c];
+            for (size_t k = c; k <= unknowns; ++k) normal[r][k] -= f * normal[c][k];
+        }
+    }
+    CountedWorkModel model;
+    for (size_t k = 0; k < unknowns; ++k) model.unitCosts.push_back(normal[k][unknowns] / normal[k][k] / scale[k]);
+    return model;
+}
+
+Judged claimRoundingTime(const RadiusRun& d, const Manifest& m, double alpha) {
     const double n = m.paperSweep.front();
     const RenderRun& paper = d.render(paperMember(n));
     const RenderRun& fractional = d.render(fractionalMember(n));
-    auto model = [&](const RenderRun& run) {  // [Eq. (2')] with the rays each render used
-        return sums.fixedTime(-1) + partialTimes(sums.paper(-1).tL, run.lightPaths, d.tC, d.tM,
-                                                 std::vector<double>(run.cameraPaths.begin(), run.cameraPaths.end()))
-                                        .total();
-    };
-    const double implied = std::log(model(paper) / model(fractional));
+    // [Eq. (2)] with counted work: what the rays paper rounding adds cost at the run's unit costs; the light
+    // phase (the same N_L) as measured.
+    const CountedWorkModel model = fitCountedWork(d);
+    const double light = phaseCpuPerIteration(fractional, 0).value;
+    const double implied = std::log((light + model.predict(paper)) / (light + model.predict(fractional)));
     const Replicated beta = combine({cpuPerIteration(paper), cpuPerIteration(fractional)},
                                     [implied](const std::vector<double>& x) { return std::log(x[0] / x[1]) / implied; });
     Judged j;
     j.decision = decide(estimateOf(beta), claimSpec("5b").band, alpha);
-    j.statistic = fmt("n_C=%g: t_paper/t_fractional measured %.4f, by (2') %.4f: beta %.3f", n,
-                      std::exp(beta.value * implied), std::exp(implied), beta.value);
+    j.statistic = fmt("n_C=%g: camera paths %.0f against %.0f per iteration; t_paper/t_fractional measured %.4f, by "
+                      "(2) with counted work %.4f: beta %.3f",
+                      n, paper.counters[0], fractional.counters[0], std::exp(beta.value * implied),
+                      std::exp(implied), beta.value);
     j.why = "paper rounding against fractional allocation of the same real map, interleaved";
     return j;
 }
@@ -702,7 +748,7 @@ CheckResult evaluateClaims(const std::string& out) {
         add("4a", claimWideOptimum(d, sums[k], manifest.paperSweep.front(), "4a", alpha), true);
         add("4b", claimWideOptimum(d, sums[k], manifest.paperSweep.back(), "4b", alpha), true);
         add("5a", claimTimeModel(d, manifest, sums[k], alpha), true);
-        add("5b", claimRoundingTime(d, manifest, sums[k], alpha), false);
+        add("5b", claimRoundingTime(d, manifest, alpha), false);
         add("5c", claimTimeModelWorseAtSmall(d, manifest, sums[k], alpha), true);
         add("7", claimBeatsUniform(d, alpha), true);
         add("8a", claimHomogeneityGrows(d, manifest, alpha), true);

@@ -98,7 +98,7 @@ void writeMap(const std::string& path, int width, int height, const std::vector<
     ExrImage image;
     image.width = width;
     image.height = height;
-    image.channels[schema::kRaysReal].assign(rays.begin(), rays.end());
+    image.channels[run_schema::channel::kCameraRaysReal].assign(rays.begin(), rays.end());
     writeExr(path, image);
 }
 
@@ -181,12 +181,12 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
         // What the renders will cost: (2) with the per-pixel times of timing.exr.
         const TimingSums sums = timingSumsFromJson(readJsonFile(timingJson), timingJson);
         const ExrImage timingMaps = readExr(dir + "/" + kTiming + "/timing.exr");
-        const std::vector<double> tC = toDouble(timingMaps.channel(schema::kCameraTime, "timing.exr"));
-        const std::vector<double> tM = toDouble(timingMaps.channel(schema::kMergeTime, "timing.exr"));
+        const std::vector<double> tC = toDouble(timingMaps.channel(run_schema::channel::kCameraTime, "timing.exr"));
+        const std::vector<double> tM = toDouble(timingMaps.channel(run_schema::channel::kMergeTime, "timing.exr"));
         auto iterationsFor = [&](double lightPaths, const std::vector<double>& rays, double cpuSeconds) {
             const double tau = std::max(1e-9, partialTimes(sums.tL, lightPaths, tC, tM, rays).total());
-            const double batches = std::ceil(cpuSeconds / tau / schema::kVarianceBatches);
-            return static_cast<int>(std::clamp(batches * schema::kVarianceBatches, double(profile.minIterations),
+            const double batches = std::ceil(cpuSeconds / tau / run_schema::kVarianceBatches);
+            return static_cast<int>(std::clamp(batches * run_schema::kVarianceBatches, double(profile.minIterations),
                                                double(profile.maxIterations)));
         };
 
@@ -201,11 +201,16 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
                                                   lightPathVariant(profile.paperSweep.front(), true)};
         auto addMember = [&](const std::string& name, double lightPaths, const std::string& mapPath,
                              const std::string& rounding, const std::string& role, double meanRays) {
-            const double budget =
-                profile.memberCpuSeconds *
-                (std::find(precise.begin(), precise.end(), name) != precise.end() ? 2.0 : 1.0);
+            // The timing runs measure the sums and the fixed cost that every time claim uses: twice too, and
+            // the run with few rays, whose intercept is the fixed cost, four times.
+            const bool timingRun = name.rfind("timing_", 0) == 0;
+            const double budget = profile.memberCpuSeconds *
+                                  (name == kTimingFewRaysMember ? 4.0
+                                   : timingRun || std::find(precise.begin(), precise.end(), name) != precise.end()
+                                       ? 2.0
+                                       : 1.0);
             const ExrImage map = readExr(mapPath);
-            const std::vector<double> real = toDouble(map.channel(schema::kRaysReal, mapPath));
+            const std::vector<double> real = toDouble(map.channel(run_schema::channel::kCameraRaysReal, mapPath));
             Json member = Json::object();
             member["name"] = name;
             member["light_paths"] = std::round(lightPaths);
@@ -282,7 +287,7 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
             return 1;
         // The noise reference: a long render of the optimal rays with its own seed.
         const std::vector<double> optimalRays = expectedRays(
-            toDouble(readExr(dir + "/" + kOptimal + "/optimal.exr").channel(schema::kRaysReal, "optimal.exr")),
+            toDouble(readExr(dir + "/" + kOptimal + "/optimal.exr").channel(run_schema::channel::kCameraRaysReal, "optimal.exr")),
             "paper");
         if (bdpm.call("converged render of the optimal rays" + at,
                       with({"render", scenePath, "--out", dir + "/" + kConverged, "--camera-map",

@@ -70,10 +70,10 @@ std::vector<double> toDouble(const std::vector<float>& values) { return {values.
 
 // Mean over iterations of one per-iteration time, with the replicates that leave out one batch.
 Replicated iterationMean(const RenderRun& run, const std::function<double(const IterationTime&)>& value) {
-    std::vector<double> sums(schema::kVarianceBatches, 0.0), counts(schema::kVarianceBatches, 0.0);
+    std::vector<double> sums(run_schema::kVarianceBatches, 0.0), counts(run_schema::kVarianceBatches, 0.0);
     double total = 0;
     for (const IterationTime& it : run.iterations) {
-        const int batch = schema::varianceBatchOf(it.iteration);
+        const int batch = run_schema::varianceBatchOf(it.iteration);
         sums[batch] += value(it);
         counts[batch] += 1;
         total += value(it);
@@ -81,7 +81,7 @@ Replicated iterationMean(const RenderRun& run, const std::function<double(const 
     const double n = static_cast<double>(run.iterations.size());
     Replicated result;
     result.value = total / n;
-    for (int b = 0; b < schema::kVarianceBatches; ++b)
+    for (int b = 0; b < run_schema::kVarianceBatches; ++b)
         result.leaveOut.push_back(n > counts[b] ? (total - sums[b]) / (n - counts[b]) : result.value);
     return result;
 }
@@ -121,24 +121,24 @@ double RenderRun::variance(size_t p) const {
 RenderRun loadRender(const std::string& folder, bool withCheckpoints) {
     RenderRun run;
     run.folder = folder;
-    const std::string exrPath = folder + "/" + schema::kRenderExr;
-    const std::string jsonPath = folder + "/" + schema::kRenderJson;
-    std::vector<std::string> channels = {schema::kMean, schema::kMeanStderr, schema::kCameraPathsUsed,
-                                         schema::kCameraPathsTarget, schema::kObjectId};
-    for (int b = 0; b < schema::kVarianceBatches; ++b) channels.push_back(schema::varianceBatch(b));
+    const std::string exrPath = folder + "/" + run_schema::file::kRenderExr;
+    const std::string jsonPath = folder + "/" + run_schema::file::kRenderJson;
+    std::vector<std::string> channels = {run_schema::channel::kMean, run_schema::channel::kMeanStderr, run_schema::channel::kCameraPaths,
+                                         run_schema::channel::kCameraPathsTarget, run_schema::channel::kObjectId};
+    for (int b = 0; b < run_schema::kVarianceBatches; ++b) channels.push_back(run_schema::channel::varianceBatch(b));
     const ExrImage image = loadExrChecked(exrPath, channels);
     const Json json = loadJsonChecked(jsonPath);
     run.width = image.width;
     run.height = image.height;
-    run.mean = image.channel(schema::kMean, exrPath);
-    run.meanStderr = image.channel(schema::kMeanStderr, exrPath);
-    run.cameraPaths = image.channel(schema::kCameraPathsUsed, exrPath);
-    run.cameraPathsTarget = image.channel(schema::kCameraPathsTarget, exrPath);
-    run.objectId = image.channel(schema::kObjectId, exrPath);
-    for (int b = 0; b < schema::kVarianceBatches; ++b) {
-        run.batchVariance.push_back(image.channel(schema::varianceBatch(b), exrPath));
+    run.mean = image.channel(run_schema::channel::kMean, exrPath);
+    run.meanStderr = image.channel(run_schema::channel::kMeanStderr, exrPath);
+    run.cameraPaths = image.channel(run_schema::channel::kCameraPaths, exrPath);
+    run.cameraPathsTarget = image.channel(run_schema::channel::kCameraPathsTarget, exrPath);
+    run.objectId = image.channel(run_schema::channel::kObjectId, exrPath);
+    for (int b = 0; b < run_schema::kVarianceBatches; ++b) {
+        run.batchVariance.push_back(image.channel(run_schema::channel::varianceBatch(b), exrPath));
         for (float v : run.batchVariance.back())
-            if (v < 0) throw InputError(exrPath, 0, "negative variance in " + schema::varianceBatch(b));
+            if (v < 0) throw InputError(exrPath, 0, "negative variance in " + run_schema::channel::varianceBatch(b));
     }
     if (!json.contains("objects") || !json.at("objects").isArray())
         throw InputError(jsonPath, 0, "missing 'objects'");
@@ -157,39 +157,44 @@ RenderRun loadRender(const std::string& folder, bool withCheckpoints) {
     run.seed = numberAt(parameters, "seed", jsonPath);
     run.rounding = stringAt(parameters, "rounding", jsonPath);
     run.scene = stringAt(parameters, "scene", jsonPath);
-    run.cameraMap = parameters.contains("camera_map") ? stringAt(parameters, "camera_map", jsonPath) : "";
+    run.cameraMap = stringAt(json, run_schema::key::kCameraMap, jsonPath);
     if (!json.contains("iterations") || !json.at("iterations").isArray() ||
-        json.at("iterations").size() < 2 * static_cast<size_t>(schema::kVarianceBatches))
+        json.at("iterations").size() < 2 * static_cast<size_t>(run_schema::kVarianceBatches))
         throw InputError(jsonPath, 0,
-                         "needs at least " + std::to_string(2 * schema::kVarianceBatches) +
+                         "needs at least " + std::to_string(2 * run_schema::kVarianceBatches) +
                              " recorded iterations (two per variance batch)");
     for (const Json& it : json.at("iterations").items()) {
         IterationTime time;
         time.iteration = static_cast<int>(numberAt(it, "iteration", jsonPath));
-        time.cpuLight = numberAt(it, schema::kLightCpu, jsonPath);
-        time.cpuCamera = numberAt(it, schema::kCameraCpu, jsonPath);
-        time.cpuMerge = numberAt(it, schema::kMergeCpu, jsonPath);
+        time.cpuLight = numberAt(it, run_schema::key::kLightCpuSeconds, jsonPath);
+        time.cpuCamera = numberAt(it, run_schema::key::kCameraCpuSeconds, jsonPath);
+        time.cpuMerge = numberAt(it, run_schema::key::kMergeCpuSeconds, jsonPath);
         time.cpu = time.cpuLight + time.cpuCamera + time.cpuMerge;
-        time.phase = numberAt(it, schema::kLightSeconds, jsonPath) + numberAt(it, schema::kCameraSeconds, jsonPath) +
-                     numberAt(it, schema::kMergeSeconds, jsonPath);
-        time.wall = numberAt(it, schema::kWallSeconds, jsonPath);
+        time.phase = numberAt(it, run_schema::key::kLightSeconds, jsonPath) + numberAt(it, run_schema::key::kCameraSeconds, jsonPath) +
+                     numberAt(it, run_schema::key::kMergeSeconds, jsonPath);
+        time.wall = numberAt(it, run_schema::key::kWallSeconds, jsonPath);
         if (!(time.cpu > 0) || !(time.wall > 0)) throw InputError(jsonPath, 0, "iteration times must be > 0");
         run.iterations.push_back(time);
+        using namespace run_schema::key;
+        const char* counters[] = {kCameraPathCount, kCameraRays, kShadowRays, kQueries, kPhotonsTested};
+        run.counters.resize(5, 0.0);
+        for (size_t k = 0; k < 5; ++k) run.counters[k] += numberAt(it, counters[k], jsonPath);
     }
+    for (double& counter : run.counters) counter /= static_cast<double>(run.iterations.size());
     if (withCheckpoints) {
-        const std::string checkpointsPath = folder + "/" + schema::kCheckpointsExr;
+        const std::string checkpointsPath = folder + "/" + run_schema::file::kCheckpointsExr;
         if (!json.contains("checkpoints") || !json.at("checkpoints").isArray())
             throw InputError(jsonPath, 0, "missing 'checkpoints'");
         std::vector<std::string> names;
         for (const Json& c : json.at("checkpoints").items())
-            names.push_back(schema::checkpointMean(static_cast<int>(numberAt(c, "iterations", jsonPath))));
+            names.push_back(run_schema::channel::checkpointMean(static_cast<int>(numberAt(c, "iterations", jsonPath))));
         const ExrImage checkpoints = loadExrChecked(checkpointsPath, names);
         for (const Json& c : json.at("checkpoints").items()) {
             CheckpointData data;
             data.iterations = static_cast<int>(numberAt(c, "iterations", jsonPath));
             data.cpuSeconds = numberAt(c, "cpu_seconds", jsonPath);
             data.wallSeconds = numberAt(c, "wall_seconds", jsonPath);
-            data.mean = checkpoints.channel(schema::checkpointMean(data.iterations), checkpointsPath);
+            data.mean = checkpoints.channel(run_schema::channel::checkpointMean(data.iterations), checkpointsPath);
             run.checkpoints.push_back(std::move(data));
         }
     }
@@ -235,7 +240,7 @@ RadiusRun loadRadius(const std::string& out, const Manifest& manifest, double ra
     data.radius = radius;
     data.dir = radiusFolder(out, radius);
     const std::string coeffsPath = data.dir + "/" + kEstimate + "/coeffs.exr";
-    data.coeffs = loadExrChecked(coeffsPath, {"V", "B", "C", "V_stderr", "B_stderr", "C_stderr", schema::kObjectId});
+    data.coeffs = loadExrChecked(coeffsPath, {"V", "B", "C", "V_stderr", "B_stderr", "C_stderr", run_schema::channel::kObjectId});
     data.checkCoeffs = loadExrChecked(data.dir + "/" + kEstimateCheck + "/coeffs.exr",
                                       {"V", "B", "C", "V_stderr", "B_stderr", "C_stderr"});
     const std::string timingPath = data.dir + "/" + kTiming + "/timing.json";
@@ -246,9 +251,9 @@ RadiusRun loadRadius(const std::string& out, const Manifest& manifest, double ra
     data.A = smoothedCoefficient(data.coeffs, "V", smoothing, coeffsPath);
     data.B = smoothedCoefficient(data.coeffs, "B", smoothing, coeffsPath);
     const std::string timingExr = data.dir + "/" + kTiming + "/timing.exr";
-    const ExrImage timingMaps = loadExrChecked(timingExr, {schema::kCameraTime, schema::kMergeTime});
-    data.tC = toDouble(timingMaps.channel(schema::kCameraTime, timingExr));
-    data.tM = toDouble(timingMaps.channel(schema::kMergeTime, timingExr));
+    const ExrImage timingMaps = loadExrChecked(timingExr, {run_schema::channel::kCameraTime, run_schema::channel::kMergeTime});
+    data.tC = toDouble(timingMaps.channel(run_schema::channel::kCameraTime, timingExr));
+    data.tM = toDouble(timingMaps.channel(run_schema::channel::kMergeTime, timingExr));
     data.optimal = loadJsonChecked(data.dir + "/" + kOptimal + "/optimal.json");
     std::vector<double> sweep = manifest.paperSweep;
     sweep.insert(sweep.end(), manifest.fractionalSweep.begin(), manifest.fractionalSweep.end());
@@ -263,10 +268,10 @@ RadiusRun loadRadius(const std::string& out, const Manifest& manifest, double ra
     for (const Json& member : set.at("members").items()) {
         const std::string name = stringAt(member, "name", setPath);
         const std::string folder = data.dir + "/" + kRenders + "/" + name;
-        const std::string jsonPath = folder + "/" + schema::kRenderJson;
+        const std::string jsonPath = folder + "/" + run_schema::file::kRenderJson;
         RenderRun run = loadRender(folder, true);
         if (run.width != data.coeffs.width || run.height != data.coeffs.height)
-            throw InputError(folder + "/" + schema::kRenderExr, 0, "size differs from the coefficients");
+            throw InputError(folder + "/" + run_schema::file::kRenderExr, 0, "size differs from the coefficients");
         requireClose(run.lightPaths, numberAt(member, "light_paths", setPath), 0, jsonPath, "N_L");
         requireClose(run.radiusFraction, radius, 1e-12, jsonPath, "the radius");
         if (run.rounding != stringAt(member, "rounding", setPath))
@@ -287,12 +292,12 @@ RadiusRun loadRadius(const std::string& out, const Manifest& manifest, double ra
     // The optimum and the sweeps: N_L from their bdpm optimize, maps equal to (5) of the chosen coefficients.
     auto requireMap = [&](const std::string& name, double lightPaths, double meanRays) {
         const RenderRun& run = data.render(name);
-        const std::string jsonPath = run.folder + "/" + schema::kRenderJson;
+        const std::string jsonPath = run.folder + "/" + run_schema::file::kRenderJson;
         requireClose(run.lightPaths, lightPaths, 0, jsonPath, "N_L");
         const CameraRayMap expected = cameraRayMap(data.A, data.B, run.lightPaths, meanRays);  // [Eq. (5)]
         for (size_t p = 0; p < expected.rays.size(); ++p)
             if (std::fabs(run.cameraPathsTarget[p] - expected.rays[p]) > 1e-3 * std::max(1.0, expected.rays[p]))
-                throw InputError(run.folder + "/" + schema::kRenderExr, 0,
+                throw InputError(run.folder + "/" + run_schema::file::kRenderExr, 0,
                                  "N_C_target at pixel " + std::to_string(p) + " is " +
                                      std::to_string(run.cameraPathsTarget[p]) + ", not the map (5) of " +
                                      coeffsPath + " (" + std::to_string(expected.rays[p]) + ")");

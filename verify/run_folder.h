@@ -52,6 +52,12 @@ struct RenderRun {
     std::vector<IterationTime> iterations;
     std::vector<CheckpointData> checkpoints;
 
+    // Per iteration, averaged: camera paths, camera rays, shadow rays, grid queries, photons tested.
+    std::vector<double> counters;
+    static constexpr size_t kCounters = 4;  // the work counters (all but camera paths)
+    // The work counters: camera rays, shadow rays, queries, photons tested.
+    std::vector<double> meanCounters() const { return {counters.begin() + 1, counters.end()}; }
+
     bool valid(size_t p) const { return objectId[p] >= 0 && cameraPaths[p] > 0; }
     // The measured variance of one iteration's worth of pixel p: the mean of its batch variances.
     double variance(size_t p) const;

@@ -1,60 +1,59 @@
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <iostream>
 
+#include "ref/camera/first_hit_objects.h"
 #include "ref/cli/commands.h"
 #include "ref/cli/run_support.h"
 #include "ref/core/error.h"
-#include "ref/io/camera_map.h"
+#include "ref/io/run_outputs.h"
 #include "ref/io/run_schema.h"
 #include "ref/render/path_tracer.h"
+#include "ref/render/render_json.h"
 #include "ref/render/render_outputs.h"
 #include "ref/render/render_set_file.h"
-#include "ref/scene/scene_parser.h"
 
 namespace bdpm::cli {
+
+using namespace run_schema;
+
 namespace {
 
-// Writes one member of a render set into dir: render.exr/.png/.json and checkpoints.exr.
+// Writes member m of a render set into dir: render.exr/.png/.json and checkpoints.exr.
 void writeRenderFolder(const std::string& dir, const Scene& scene, const std::vector<int>& objectOfPixel,
                        const RenderSet& set, size_t m, int threads, const Json& options) {
-    const BdpmRenderer& renderer = set.renderer(m);
     const RenderSettings& settings = set.member(m).settings;
-    const PixelAccumulators& pixels = renderer.accumulators();
-    ExrImage image = renderImage(scene, settings, pixels, set.iterationsDone(m), objectOfPixel);
-    std::vector<double> mean(image.channels.at(schema::kMean).begin(), image.channels.at(schema::kMean).end());
-    std::vector<double> variance(image.channels.at(schema::kVariance).begin(),
-                                 image.channels.at(schema::kVariance).end());
-    std::vector<double> raysUsed(image.channels.at(schema::kCameraPathsUsed).begin(),
-                                 image.channels.at(schema::kCameraPathsUsed).end());
+    ExrImage image = renderImage(scene, settings, set.renderer(m).accumulators(), set.iterationsDone(m), objectOfPixel);
+    const auto values = [&](const char* name) {
+        return std::vector<double>(image.channels.at(name).begin(), image.channels.at(name).end());
+    };
+    const std::vector<double> mean = values(channel::kMean), variance = values(channel::kVariance);
     Json summary = Json::object();
-    summary["command"] = "render";
-    summary["name"] = set.member(m).name;
-    summary["parameters"] = renderParametersJson(scene, settings, renderer.radius(), threads);
-    summary["parameters"]["options"] = options;
-    summary["parameters"]["camera_map"] = set.member(m).cameraMap;
-    summary["iterations_requested"] = set.member(m).iterations;
-    summary["iterations_done"] = set.iterationsDone(m);
-    summary["interrupted"] = interrupted();
-    summary["iterations"] = iterationRecordsJson(set.records(m));
-    summary["checkpoints"] = checkpointsJson(set.checkpoints(m));
-    summary["mean_luminance"] = imageMean(mean);
-    summary["mean_variance"] = imageMean(variance);
-    summary["mean_camera_rays_used"] = imageMean(raysUsed);
-    summary["region_mean_luminance"] = regionMeans(scene, objectOfPixel, mean);
-    summary["region_mean_variance"] = regionMeans(scene, objectOfPixel, variance);
-    addRegionLabels(image, summary, scene, objectOfPixel);
-    writeExr(dir + "/" + schema::kCheckpointsExr, checkpointImage(scene, set.checkpoints(m)));
-    writeRunOutputs(dir, "render", image, schema::kMean, summary);
+    summary[key::kCommand] = "render";
+    summary[key::kMemberName] = set.member(m).name;
+    summary[key::kParameters] = renderParametersJson(scene, settings, threads);
+    summary[key::kParameters][key::kOptions] = options;
+    summary[key::kCameraMap] = set.member(m).cameraMap;
+    summary[key::kIterationsRequested] = set.member(m).iterations;
+    summary[key::kIterationsDone] = set.iterationsDone(m);
+    summary[key::kInterrupted] = interrupted();
+    summary[key::kIterationRecords] = iterationRecordsJson(set.records(m));
+    summary[key::kCheckpoints] = checkpointsJson(set.checkpoints(m));
+    summary[key::kMeanLuminance] = imageMean(mean);
+    summary[key::kMeanVariance] = imageMean(variance);
+    summary[key::kMeanCameraRaysUsed] = imageMean(values(channel::kCameraPaths));
+    summary[key::kRegionMeanLuminance] = regionMeans(scene.objectNames(), objectOfPixel, mean);
+    summary[key::kRegionMeanVariance] = regionMeans(scene.objectNames(), objectOfPixel, variance);
+    addRegionLabels(image, summary, scene.objectNames(), objectOfPixel);
+    writeExr(dir + "/" + file::kCheckpointsExr, checkpointImage(scene, set.checkpoints(m)));
+    writeRunOutputs(dir, file::kRenderExr, file::kRenderPng, file::kRenderJson, image, channel::kMean, summary);
 }
 
 // Renders the set with progress on stderr and Ctrl-C between rotations, then writes member m into folder(m).
-int renderAndWrite(const Scene& scene, std::vector<RenderSetMember> members, int threads, const Json& options,
+int renderAndWrite(SceneRun& run, std::vector<RenderSetMember> members, const Json& options,
                    const std::string& label, const std::function<std::string(size_t)>& folder) {
-    const SceneGeometry geometry(scene);
-    ThreadPool pool(threads);
-    RenderSet set(geometry, std::move(members), pool);
-    installInterruptHandler();
+    RenderSet set(run.geometry, std::move(members), run.pool);
     Progress progress(label, set.rotations());
     int rotationsDone = 0;
     set.run([] { return interrupted(); },
@@ -63,111 +62,32 @@ int renderAndWrite(const Scene& scene, std::vector<RenderSetMember> members, int
                 progress.update(done);
             });
     progress.finish(rotationsDone);
-    const std::vector<int> objectOfPixel = firstHitObjects(geometry);
+    const std::vector<int> objectOfPixel = firstHitObjects(run.geometry);
     for (size_t m = 0; m < set.size(); ++m) {
         prepareOutputFolder(folder(m));
-        writeRenderFolder(folder(m), scene, objectOfPixel, set, m, threads, options);
+        writeRenderFolder(folder(m), run.scene, objectOfPixel, set, m, run.threads, options);
+        std::fprintf(stderr, "%s: wrote %s/%s, %s, %s, %s\n", label.c_str(), folder(m).c_str(), file::kRenderExr,
+                     file::kRenderPng, file::kRenderJson, file::kCheckpointsExr);
     }
-    return interrupted() ? 130 : 0;
-}
-
-Json optionsJson(const Arguments& args) {
-    Json options = Json::object();
-    for (const auto& [name, value] : args.allValues()) options[name] = value;
-    return options;
+    return exitStatus();
 }
 
 }  // namespace
-
-std::vector<OptionSpec> bdpmRenderOptions(const std::string& defaultIterations,
-                                          const std::string& defaultLightPaths,
-                                          const std::string& defaultCameraPaths) {
-    return {
-        {"out", "", "output folder (required)"},
-        {"iterations", defaultIterations, "iterations K"},
-        {"light-paths", defaultLightPaths, "light paths per iteration N_L"},
-        {"camera-paths", defaultCameraPaths, "uniform camera paths per pixel N_C"},
-        {"camera-map", "",
-         "EXR with a real N_C(p) per pixel (channel N_C_real, else N_C); overrides --camera-paths"},
-        {"radius", "0.0083", "merge radius R as a fraction of the scene size"},
-        {"bdd", "1", "diffuse depth of camera paths (BDD)"},
-        {"direct", "photons",
-         "direct light at x_1..x_BDD: photons (first-generation photons) or shadow (a shadow ray)"},
-        {"seed", "1", "random seed"},
-        {"threads", "0", "worker threads (0 = all cores)"},
-        {"rounding", "paper",
-         "integer N_C(p): paper = max(1, round(x)); fractional = floor/ceil averaging x over iterations; "
-         "stochastic"},
-        {"time-pixels", "", "also time each pixel's camera paths and merges (t_C, t_M channels)", true},
-    };
-}
-
-int threadCountFrom(const Arguments& args) {
-    const long long threads = args.integer("threads", 0);
-    return threads == 0 ? ThreadPool::hardwareThreads() : static_cast<int>(threads);
-}
-
-std::vector<double> readCameraRayMap(const std::string& path, const Scene& scene) {
-    return bdpm::readCameraRayMap(path, scene.camera.width, scene.camera.height, CameraMapChannel::Real);
-}
-
-RenderSettings renderSettingsFrom(const Arguments& args) {
-    RenderSettings settings;
-    settings.lightPathCount = static_cast<uint32_t>(args.integer("light-paths", 1));
-    settings.radiusFraction = args.positiveReal("radius");
-    settings.diffuseDepth = static_cast<int>(args.integer("bdd", 0));
-    settings.directLight = directLightFromName(args.text("direct"), "command line: --direct");
-    settings.seed = static_cast<uint64_t>(args.integer("seed", 0));
-    settings.rounding = roundingRuleFromName(args.text("rounding"), "command line: --rounding");
-    settings.timePixels = args.flag("time-pixels");
-    return settings;
-}
-
-RenderSettings renderSettingsFrom(const Arguments& args, const Scene& scene) {
-    RenderSettings settings = renderSettingsFrom(args);
-    if (args.given("camera-map")) {
-        settings.cameraRays = readCameraRayMap(args.text("camera-map"), scene);
-    } else {
-        settings.cameraRays.assign(scene.pixelCount(), static_cast<double>(args.integer("camera-paths", 1)));
-    }
-    return settings;
-}
-
-std::vector<IterationRecord> runIterations(BdpmRenderer& renderer, int firstIteration, int count,
-                                           const std::string& label, ContributionObserver* observer) {
-    std::vector<IterationRecord> records;
-    Progress progress(label, count);
-    for (int k = 0; k < count && !interrupted(); ++k) {
-        records.push_back(renderer.renderIteration(firstIteration + k, observer));
-        progress.update(k + 1);
-    }
-    progress.finish(static_cast<long long>(records.size()));
-    return records;
-}
-
-Json runParametersJson(const Arguments& args, const Scene& scene, const RenderSettings& settings,
-                       double radius, int threads) {
-    Json parameters = renderParametersJson(scene, settings, radius, threads);
-    parameters["options"] = optionsJson(args);
-    return parameters;
-}
 
 int renderCommand(const std::vector<std::string>& argv) {
     Arguments args(
         "render",
         "bdpm render SCENE --out DIR [--iterations K] [--light-paths N] "
-        "[--camera-paths N | --camera-map FILE.exr] [--radius F] [--bdd D] [--direct photons|shadow] "
-        "[--seed S] [--threads T] [--rounding paper|fractional|stochastic] [--time-pixels]",
+        "[--camera-paths N | --camera-map FILE.exr [--camera-map-channel NAME]] [--radius F] [--bdd D] "
+        "[--direct shadow|photons] [--seed S] [--threads T] [--rounding paper|fractional|stochastic] "
+        "[--time-pixels]",
         bdpmRenderOptions("16", "10000", "4"));
     if (!args.parseOrPrintHelp(argv)) return 0;
-    args.requireSceneAndOut();
-    const Scene scene = parseSceneFile(args.positional()[0]);
-    const std::string outDir = args.text("out");
-    prepareOutputFolder(outDir);
-    const int iterations = static_cast<int>(args.integer("iterations", 1));
-    const std::string map = args.given("camera-map") ? args.text("camera-map") : "";
-    return renderAndWrite(scene, {{"render", renderSettingsFrom(args, scene), iterations, map}},
-                          threadCountFrom(args), optionsJson(args), "render", [&](size_t) { return outDir; });
+    const Scene scene = sceneFrom(args);
+    RenderSetMember member{"render", renderSettingsFrom(args, scene), static_cast<int>(args.integer("iterations", 1)),
+                           args.given("camera-map") ? args.text("camera-map") : ""};
+    SceneRun run(args, scene);
+    return renderAndWrite(run, {member}, optionsJson(args), "render", [&](size_t) { return run.outDir; });
 }
 
 int renderSetCommand(const std::vector<std::string>& argv) {
@@ -183,19 +103,17 @@ int renderSetCommand(const std::vector<std::string>& argv) {
                    "  fewer iterations than the longest spreads them evenly over the rotations.",
                    options);
     if (!args.parseOrPrintHelp(argv)) return 0;
-    args.requireSceneAndOut();
     args.require({"set"});
-    const Scene scene = parseSceneFile(args.positional()[0]);
+    const Scene scene = sceneFrom(args);
     std::vector<RenderSetMember> members =
         readRenderSetFile(args.text("set"), scene, renderSettingsFrom(args, scene),
                           static_cast<int>(args.integer("iterations", 1)),
                           args.given("camera-map") ? args.text("camera-map") : "");
-    const std::string outDir = args.text("out");
-    prepareOutputFolder(outDir);
+    SceneRun run(args, scene);
     std::vector<std::string> names;
     for (const RenderSetMember& member : members) names.push_back(member.name);
-    return renderAndWrite(scene, std::move(members), threadCountFrom(args), optionsJson(args), "render-set",
-                          [&](size_t m) { return outDir + "/" + names[m]; });
+    return renderAndWrite(run, std::move(members), optionsJson(args), "render-set",
+                          [&](size_t m) { return run.outDir + "/" + names[m]; });
 }
 
 int referenceCommand(const std::vector<std::string>& argv) {
@@ -205,19 +123,13 @@ int referenceCommand(const std::vector<std::string>& argv) {
                     {"seed", "1", "random seed"},
                     {"threads", "0", "worker threads (0 = all cores)"}});
     if (!args.parseOrPrintHelp(argv)) return 0;
-    args.requireSceneAndOut();
-    const Scene scene = parseSceneFile(args.positional()[0]);
+    const Scene scene = sceneFrom(args);
     const int samples = static_cast<int>(args.integer("samples", 1));
     const uint64_t seed = static_cast<uint64_t>(args.integer("seed", 0));
-    const int threads = threadCountFrom(args);
-    const std::string outDir = args.text("out");
-    prepareOutputFolder(outDir);
+    SceneRun run(args, scene);
 
     // Path-trace in passes so that progress and Ctrl-C are responsive.
-    const SceneGeometry geometry(scene);
-    ThreadPool pool(threads);
-    PathTracer tracer(geometry, seed, pool);
-    installInterruptHandler();
+    PathTracer tracer(run.geometry, seed, run.pool);
     constexpr int kSamplesPerPass = 8;
     Progress progress("reference", samples);
     uint64_t rays = 0;
@@ -240,27 +152,28 @@ int referenceCommand(const std::vector<std::string>& argv) {
     ExrImage image;
     image.width = scene.camera.width;
     image.height = scene.camera.height;
-    addChannel(image, "mean", mean);
-    addChannel(image, "variance", variance);
-    addChannel(image, "mean_stderr", stderrOfMean);
-    addChannel(image, "samples", sampleCount);
+    addChannel(image, channel::kMean, mean);
+    addChannel(image, channel::kVariance, variance);
+    addChannel(image, channel::kMeanStderr, stderrOfMean);
+    addChannel(image, channel::kSamples, sampleCount);
     Json summary = Json::object();
-    summary["command"] = "reference";
-    summary["scene"] = scene.sourcePath;
-    summary["samples_requested"] = samples;
-    summary["samples_done"] = tracer.samplesTaken();
-    summary["seed"] = seed;
-    summary["threads"] = threads;
-    summary["rays"] = rays;
-    summary["interrupted"] = interrupted();
-    summary["mean_luminance"] = imageMean(mean);
-    const std::vector<int> objectOfPixel = firstHitObjects(geometry);
-    summary["region_mean_luminance"] = regionMeans(scene, objectOfPixel, mean);
-    addRegionLabels(image, summary, scene, objectOfPixel);
-    writeRunOutputs(outDir, "reference", image, "mean", summary);
-    std::fprintf(stderr, "reference: wrote %s/reference.exr, reference.png, reference.json\n",
-                 outDir.c_str());
-    return interrupted() ? 130 : 0;
+    summary[key::kCommand] = "reference";
+    summary[key::kScene] = scene.sourcePath;
+    summary[key::kSamplesRequested] = samples;
+    summary[key::kSamplesDone] = tracer.samplesTaken();
+    summary[key::kSeed] = seed;
+    summary[key::kThreads] = run.threads;
+    summary[key::kRayCount] = rays;
+    summary[key::kInterrupted] = interrupted();
+    summary[key::kMeanLuminance] = imageMean(mean);
+    const std::vector<int> objectOfPixel = firstHitObjects(run.geometry);
+    summary[key::kRegionMeanLuminance] = regionMeans(scene.objectNames(), objectOfPixel, mean);
+    addRegionLabels(image, summary, scene.objectNames(), objectOfPixel);
+    writeRunOutputs(run.outDir, file::kReferenceExr, file::kReferencePng, file::kReferenceJson, image,
+                    channel::kMean, summary);
+    std::fprintf(stderr, "reference: wrote %s/%s, %s, %s\n", run.outDir.c_str(), file::kReferenceExr,
+                 file::kReferencePng, file::kReferenceJson);
+    return exitStatus();
 }
 
 }  // namespace bdpm::cli

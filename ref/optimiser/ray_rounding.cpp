@@ -22,7 +22,7 @@ void requireRayCount(double value) {
 
 uint32_t paperRound(double value) {
     requireRayCount(value);
-    // [METHOD.md section 8, reading]
+    // [paper_notes.md 2.8, reading]
     return std::max<uint32_t>(1u, static_cast<uint32_t>(std::round(value)));
 }
 
@@ -55,6 +55,14 @@ uint32_t roundCameraRays(RoundingRule rule, double value, uint64_t seed, uint64_
             return fractionalAllocation(value, seed, iteration, pixelIndex);
     }
     throw InputError("ray_rounding: unknown rounding rule");
+}
+
+std::vector<double> roundCameraRayMap(RoundingRule rule, const std::vector<double>& values, uint64_t seed,
+                                      uint64_t iteration) {
+    std::vector<double> rounded(values.size());
+    for (size_t p = 0; p < values.size(); ++p)
+        rounded[p] = roundCameraRays(rule, values[p], seed, iteration, p);
+    return rounded;
 }
 
 }  // namespace bdpm

@@ -181,7 +181,7 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
                 accumulators_.iterationEstimate[pixel].add(estimate);
                 accumulators_.pathEstimate[pixel].add(estimate, pathCount);
                 accumulators_
-                    .batchEstimate[static_cast<size_t>(schema::varianceBatchOf(iteration)) * pixelCount + pixel]
+                    .batchEstimate[static_cast<size_t>(run_schema::varianceBatchOf(iteration)) * pixelCount + pixel]
                     .add(estimate, pathCount);
             }
         }

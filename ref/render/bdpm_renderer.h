@@ -57,7 +57,7 @@ public:
     virtual void endPixel(int threadIndex, int pixelIndex) = 0;
 };
 
-using schema::kVarianceBatches;
+using run_schema::kVarianceBatches;
 
 // Per-pixel results accumulated over the iterations rendered so far.
 struct PixelAccumulators {

@@ -1,6 +1,6 @@
-// What a BDPM render writes, built from its accumulators: render.exr's channels, render.json's summary and
-// the checkpoint images (the run-folder schema, ref/io/run_schema.h). `bdpm render` and `bdpm render-set`
-// both write through here.
+// What a BDPM render writes that its accumulators hold: render.exr's channels and the checkpoint images and
+// times (the run-folder schema, ref/io/run_schema.h); render_json.h has the parameters and records.
+// `bdpm render` and `bdpm render-set` both write through here.
 #pragma once
 
 #include <vector>
@@ -11,13 +11,6 @@
 #include "ref/scene/scene.h"
 
 namespace bdpm {
-
-// The names of the direct-light and rounding options, as the command line and render.json spell them;
-// the parsers throw InputError naming `where` (the file or "command line") and the value.
-const char* directLightName(DirectLight directLight);  // "photons", "shadow"
-DirectLight directLightFromName(const std::string& name, const std::string& where);
-const char* roundingRuleName(RoundingRule rule);  // "paper", "fractional", "stochastic"
-RoundingRule roundingRuleFromName(const std::string& name, const std::string& where);
 
 // The variance of one iteration's worth of camera paths of each pixel: its variance per camera path v(p)
 // (WeightedRunningStats) over the camera paths it had per iteration on average, xbar(p). With a fixed N_C(p) it
@@ -31,10 +24,6 @@ std::vector<double> iterationVariance(const std::vector<WeightedRunningStats>& p
 ExrImage renderImage(const Scene& scene, const RenderSettings& settings, const PixelAccumulators& pixels,
                      int iterationsDone, const std::vector<int>& objectOfPixel);
 
-// The parameters a render ran with (light paths, radius, BDD, direct light, seed, rounding, mean rays asked).
-Json renderParametersJson(const Scene& scene, const RenderSettings& settings, double radius, int threads);
-// Per-iteration records: T_L, T_C, T_M, cpu_L, cpu_C, cpu_M, wall and the counters.
-Json iterationRecordsJson(const std::vector<IterationRecord>& records);
 // Checkpoint times: [{iterations, cpu_seconds, phase_seconds, wall_seconds}].
 Json checkpointsJson(const std::vector<Checkpoint>& checkpoints);
 // checkpoints.exr: mean_at_N per checkpoint.

@@ -3,9 +3,10 @@
 #include <cmath>
 
 #include "ref/core/error.h"
-#include "ref/io/camera_map.h"
+#include "ref/io/camera_ray_map.h"
+#include "ref/io/run_schema.h"
 #include "ref/io/json.h"
-#include "ref/render/render_outputs.h"
+#include "ref/render/render_json.h"
 
 namespace bdpm {
 namespace {
@@ -59,8 +60,8 @@ std::vector<RenderSetMember> readRenderSetFile(const std::string& path, const Sc
         if (entry.contains("camera_map")) {
             if (!entry.at("camera_map").isString()) throw InputError(where, 0, "'camera_map' must be a path");
             member.cameraMap = entry.at("camera_map").string();
-            member.settings.cameraRays = readCameraRayMap(member.cameraMap, scene.camera.width,
-                                                          scene.camera.height, CameraMapChannel::Real);
+            member.settings.cameraRays = readCameraRayMap(member.cameraMap, run_schema::channel::kCameraRaysReal,
+                                                          scene.camera.width, scene.camera.height);
         } else if (entry.contains("camera_paths")) {
             member.cameraMap.clear();
             member.settings.cameraRays.assign(scene.pixelCount(),
@@ -68,7 +69,9 @@ std::vector<RenderSetMember> readRenderSetFile(const std::string& path, const Sc
         }
         if (entry.contains("rounding")) {
             if (!entry.at("rounding").isString()) throw InputError(where, 0, "'rounding' must be a name");
-            member.settings.rounding = roundingRuleFromName(entry.at("rounding").string(), where);
+            if (!roundingFromName(entry.at("rounding").string(), member.settings.rounding))
+                throw InputError(where, 0, "rounding '" + entry.at("rounding").string() +
+                                               "': expected paper, fractional or stochastic");
         }
         if (entry.contains("seed"))
             member.settings.seed = static_cast<uint64_t>(wholeNumber(entry, "seed", 0, 9007199254740991.0, where));

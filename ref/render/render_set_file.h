@@ -2,7 +2,7 @@
 //   {"members": [{"name": "optimal", "light_paths": 1299, "camera_map": "opt/optimal.exr",
 //                 "rounding": "paper", "seed": 7}, {"name": "uniform", "camera_paths": 5}, ...]}
 // Every field but "name" is optional and defaults to the command line's value; "camera_map" (channel
-// N_C_real, else N_C) and "camera_paths" exclude each other; "iterations" is the member's K; "time_pixels":
+// N_C_real) and "camera_paths" exclude each other; "iterations" is the member's K; "time_pixels":
 // true adds the per-pixel timers. defaultCameraMap names the file the defaults' rays came from ("" if none).
 #pragma once
 
