@@ -1,392 +1,497 @@
-// bdpm-verify fails when it should: run folders synthesised from the paper's formulas (a model renderer whose
-// measured variance is (D) times small independent noise and whose times are (2)), then broken in known ways.
-#include <sys/stat.h>
-
+// bdpm-verify fails when it should: synthetic run folders whose truth is known (tests/verify_fixture.h), then
+// broken one claim at a time; each break must FAIL its claim and leave the others passing, and data too noisy
+// to tell must leave every claim UNDECIDED, never PASS.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
-#include <random>
+#include <functional>
+#include <map>
 #include <string>
-#include <vector>
 
-#include "ref/io/coefficient_maps.h"
+#include "ref/core/error.h"
 #include "ref/io/exr_io.h"
 #include "ref/io/json.h"
-#include "ref/io/timing_sums_json.h"
-#include "ref/optimiser/paper_formulas.h"
+#include "ref/io/run_schema.h"
+#include "tests/verify_fixture.h"
+#include "verify/claims.h"
+#include "verify/layout.h"
+#include "verify/statistics.h"
 
 namespace {
 
-constexpr int kSize = 32;  // 32x32 pixels: 256 blocks of 2x2 for the block errors
-constexpr int kPixels = kSize * kSize;
-const std::vector<double> kSweep = {5, 10, 20, 50};
-const char* const kComparedRenders[] = {"render_optimal",  "render_nl_triple", "render_uniform",
-                                        "render_nl_third", "render_nc5",       "render_nc10",
-                                        "render_nc20",     "render_nc50"};
+using bdpm::fixture::Member;
+using bdpm::fixture::RadiusData;
+using bdpm::fixture::Run;
+using bdpm::fixture::RunOptions;
+using bdpm::verify::Verdict;
 
-struct Model {
-    std::vector<double> V, B, C, tC, tM;
-    std::vector<float> objectId;
-    bdpm::TimingSums sums;
-};
+std::string folder(const std::string& name) { return std::string(BDPM_BINARY_DIR) + "/test_verify_" + name; }
 
-// Two regions: walls (left half, low B) and ceiling (right half, high B and merge cost); lightScale raises V
-// as a smaller radius does (fewer photons per query, more variance per merged pair).
-Model makeModel(double lightScale) {
-    Model m;
-    for (int i = 0; i < kPixels; ++i) {
-        const bool ceiling = (i % kSize) >= kSize / 2;
-        const double wave = 1 + 0.2 * std::sin(0.3 * i);
-        m.V.push_back(lightScale * (ceiling ? 400 : 200) * wave);
-        m.B.push_back((ceiling ? 0.8 : 0.4) * wave);
-        m.C.push_back(0.0);
-        m.tC.push_back(2e-6);
-        m.tM.push_back(ceiling ? 2e-9 : 1e-9);
-        m.objectId.push_back(ceiling ? 1.0f : 0.0f);
+// Writes the run and judges it: claim id (with its radius) -> verdict.
+std::map<std::string, Verdict> judge(const Run& run, const std::string& name) {
+    const std::string out = folder(name);
+    bdpm::fixture::writeRun(run, out);
+    std::map<std::string, Verdict> verdicts;
+    for (const bdpm::verify::ClaimResult& c : bdpm::verify::evaluateClaims(out).claims) {
+        const std::string id = c.id + (c.where.empty() ? "" : " " + c.where);
+        verdicts[id] = c.verdict;
+        UNSCOPED_INFO(id << " " << bdpm::verify::verdictName(c.verdict) << ": " << c.statistic);
     }
-    m.sums.tL = 1e-6;
-    for (int i = 0; i < kPixels; ++i) {
-        m.sums.Abar += m.V[i] / kPixels;
-        m.sums.Bbar += m.B[i] / kPixels;
-        m.sums.hatAtC += m.V[i] * m.tC[i];
-        m.sums.hatAtM += m.V[i] * m.tM[i];
-        m.sums.hatBtC += m.B[i] * m.tC[i];
-        m.sums.hatBtM += m.B[i] * m.tM[i];
-    }
-    return m;
+    return verdicts;
 }
 
-void makeDir(const std::string& path) { mkdir(path.c_str(), 0755); }
-
-bdpm::Json objectsJson() {
-    bdpm::Json objects = bdpm::Json::array();
-    objects.push("walls");
-    objects.push("ceiling");
-    return objects;
-}
-
-// A render of the model: N_C = max(1, round(target)), eight batch variances = (D) * (1 + 5 % uniform noise)
-// and their mean, times from (2).
-void writeRender(const std::string& dir, const Model& m, double lightPaths, const std::vector<double>& target,
-                 unsigned seed, double varianceScale = 1.0) {
-    makeDir(dir);
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> noise(-0.05, 0.05);
-    bdpm::ExrImage image;
-    image.width = image.height = kSize;
-    std::vector<float> mean(kPixels, 0.1f), variance(kPixels), used(kPixels), wanted(kPixels);
-    std::vector<double> integer(kPixels);
-    for (int i = 0; i < kPixels; ++i) {
-        integer[i] = std::max(1.0, std::round(target[i]));
-        used[i] = float(integer[i]);
-        wanted[i] = float(target[i]);
-    }
-    // Eight independent batch estimates of the variance, as bdpm writes them, and their mean.
-    std::vector<std::vector<float>> batches(8, std::vector<float>(kPixels));
-    for (int i = 0; i < kPixels; ++i) {
-        const double exact =
-            varianceScale * bdpm::varianceExact(m.V[i], m.B[i], m.C[i], lightPaths, integer[i]);
-        double sum = 0;
-        for (std::vector<float>& batch : batches) {
-            batch[i] = float(exact * (1 + noise(rng)));
-            sum += batch[i];
-        }
-        variance[i] = float(sum / batches.size());
-    }
-    image.channels = {{"mean", mean},           {"variance", variance},
-                      {"mean_stderr", mean},    {"N_C", used},
-                      {"N_C_target", wanted},   {"iterations", std::vector<float>(kPixels, 64)},
-                      {"object_id", m.objectId}};
-    for (size_t batch = 0; batch < batches.size(); ++batch)
-        image.channels["variance_batch" + std::to_string(batch)] = batches[batch];
-    bdpm::writeExr(dir + "/render.exr", image);
-    const bdpm::PartialTimes tau = bdpm::partialTimes(m.sums.tL, lightPaths, m.tC, m.tM, integer);
-    bdpm::Json json = bdpm::Json::object();
-    json["objects"] = objectsJson();
-    json["parameters"]["light_paths"] = lightPaths;
-    double meanUsed = 0;
-    for (double n : integer) meanUsed += n / kPixels;
-    json["mean_camera_rays_used"] = meanUsed;
-    bdpm::Json iterations = bdpm::Json::array();
-    for (int k = 0; k < 8; ++k) {
-        const double jitter = 1 + 0.01 * (k % 2 ? 1 : -1);  // timer noise of 1 %
-        bdpm::Json it = bdpm::Json::object();
-        it["T_L"] = tau.light * jitter;
-        it["T_C"] = tau.camera * jitter;
-        it["T_M"] = tau.merge * jitter;
-        it["wall"] = tau.total() * jitter;
-        iterations.push(it);
-    }
-    json["iterations"] = iterations;
-    bdpm::writeFileAtomic(dir + "/render.json", json.dump());
-}
-
-void writeOptimal(const std::string& dir, const Model& m, double meanRays) {
-    makeDir(dir);
-    const double lightPaths = bdpm::optimalLightPaths(m.sums, meanRays);
-    const bdpm::CameraRayMap map = bdpm::cameraRayMap(m.V, m.B, std::round(lightPaths), meanRays);
-    bdpm::ExrImage image;
-    image.width = image.height = kSize;
-    image.channels["N_C_real"] = std::vector<float>(map.rays.begin(), map.rays.end());
-    image.channels["object_id"] = m.objectId;
-    bdpm::writeExr(dir + "/optimal.exr", image);
-    bdpm::Json json = bdpm::Json::object();
-    json["n_C"] = meanRays;
-    json["light_paths"] = std::round(lightPaths);
-    json["light_paths_real"] = lightPaths;
-    json["sigma_predicted"] = bdpm::sigmaMin(m.sums, meanRays);
-    json["sigma_inf"] = bdpm::sigmaInf(m.sums);
-    bdpm::writeFileAtomic(dir + "/optimal.json", json.dump());
-}
-
-std::vector<double> mapFor(const Model& m, double lightPaths, double meanRays) {
-    return bdpm::cameraRayMap(m.V, m.B, lightPaths, meanRays).rays;
-}
-
-// One radius folder of a consistent experiment.
-void writeRadius(const std::string& dir, const Model& m, unsigned seed) {
-    makeDir(dir);
-    for (const char* name : {"/estimate", "/estimate_check"}) {
-        makeDir(dir + name);
-        bdpm::ExrImage coeffs;
-        coeffs.width = coeffs.height = kSize;
-        auto f = [](const std::vector<double>& v, double scale) {
-            std::vector<float> out;
-            for (double x : v) out.push_back(float(x * scale));
-            return out;
-        };
-        coeffs.channels = {{"V", f(m.V, 1)},           {"B", f(m.B, 1)},           {"C", f(m.C, 1)},
-                           {"V_stderr", f(m.V, 0.01)}, {"B_stderr", f(m.B, 0.01)}, {"C_stderr", f(m.C, 0.01)},
-                           {"object_id", m.objectId}};
-        bdpm::writeExr(dir + name + "/coeffs.exr", coeffs);
-    }
-    makeDir(dir + "/timing");
-    bdpm::Json timing = bdpm::Json::object();
-    bdpm::addTimingSums(timing, m.sums);
-    bdpm::addSmoothing(timing, bdpm::SmoothingSettings());
-    bdpm::writeFileAtomic(dir + "/timing/timing.json", timing.dump());
-    bdpm::ExrImage timingImage;
-    timingImage.width = timingImage.height = kSize;
-    timingImage.channels["t_C"] = std::vector<float>(m.tC.begin(), m.tC.end());
-    timingImage.channels["t_M"] = std::vector<float>(m.tM.begin(), m.tM.end());
-    bdpm::writeExr(dir + "/timing/timing.exr", timingImage);
-
-    writeOptimal(dir + "/optimal", m, 5);
-    const double lightPaths = std::round(bdpm::optimalLightPaths(m.sums, 5));
-    writeRender(dir + "/render_optimal", m, lightPaths, mapFor(m, lightPaths, 5), seed + 1);
-    writeRender(dir + "/render_uniform", m, lightPaths, std::vector<double>(kPixels, 5), seed + 2);
-    writeRender(dir + "/render_nl_third", m, std::round(lightPaths / 3),
-                mapFor(m, std::round(lightPaths / 3), 5), seed + 3);
-    writeRender(dir + "/render_nl_triple", m, 3 * lightPaths, mapFor(m, 3 * lightPaths, 5), seed + 4);
-    for (double n : kSweep) {
-        const std::string tag = "nc" + std::to_string(int(n));
-        writeOptimal(dir + "/opt_" + tag, m, n);
-        const double nl = std::round(bdpm::optimalLightPaths(m.sums, n));
-        writeRender(dir + "/render_" + tag, m, nl, mapFor(m, nl, n), seed + 10 + unsigned(n));
-    }
-    // The timing replicates of the time sums and of the compared renders: the same times (a machine that does
-    // not drift).
-    std::system(("cp -r '" + dir + "/timing' '" + dir + "/time_timing'").c_str());
-    for (const char* name : kComparedRenders) {
-        makeDir(dir + "/time_" + name);
-        std::system(("cp '" + dir + "/" + name + "/render.json' '" + dir + "/time_" + name + "/'").c_str());
+// Every claim of the run is `expected` but those in `failing` (FAIL) and `skipped` (SKIP).
+void requireVerdicts(const std::map<std::string, Verdict>& verdicts, const std::vector<std::string>& failing,
+                     const std::vector<std::string>& skipped = {"1c R=0.0083", "6"}) {
+    for (const auto& [id, verdict] : verdicts) {
+        const bool fails = std::find(failing.begin(), failing.end(), id) != failing.end();
+        const bool skips = std::find(skipped.begin(), skipped.end(), id) != skipped.end();
+        INFO(id);
+        CHECK(bdpm::verify::verdictName(verdict) ==
+              std::string(fails ? "FAIL" : skips ? "SKIP" : "PASS"));
     }
 }
 
-std::string makeFolder(const std::string& name) {
-    const std::string out = std::string(BDPM_BINARY_DIR) + "/test_verify_" + name;
-    std::system(("rm -rf '" + out + "'").c_str());
-    makeDir(out);
-    writeRadius(out + "/R0.0083", makeModel(1), 10);
-    writeRadius(out + "/R0.0015", makeModel(5), 100);
-    bdpm::Json manifest = bdpm::Json::object();
-    manifest["profile"] = "synthetic";
-    manifest["scene"] = "synthetic";
-    manifest["radii"] = bdpm::Json(std::vector<double>{0.0083, 0.0015});
-    manifest["sweep"] = bdpm::Json(kSweep);
-    bdpm::writeFileAtomic(out + "/profile.json", manifest.dump());
-    return out;
-}
+RadiusData& first(Run& run) { return run.radii.front(); }
 
-struct Verdict {
-    int status = -1;
-    std::string output;
-    bool failed(const std::string& claim) const { return output.find("FAIL  " + claim) != std::string::npos; }
-    int failures() const {
-        int count = 0;
-        for (size_t at = output.find("FAIL  "); at != std::string::npos; at = output.find("FAIL  ", at + 1))
-            ++count;
-        return count;
-    }
-};
-
-Verdict check(const std::string& folder) {
-    Verdict v;
-    FILE* pipe = popen(
-        ("'" + std::string(BDPM_BINARY_DIR) + "/bdpm-verify' check '" + folder + "' 2>&1").c_str(), "r");
-    REQUIRE(pipe != nullptr);
-    char buffer[4096];
-    while (fgets(buffer, sizeof buffer, pipe)) v.output += buffer;
-    const int status = pclose(pipe);
-    v.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return v;
-}
-
-void scaleVariance(const std::string& exrPath, double factor, bool makeNaN = false) {
-    bdpm::ExrImage image = bdpm::readExr(exrPath);
-    for (auto& [name, values] : image.channels)
-        if (name.rfind("variance", 0) == 0)
-            for (float& v : values) v = float(v * factor);
-    if (makeNaN) image.channels.at("variance")[kPixels / 2 + 3] = NAN;
-    bdpm::writeExr(exrPath, image);
-}
-
-// Multiplies every time of a render.json (a machine that ran that render faster or slower).
-void scaleTimes(const std::string& jsonPath, double factor) {
-    bdpm::Json json = bdpm::readJsonFile(jsonPath);
-    bdpm::Json iterations = bdpm::Json::array();
-    for (const bdpm::Json& it : json.at("iterations").items()) {
-        bdpm::Json scaled = it;
-        for (const char* key : {"T_L", "T_C", "T_M", "wall"}) scaled[key] = it.at(key).number() * factor;
-        iterations.push(scaled);
-    }
-    json["iterations"] = iterations;
-    bdpm::writeFileAtomic(jsonPath, json.dump());
+// Multiplies the independent estimate's V and B by f(pixel) where the pixel's region is `region` (-1: all).
+void scaleCheckEstimate(RadiusData& d, double factor, int region = -1) {
+    for (size_t p = 0; p < d.checkScale.size(); ++p)
+        if (region < 0 || static_cast<int>(d.objectId[p]) == region) d.checkScale[p] *= factor;
 }
 
 }  // namespace
 
-TEST_CASE("the consistent synthetic experiment passes every claim", "[verify]") {
-    const Verdict v = check(makeFolder("good"));
-    INFO(v.output);
-    CHECK(v.status == 0);
-    CHECK(v.failures() == 0);
+TEST_CASE("verify: the consistent synthetic experiment passes every claim", "[verify]") {
+    requireVerdicts(judge(bdpm::fixture::makeRun({}), "consistent"), {});
 }
 
-TEST_CASE("N_C(p) uniform but labelled optimal fails homogeneity and the baseline comparison", "[verify]") {
-    const std::string out = makeFolder("uniform_as_optimal");
-    const Model m = makeModel(1);
-    const double lightPaths = std::round(bdpm::optimalLightPaths(m.sums, 5));
-    writeRender(out + "/R0.0083/render_optimal", m, lightPaths, std::vector<double>(kPixels, 5), 11);
-    const Verdict v = check(out);
-    INFO(v.output);
-    CHECK(v.status == 1);
-    CHECK(v.failed("2 homogeneity"));
-    CHECK(v.output.find("is not the map (5)") != std::string::npos);
-    // The optimal render is now the baseline itself: its worst-pixel noise ratio is 1, not > 1.
-    CHECK(v.failed("7 optimal beats uniform"));
-    CHECK(!v.failed("1 prediction"));
-    CHECK(!v.failed("3 monotone"));
-    CHECK(!v.failed("5 timing model"));
+TEST_CASE("verify: with two radii and a light term, the small radius and C are judged and pass", "[verify]") {
+    RunOptions options;
+    options.twoRadii = true;
+    options.lightTerm = true;
+    requireVerdicts(judge(bdpm::fixture::makeRun(options), "two_radii"), {}, {});
 }
 
-TEST_CASE("merge time left out of the timing sums fails the timing model only", "[verify]") {
-    const std::string out = makeFolder("no_merge_time");
-    for (const char* folder : {"/R0.0083/timing", "/R0.0083/time_timing"}) {
-        bdpm::Json timing = bdpm::readJsonFile(out + folder + "/timing.json");
-        timing["hat_A_tM"] = 0.0;
-        timing["hat_B_tM"] = 0.0;
-        bdpm::writeFileAtomic(out + folder + "/timing.json", timing.dump());
+TEST_CASE("verify: V 25 % too large in the prediction fails 1a alone", "[verify]") {
+    // The independent estimate's V is what (D) predicts with; only the cells where V dominates (the ceiling)
+    // move by the full 25 %.
+    Run run = bdpm::fixture::makeRun({});
+    for (size_t p = 0; p < first(run).V.size(); ++p)
+        if (first(run).objectId[p] == 1) first(run).checkScale[p] = 1.25;
+    requireVerdicts(judge(run, "break_1a"), {"1a R=0.0083"});
+}
+
+TEST_CASE("verify: B 20 % too large in the prediction fails 1b alone", "[verify]") {
+    Run run = bdpm::fixture::makeRun({});
+    for (size_t p = 0; p < first(run).V.size(); ++p)
+        if (first(run).objectId[p] == 2 || first(run).objectId[p] == 0) first(run).checkScale[p] = 1.2;
+    requireVerdicts(judge(run, "break_1b"), {"1b R=0.0083"});
+}
+
+TEST_CASE("verify: C twice too large where it matters fails 1c alone", "[verify]") {
+    RunOptions options;
+    options.lightTerm = true;
+    Run run = bdpm::fixture::makeRun(options);
+    for (double& s : first(run).checkLightTermScale) s = 2;
+    requireVerdicts(judge(run, "break_1c"), {"1c R=0.0083"}, {"6"});
+}
+
+TEST_CASE("verify: a prediction wrong block by block but right on average fails 1d alone", "[verify]") {
+    // A checkerboard of blocks of width/8 with the prediction 40 % high and 40 % low: region sums hardly move.
+    Run run = bdpm::fixture::makeRun({});
+    const int size = run.options.size, side = size / 8;
+    for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x) first(run).checkScale[y * size + x] = ((x / side + y / side) % 2) ? 1.4 : 0.6;
+    requireVerdicts(judge(run, "break_1d"), {"1d R=0.0083"});
+}
+
+TEST_CASE("verify: the ceiling 2.5 times noisier at n_C = 50 fails 2a alone", "[verify]") {
+    // In nc50 and its N_L variants alike, so that the wide optimum's ratios do not move.
+    Run run = bdpm::fixture::makeRun({});
+    for (const char* name : {"nc50", "nc50_nl_third", "nc50_nl_triple"}) {
+        Member& m = first(run).member(name);
+        for (size_t p = 0; p < m.variance.size(); ++p)
+            if (first(run).objectId[p] == 1) m.variance[p] *= 2.5;
     }
-    const Verdict v = check(out);
-    INFO(v.output);
-    CHECK(v.status == 1);
-    CHECK(v.failed("5 timing model"));
-    CHECK(v.output.find("departs from (9)") != std::string::npos);
-    CHECK(v.failures() == 1);
+    requireVerdicts(judge(run, "break_2a"), {"2a R=0.0083"});
 }
 
-TEST_CASE("a sweep in which sigma rises with n_C fails monotone only", "[verify]") {
-    const std::string out = makeFolder("rising_sweep");
-    scaleVariance(out + "/R0.0083/render_nc50/render.exr", 4.0);
-    const Verdict v = check(out);
-    INFO(v.output);
-    CHECK(v.status == 1);
-    CHECK(v.failed("3 monotone"));
-    CHECK(v.output.find("rises with n_C") != std::string::npos);
-    CHECK(v.failures() == 1);
+TEST_CASE("verify: uniform rays labelled optimal fail 2b", "[verify]") {
+    // The optimal member's noise made that of uniform rays (region means kept): 2b sees no gain.
+    Run run = bdpm::fixture::makeRun({});
+    Member& optimal = first(run).member("optimal");
+    const Member& uniform = first(run).member("uniform");
+    double optimalSum = 0, uniformSum = 0;
+    for (size_t p = 0; p < optimal.variance.size(); ++p) optimalSum += optimal.variance[p], uniformSum += uniform.variance[p];
+    for (size_t p = 0; p < optimal.variance.size(); ++p)
+        optimal.variance[p] = uniform.variance[p] * optimalSum / uniformSum;
+    // The noise of optimal no longer follows (D) with its rays: 1a, 1b, 1d and 2c read it too.
+    const auto verdicts = judge(run, "break_2b");
+    CHECK(verdicts.at("2b R=0.0083") == Verdict::Fail);
 }
 
-TEST_CASE("sigma a third lower at 3 N_L* fails the wide optimum only", "[verify]") {
-    // The optimum misplaced: three times the light paths give clearly less noise in the same time. The
-    // renders keep the model's time, so the time scatter is the timers' 1 % and cannot excuse it.
-    const std::string out = makeFolder("misplaced_optimum");
-    scaleVariance(out + "/R0.0083/render_nl_triple/render.exr", 0.6);
-    const Verdict v = check(out);
-    INFO(v.output);
-    CHECK(v.status == 1);
-    CHECK(v.failed("4 wide optimum"));
-    CHECK(v.output.find("below sigma at N_L* beyond errors") != std::string::npos);
-    CHECK(v.failures() == 1);
+TEST_CASE("verify: pixels that rounding served as if it had not fail 2c", "[verify]") {
+    // Where paper rounding raised N_C(p) above x < 3, the noise is set to what x rays would give.
+    Run run = bdpm::fixture::makeRun({});
+    RadiusData& d = first(run);
+    Member& optimal = d.member("optimal");
+    for (size_t p = 0; p < optimal.variance.size(); ++p) {
+        const double x = optimal.target[p];
+        if (x > 0 && x < 3 && optimal.used[p] > x) optimal.variance[p] *= optimal.used[p] / x;
+    }
+    // Claim 1 pools these pixels with the others of optimal's cells (2c is (D) restricted to them): 1a, the
+    // ceiling's V-dominated cell, may move with them.
+    const auto verdicts = judge(run, "break_2c");
+    CHECK(verdicts.at("2c R=0.0083") == Verdict::Fail);
+    for (const auto& [id, verdict] : verdicts)
+        if (id != "2c R=0.0083" && id != "1a R=0.0083" && id != "1d R=0.0083") CHECK(verdict != Verdict::Fail);
 }
 
-TEST_CASE("a render timed during a burst of speed is corrected by its replicate and widens the errors",
+TEST_CASE("verify: a reversed sweep and a flat sweep fail 3 alone", "[verify]") {
+    for (const bool flat : {false, true}) {
+        Run run = bdpm::fixture::makeRun({});
+        RadiusData& d = first(run);
+        // sigma(n_C) made to rise as (S) falls (reversed), or constant (flat), by scaling each member's noise.
+        const Member& last = d.member("nc50_frac");
+        const double lastSigma = (last.cpuLight + last.cpuCamera + last.cpuMerge);
+        for (const char* name : {"nc0.5_frac", "nc1_frac", "nc2_frac", "nc5_frac", "nc50_frac"}) {
+            Member& m = d.member(name);
+            double mean = 0, lastMean = 0;
+            for (size_t p = 0; p < m.variance.size(); ++p) mean += m.variance[p], lastMean += last.variance[p];
+            const double sigma = mean * (m.cpuLight + m.cpuCamera + m.cpuMerge);
+            const double target = lastMean * lastSigma * (flat ? 1.0 : lastMean * lastSigma / sigma);
+            bdpm::fixture::scaleVariance(m, target / sigma);
+        }
+        requireVerdicts(judge(run, flat ? "break_3_flat" : "break_3_reversed"), {"3 R=0.0083"});
+    }
+}
+
+TEST_CASE("verify: sigma 40 % lower at 3 N_L* fails 4a (n_C = 5) and 4b (n_C = 50) alone", "[verify]") {
+    for (const char* name : {"nc5_nl_triple", "nc50_nl_triple"}) {
+        Run run = bdpm::fixture::makeRun({});
+        bdpm::fixture::scaleTime(first(run).member(name), 0.6);
+        const std::string id = std::string(name) == "nc5_nl_triple" ? "4a R=0.0083" : "4b R=0.0083";
+        requireVerdicts(judge(run, std::string("break_") + name), {id});
+    }
+}
+
+TEST_CASE("verify: an iteration 40 % slower than (9) at n_C = 20 fails 5a alone", "[verify]") {
+    Run run = bdpm::fixture::makeRun({});
+    bdpm::fixture::scaleTime(first(run).member("nc20"), 1.4);
+    requireVerdicts(judge(run, "break_5a"), {"5a R=0.0083"});
+}
+
+TEST_CASE("verify: rounding that costs no time fails 5b alone", "[verify]") {
+    // The fractional render as slow as the paper-rounded one, though it traces fewer rays.
+    Run run = bdpm::fixture::makeRun({});
+    Member& paper = first(run).member("nc5");
+    Member& fractional = first(run).member("nc5_frac");
+    bdpm::fixture::scaleTime(fractional, (paper.cpuLight + paper.cpuCamera + paper.cpuMerge) /
+                                             (fractional.cpuLight + fractional.cpuCamera + fractional.cpuMerge));
+    requireVerdicts(judge(run, "break_5b"), {"5b R=0.0083"});
+}
+
+TEST_CASE("verify: (9) worse at n_C = 50 than at 5 fails 5c alone", "[verify]") {
+    // n_C = 50 and its N_L variants 10 % slower: (9) stays within 25 % there, the ratios of 4b do not move.
+    Run run = bdpm::fixture::makeRun({});
+    for (const char* name : {"nc50", "nc50_nl_third", "nc50_nl_triple"}) bdpm::fixture::scaleTime(first(run).member(name), 1.1);
+    requireVerdicts(judge(run, "break_5c"), {"5c R=0.0083"});
+}
+
+TEST_CASE("verify: a smaller radius that needs fewer light paths fails 6", "[verify]") {
+    RunOptions options;
+    options.twoRadii = true;
+    Run run = bdpm::fixture::makeRun(options);
+    // The small radius's timing runs at N_L,high ten times faster in their merge phase: hat(B t_M) grows
+    // relatively at the large radius, and N_L* of the small one falls below.
+    for (const char* name : {"timing_A", "timing_A_low", "timing_A_few"}) bdpm::fixture::scaleTime(run.radii[1].member(name), 0.1);
+    const auto verdicts = judge(run, "break_6");
+    CHECK(verdicts.at("6") == Verdict::Fail);
+}
+
+TEST_CASE("verify: uniform rays four times faster fail 7 alone", "[verify]") {
+    Run run = bdpm::fixture::makeRun({});
+    bdpm::fixture::scaleTime(first(run).member("uniform"), 0.25);
+    requireVerdicts(judge(run, "break_7"), {"7 R=0.0083"});
+}
+
+TEST_CASE("verify: noise that grows less homogeneous with n_C fails 8a alone", "[verify]") {
+    // A checkerboard of blocks 3x noisier and 10x quieter at n_C = 50 and its variants alike (so the regions
+    // and the N_L ratios keep theirs).
+    Run run = bdpm::fixture::makeRun({});
+    const int size = run.options.size, side = size / 16;
+    for (const char* name : {"nc50", "nc50_nl_third", "nc50_nl_triple"}) {
+        Member& m = first(run).member(name);
+        for (int y = 0; y < size; ++y)
+            for (int x = 0; x < size; ++x) m.variance[y * size + x] *= ((x / side + y / side) % 2) ? 3.0 : 0.1;
+    }
+    requireVerdicts(judge(run, "break_8a"), {"8a R=0.0083"});
+}
+
+TEST_CASE("verify: a small box noisier than the walls fails 8b alone", "[verify]") {
+    // At n_C = 50 only; the small box is a minority region of 2a and outside 4b's pixels (N_C(p) < 3).
+    Run run = bdpm::fixture::makeRun({});
+    Member& m = first(run).member("nc50");
+    for (size_t p = 0; p < m.variance.size(); ++p)
+        if (first(run).objectId[p] == 3) m.variance[p] *= 4;
+    requireVerdicts(judge(run, "break_8b"), {"8b R=0.0083"});
+}
+
+namespace {
+
+double sumOf(const std::vector<double>& values) {
+    double sum = 0;
+    for (double v : values) sum += v;
+    return sum;
+}
+
+double cpuOf(const Member& m) { return m.cpuLight + m.cpuCamera + m.cpuMerge; }
+
+// Multiplies the variance of the pixels of `region` (-1: all) in the named members.
+void scaleRegion(RadiusData& d, const std::vector<std::string>& names, int region, double factor) {
+    for (const std::string& name : names) {
+        Member& m = d.member(name);
+        for (size_t p = 0; p < m.variance.size(); ++p)
+            if (region < 0 || static_cast<int>(d.objectId[p]) == region) m.variance[p] *= factor;
+    }
+}
+
+// Multiplies the variance of the cells (member, region) where V (or B) is at least half of (D).
+void scaleDominated(RadiusData& d, const std::vector<std::string>& names, bool byV, double factor) {
+    for (const std::string& name : names) {
+        Member& m = d.member(name);
+        for (int region = 0; region < 4; ++region) {
+            double v = 0, b = 0;
+            for (size_t p = 0; p < m.variance.size(); ++p)
+                if (static_cast<int>(d.objectId[p]) == region)
+                    v += d.V[p] / (m.lightPaths * m.used[p]), b += (1 - 1 / m.lightPaths) * d.B[p] / m.used[p];
+            if ((byV ? v : b) < 0.5 * (v + b)) continue;
+            for (size_t p = 0; p < m.variance.size(); ++p)
+                if (static_cast<int>(d.objectId[p]) == region) m.variance[p] *= factor;
+        }
+    }
+}
+
+// Each claim with its truth put on the edge of its band: whatever the noise, the data cannot show it inside
+// (PASS) or outside (FAIL), so the verdict must be UNDECIDED.
+struct EdgeCase {
+    const char* id;
+    RunOptions options;
+    std::function<void(Run&)> toEdge;
+};
+
+std::vector<EdgeCase> edgeCases() {
+    // Noise well above the fixture's own departures from the edges (the rounding inside its maps), so that
+    // only the edge itself decides.
+    RunOptions plain;
+    plain.batchNoise = 1.0;
+    plain.timeNoise = 0.1;
+    RunOptions lightTerm = plain, sameRadii = plain;
+    lightTerm.lightTerm = true;
+    sameRadii.twoRadii = true;
+    const std::vector<std::string> claim1 = {"optimal", "uniform", "nc5_nl_third", "nc5_nl_triple", "nc10", "nc20"};
+    return {
+        // The ceiling is every V-dominated cell of the fixture; the floor, walls and small box the B-dominated.
+        {"1a R=0.0083", plain, [claim1](Run& r) { scaleDominated(first(r), claim1, true, 1.1); }},
+        {"1b R=0.0083", plain, [claim1](Run& r) { scaleDominated(first(r), claim1, false, 1.1); }},
+        {"1c R=0.0083", lightTerm,
+         [](Run& r) {
+             for (const std::string& name : {"optimal", "uniform", "nc5_nl_third", "nc5_nl_triple", "nc10", "nc20"}) {
+                 Member& m = first(r).member(name);
+                 for (size_t p = 0; p < m.variance.size(); ++p)
+                     if (first(r).C[p] > 0) m.variance[p] *= 1.1;
+             }
+         }},
+        {"1d R=0.0083", plain,
+         [](Run& r) {
+             // Blocks of width/8 alternately 20 % above and below the prediction: mean square error 0.04.
+             const int size = r.options.size, side = size / 8;
+             Member& m = first(r).member("optimal");
+             for (int y = 0; y < size; ++y)
+                 for (int x = 0; x < size; ++x) m.variance[y * size + x] *= ((x / side + y / side) % 2) ? 1.2 : 0.8;
+         }},
+        {"2a R=0.0083", plain, [](Run& r) { scaleRegion(first(r), {"nc50", "nc50_nl_third", "nc50_nl_triple"}, 1, 2.25); }},
+        {"2b R=0.0083", plain,
+         [](Run& r) {
+             // log sigma of optimal = 0.85 log sigma of uniform: H in the ratio 0.85 exactly.
+             Member& optimal = first(r).member("optimal");
+             const Member& uniform = first(r).member("uniform");
+             for (size_t p = 0; p < optimal.variance.size(); ++p) optimal.variance[p] = std::pow(uniform.variance[p], 0.85);
+         }},
+        {"2c R=0.0083", plain,
+         [](Run& r) {
+             // The pixels rounding raised get the noise whose log departure is half the implied one.
+             RadiusData& d = first(r);
+             Member& m = d.member("optimal");
+             double atReal = 0, atInteger = 0;
+             for (size_t p = 0; p < m.variance.size(); ++p)
+                 if (m.target[p] > 0 && m.target[p] < 3 && m.used[p] > m.target[p]) {
+                     atInteger += m.variance[p];
+                     atReal += d.V[p] / (m.lightPaths * m.target[p]) + (1 - 1 / m.lightPaths) * d.B[p] / m.target[p];
+                 }
+             for (size_t p = 0; p < m.variance.size(); ++p)
+                 if (m.target[p] > 0 && m.target[p] < 3 && m.used[p] > m.target[p]) m.variance[p] *= std::sqrt(atReal / atInteger);
+         }},
+        {"3 R=0.0083", plain,
+         [](Run& r) {
+             // Each member's sigma moved to the square root of its (S') ratio: slope 0.5.
+             RadiusData& d = first(r);
+             const Member& last = d.member("nc50_frac");
+             const double lastSigma = sumOf(last.variance) * cpuOf(last);
+             for (const char* name : {"nc0.5_frac", "nc1_frac", "nc2_frac", "nc5_frac"}) {
+                 Member& m = d.member(name);
+                 bdpm::fixture::scaleVariance(m, std::pow(sumOf(m.variance) * cpuOf(m) / lastSigma, -0.5));
+             }
+         }},
+        {"4a R=0.0083", plain, [](Run& r) { bdpm::fixture::scaleTime(first(r).member("nc5_nl_triple"), 1.1); }},
+        {"4b R=0.0083", plain, [](Run& r) { bdpm::fixture::scaleTime(first(r).member("nc50_nl_triple"), 1.1); }},
+        {"5a R=0.0083", plain, [](Run& r) { bdpm::fixture::scaleTime(first(r).member("nc20"), 1.25); }},
+        {"5b R=0.0083", plain,
+         [](Run& r) {
+             // The fractional render's time moved so that the measured log ratio is half the modelled one.
+             Member& paper = first(r).member("nc5");
+             Member& fractional = first(r).member("nc5_frac");
+             bdpm::fixture::scaleTime(fractional, std::sqrt(cpuOf(paper) / cpuOf(fractional)));
+         }},
+        {"5c R=0.0083", plain,
+         [](Run& r) {
+             // n_C = 50 as far above (9') as n_C = 5 is: the rounding excess of the paper's render at 5.
+             const double excess = cpuOf(first(r).member("nc5")) / cpuOf(first(r).member("nc5_frac"));
+             for (const char* name : {"nc50", "nc50_nl_third", "nc50_nl_triple"})
+                 bdpm::fixture::scaleTime(first(r).member(name), excess);
+         }},
+        // Two radii with the same scene: N_L* the same at both.
+        {"6", sameRadii, [](Run& r) { r.radii[1] = r.radii[0], r.radii[1].radius = 0.0015; }},
+        {"7 R=0.0083", plain,
+         [](Run& r) {
+             // Uniform rays as fast as makes their worst region's sigma equal to the optimal's.
+             RadiusData& d = first(r);
+             const Member& optimal = d.member("optimal");
+             Member& uniform = d.member("uniform");
+             double worstOptimal = 0, worstUniform = 0;
+             for (int region = 0; region < 4; ++region) {
+                 double o = 0, u = 0, n = 0;
+                 for (size_t p = 0; p < optimal.variance.size(); ++p)
+                     if (static_cast<int>(d.objectId[p]) == region) o += optimal.variance[p], u += uniform.variance[p], n += 1;
+                 worstOptimal = std::max(worstOptimal, o / n * cpuOf(optimal));
+                 worstUniform = std::max(worstUniform, u / n * cpuOf(uniform));
+             }
+             bdpm::fixture::scaleTime(uniform, worstOptimal / worstUniform);
+         }},
+        {"8a R=0.0083", plain,
+         [](Run& r) {
+             // The noise of n_C = 50 as inhomogeneous as that of n_C = 5.
+             RadiusData& d = first(r);
+             d.member("nc50").variance = d.member("nc5").variance;
+         }},
+        {"8b R=0.0083", plain,
+         [](Run& r) {
+             // At n_C = 50 the small box as noisy as the walls.
+             RadiusData& d = first(r);
+             Member& m = d.member("nc50");
+             double box = 0, boxes = 0, walls = 0, wallPixels = 0;
+             for (size_t p = 0; p < m.variance.size(); ++p) {
+                 if (d.objectId[p] == 3) box += m.variance[p], boxes += 1;
+                 if (d.objectId[p] == 2) walls += m.variance[p], wallPixels += 1;
+             }
+             for (size_t p = 0; p < m.variance.size(); ++p)
+                 if (d.objectId[p] == 3) m.variance[p] *= (walls / wallPixels) / (box / boxes);
+         }},
+    };
+}
+
+}  // namespace
+
+TEST_CASE("verify: every claim with its truth on the edge of its band is undecided, never passed", "[verify]") {
+    for (const EdgeCase& edge : edgeCases()) {
+        Run run = bdpm::fixture::makeRun(edge.options);
+        edge.toEdge(run);
+        std::string name = std::string("edge_") + edge.id;
+        std::replace(name.begin(), name.end(), ' ', '_');
+        const auto verdicts = judge(run, name);
+        INFO(edge.id);
+        CHECK(bdpm::verify::verdictName(verdicts.at(edge.id)) == std::string("UNDECIDED"));
+    }
+}
+
+TEST_CASE("verify: check's status is 0 for PASS and SKIP, 1 with a FAIL, 3 with UNDECIDED but no FAIL",
           "[verify]") {
-    // render_nl_triple ran twice as fast as the machine's usual speed, its replicate did not: alone, its
-    // sigma would seem a third lower than at N_L*, a misplaced optimum. The geometric mean of the two times
-    // halves the error (log 2 / 2), and the scatter of the log ratios over the 8 compared renders (half of
-    // their standard deviation, 0.12) enters the errors of claims 3, 4 and 7. (Claim 7's margin in this
-    // model, a ratio of 1.27, is within such errors, and is not asserted.)
-    const std::string out = makeFolder("speed_burst");
-    scaleTimes(out + "/R0.0083/render_nl_triple/render.json", 0.5);
-    const Verdict v = check(out);
-    INFO(v.output);
-    CHECK(v.output.find("time scatter 0.12") != std::string::npos);
-    for (const char* claim :
-         {"1 prediction", "2 homogeneity", "3 monotone", "4 wide optimum", "5 timing model"})
-        CHECK(!v.failed(claim));
+    bdpm::verify::CheckResult result;
+    result.claims.resize(2);
+    result.claims[0].verdict = Verdict::Pass;
+    result.claims[1].verdict = Verdict::Skip;
+    CHECK(bdpm::verify::checkStatus(result) == 0);
+    result.claims[1].verdict = Verdict::Undecided;
+    CHECK(bdpm::verify::checkStatus(result) == 3);
+    result.claims[0].verdict = Verdict::Fail;
+    CHECK(bdpm::verify::checkStatus(result) == 1);
 }
 
-TEST_CASE("a missing timing replicate is an input error naming the file", "[verify]") {
-    const std::string out = makeFolder("missing_replicate");
-    std::remove((out + "/R0.0015/time_render_nc20/render.json").c_str());
-    const Verdict v = check(out);
-    INFO(v.output);
-    CHECK(v.status == 2);
-    CHECK(v.output.find("time_render_nc20/render.json: missing file") != std::string::npos);
+TEST_CASE("verify: a render that is not what its role says is an input error naming it", "[verify]") {
+    // N_L of one member changed (as a folder swapped with another would show).
+    Run run = bdpm::fixture::makeRun({});
+    const std::string out = folder("role");
+    bdpm::fixture::writeRun(run, out);
+    const std::string json = bdpm::verify::radiusFolder(out, 0.0083) + "/renders/nc5/render.json";
+    bdpm::Json render = bdpm::readJsonFile(json);
+    render["parameters"]["light_paths"] = 12345;
+    bdpm::writeFileAtomic(json, render.dump());
+    CHECK_THROWS_WITH(bdpm::verify::evaluateClaims(out), Catch::Contains("nc5/render.json") && Catch::Contains("N_L"));
 }
 
-TEST_CASE("a sweep with fewer than 3 rays in every pixel cannot show monotone and fails it", "[verify]") {
-    const std::string out = makeFolder("no_pixels_to_judge");
-    const std::string path = out + "/R0.0083/render_nc5/render.exr";
-    bdpm::ExrImage image = bdpm::readExr(path);
-    for (float& rays : image.channels.at("N_C")) rays = 2;
-    bdpm::writeExr(path, image);
-    const Verdict v = check(out);
-    INFO(v.output);
-    CHECK(v.status == 1);
-    CHECK(v.failed("3 monotone"));
-    CHECK(v.output.find("cannot be judged: R=0.0083: fewer than 16 pixels") != std::string::npos);
+TEST_CASE("verify: folders swapped end for end are an input error", "[verify]") {
+    Run run = bdpm::fixture::makeRun({});
+    const std::string out = folder("swapped");
+    bdpm::fixture::writeRun(run, out);
+    const std::string renders = bdpm::verify::radiusFolder(out, 0.0083) + "/renders/";
+    REQUIRE(std::rename((renders + "nc5").c_str(), (renders + "tmp").c_str()) == 0);
+    REQUIRE(std::rename((renders + "nc50").c_str(), (renders + "nc5").c_str()) == 0);
+    REQUIRE(std::rename((renders + "tmp").c_str(), (renders + "nc50").c_str()) == 0);
+    CHECK_THROWS_AS(bdpm::verify::evaluateClaims(out), bdpm::InputError);
 }
 
-TEST_CASE("a variance map scaled by 2 against its prediction fails prediction only", "[verify]") {
-    const std::string out = makeFolder("variance_times_two");
-    scaleVariance(out + "/R0.0015/render_uniform/render.exr", 2.0);
-    const Verdict v = check(out);
-    INFO(v.output);
-    CHECK(v.status == 1);
-    CHECK(v.failed("1 prediction"));
-    CHECK(v.output.find("differs from its prediction") != std::string::npos);
-    CHECK(v.failures() == 1);
+TEST_CASE("verify: a missing file and a NaN are input errors naming the file", "[verify]") {
+    Run run = bdpm::fixture::makeRun({});
+    const std::string out = folder("missing");
+    bdpm::fixture::writeRun(run, out);
+    const std::string exr = bdpm::verify::radiusFolder(out, 0.0083) + "/renders/uniform/render.exr";
+    bdpm::ExrImage image = bdpm::readExr(exr);
+    image.channels.at(bdpm::run_schema::channel::varianceBatch(3))[17] = NAN;
+    bdpm::writeExr(exr, image);
+    CHECK_THROWS_WITH(bdpm::verify::evaluateClaims(out), Catch::Contains("uniform/render.exr") &&
+                                                             Catch::Contains("variance_batch3") &&
+                                                             Catch::Contains("(17, 0)"));
+    std::remove(exr.c_str());
+    CHECK_THROWS_WITH(bdpm::verify::evaluateClaims(out), Catch::Contains("uniform/render.exr") &&
+                                                             Catch::Contains("missing"));
 }
 
-TEST_CASE("a missing file is an input error naming the file", "[verify]") {
-    const std::string out = makeFolder("missing_file");
-    std::remove((out + "/R0.0083/render_nl_third/render.json").c_str());
-    const Verdict v = check(out);
-    INFO(v.output);
-    CHECK(v.status == 2);
-    CHECK(v.output.find("render_nl_third/render.json: missing file") != std::string::npos);
+TEST_CASE("verify: the three verdicts and their power", "[verify]") {
+    using bdpm::verify::Band;
+    using bdpm::verify::decide;
+    const Band band{-0.1, 0.1};
+    // Well inside: PASS; well outside: FAIL; at the edge: UNDECIDED.
+    CHECK(decide({0.0, 0.01, 31}, band, 0.001).verdict == Verdict::Pass);
+    CHECK(decide({0.3, 0.01, 31}, band, 0.001).verdict == Verdict::Fail);
+    CHECK(decide({-0.3, 0.01, 31}, band, 0.001).verdict == Verdict::Fail);
+    CHECK(decide({0.1, 0.01, 31}, band, 0.001).verdict == Verdict::Undecided);
+    // Noise too large for the band: UNDECIDED even at the centre.
+    CHECK(decide({0.0, 0.2, 31}, band, 0.001).verdict == Verdict::Undecided);
+    // Power: a truth beyond the band by (t + 1.28) s fails with 90 % probability.
+    const bdpm::verify::Decision d = decide({0.0, 0.01, 31}, band, 0.001);
+    CHECK(d.detectableBeyond == Approx((d.failT + 1.2815515655446004) * 0.01));
+    CHECK(d.failT == Approx(3.63).epsilon(0.02));  // Student t, 31 dof, two-sided 1e-3
 }
 
-TEST_CASE("a NaN in a map is an input error naming the file and pixel", "[verify]") {
-    const std::string out = makeFolder("nan_in_map");
-    scaleVariance(out + "/R0.0083/render_optimal/render.exr", 1.0, true);
-    const Verdict v = check(out);
-    INFO(v.output);
-    CHECK(v.status == 2);
-    CHECK(v.output.find(
-              "render_optimal/render.exr: channel variance has a non-finite value at pixel (3, 16)") !=
-          std::string::npos);
+TEST_CASE("verify: the jackknife standard error of a mean is the standard error", "[verify]") {
+    // 32 values 0..31: the leave-one-out means, and the jackknife gives s / sqrt(n) exactly for a mean.
+    bdpm::verify::Replicated mean;
+    std::vector<double> values;
+    for (int k = 0; k < 32; ++k) values.push_back(k * k % 7);
+    double total = 0;
+    for (double v : values) total += v;
+    mean.value = total / 32;
+    for (double v : values) mean.leaveOut.push_back((total - v) / 31);
+    CHECK(mean.standardError() == Approx(bdpm::verify::summarise(values).stderrOfMean).epsilon(1e-12));
 }

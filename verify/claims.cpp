@@ -535,9 +535,10 @@ Judged claimTimeModel(const RadiusRun& d, const Manifest& m, const ReplicatedSum
     return j;
 }
 
-// (2) with counted work: the camera and merge phases of every member of the set, per iteration, as a linear
-// function of its camera rays, shadow rays, grid queries and photons tested, plus a constant (the fixed cost);
-// the unit costs by least squares over the members, all measured in the same interleaved run.
+// (2) with counted work: the camera and merge phases per iteration as a linear function of the camera rays,
+// shadow rays, grid queries and photons tested, plus a constant (the fixed cost); the unit costs by least
+// squares over the section-5 timing runs and the fractional sweep of the same interleaved run (members whose
+// times no other claim compares with a model, so that one render's odd time cannot move the fit).
 struct CountedWorkModel {
     std::vector<double> unitCosts;  // constant, per camera ray, shadow ray, query, photon tested
     double predict(const RenderRun& run) const {
@@ -553,12 +554,16 @@ CountedWorkModel fitCountedWork(const RadiusRun& d) {
     const size_t unknowns = 1 + RenderRun::kCounters;
     std::vector<std::vector<double>> normal(unknowns, std::vector<double>(unknowns + 1, 0.0));
     std::vector<double> scale(unknowns, 1.0);
-    for (const auto& entry : d.renders) {
-        const std::vector<double> x = entry.second.meanCounters();
+    std::vector<const RenderRun*> members;
+    for (const auto& entry : d.renders)
+        if (entry.first.rfind("timing_", 0) == 0 || entry.first.find("_frac") != std::string::npos)
+            members.push_back(&entry.second);
+    for (const RenderRun* run : members) {
+        const std::vector<double> x = run->meanCounters();
         for (size_t k = 0; k < x.size(); ++k) scale[k + 1] = std::max(scale[k + 1], x[k]);
     }
-    for (const auto& entry : d.renders) {
-        const RenderRun& run = entry.second;
+    for (const RenderRun* member : members) {
+        const RenderRun& run = *member;
         std::vector<double> row = {1.0};
         for (double x : run.meanCounters()) row.push_back(x);
         for (size_t k = 0; k < unknowns; ++k) row[k] /= scale[k];

@@ -205,7 +205,7 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
             // the run with few rays, whose intercept is the fixed cost, four times.
             const bool timingRun = name.rfind("timing_", 0) == 0;
             const double budget = profile.memberCpuSeconds *
-                                  (name == kTimingFewRaysMember ? 4.0
+                                  (name == kTimingFewRaysMember || name == kOptimalMember ? 4.0
                                    : timingRun || std::find(precise.begin(), precise.end(), name) != precise.end()
                                        ? 2.0
                                        : 1.0);
