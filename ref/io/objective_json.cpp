@@ -1,0 +1,33 @@
+#include "ref/io/objective_json.h"
+
+namespace bdpm {
+
+Json noiseMeasuresJson(const NoiseMeasures& measures) {
+    Json json = Json::object();
+    json["worst_sigma"] = measures.worstSigma;
+    json["mean_sigma"] = measures.meanSigma;
+    json["worst_relative_sigma"] = measures.worstRelativeSigma;
+    json["mean_relative_sigma"] = measures.meanRelativeSigma;
+    json["tau"] = measures.iterationTime;
+    json["mean_N_C"] = measures.meanCameraRays;
+    return json;
+}
+
+void addObjectivePredictions(Json& object, const ObjectiveRays& rays, const ObjectiveSettings& settings) {
+    object["objective"] = objectiveName(rays.objective);
+    Json floor = Json::object();
+    floor["fraction"] = settings.relativeFloor;
+    floor["luminance"] = rays.relative.floorLuminance;
+    floor["mean_luminance"] = rays.relative.meanLuminance;
+    floor["floored_pixels"] = static_cast<uint64_t>(rays.relative.flooredPixelCount);
+    object["relative_floor"] = floor;
+    object["variance_model"] = settings.keepLightTerm ? "(D')" : "(4)";
+    Json predicted = Json::object();
+    predicted["real"] = noiseMeasuresJson(rays.real);
+    predicted["paper"] = noiseMeasuresJson(rays.paper);
+    predicted["fractional"] = noiseMeasuresJson(rays.fractional);
+    predicted["stochastic"] = noiseMeasuresJson(rays.stochastic);
+    object["predicted"] = predicted;
+}
+
+}  // namespace bdpm

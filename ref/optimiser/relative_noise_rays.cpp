@@ -1,0 +1,73 @@
+#include "ref/optimiser/relative_noise_rays.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "ref/core/error.h"
+
+namespace bdpm {
+
+RelativeWeights relativeWeights(const std::vector<double>& luminance, double floorFraction) {
+    if (luminance.empty()) throw InputError("relative objective: empty luminance map");
+    if (!(floorFraction > 0.0 && floorFraction <= 1.0))
+        throw InputError("relative objective: the luminance floor must be in (0, 1] of the mean, got " +
+                         std::to_string(floorFraction));
+    double sum = 0.0;
+    for (size_t p = 0; p < luminance.size(); ++p) {
+        if (!std::isfinite(luminance[p]))
+            throw InputError("relative objective: pixel " + std::to_string(p) + " has luminance " +
+                             std::to_string(luminance[p]));
+        sum += std::max(luminance[p], 0.0);
+    }
+    RelativeWeights result;
+    result.meanLuminance = sum / static_cast<double>(luminance.size());
+    if (!(result.meanLuminance > 0.0))
+        throw InputError(
+            "relative objective: the image is black (mean luminance 0): no noise relative to it");
+    result.floorLuminance = floorFraction * result.meanLuminance;
+    result.weights.resize(luminance.size());
+    for (size_t p = 0; p < luminance.size(); ++p) {
+        if (luminance[p] < result.floorLuminance) ++result.flooredPixelCount;
+        // [Eq. (Q1)]
+        const double guarded = std::max(luminance[p], result.floorLuminance);
+        result.weights[p] = 1.0 / (guarded * guarded);
+    }
+    return result;
+}
+
+std::vector<double> weightedMap(const std::vector<double>& values, const std::vector<double>& weights) {
+    if (values.size() != weights.size())
+        throw InputError("relative objective: a map of " + std::to_string(values.size()) + " values and " +
+                         std::to_string(weights.size()) + " weights");
+    std::vector<double> weighted(values.size());
+    // [Eq. (Q2)]
+    for (size_t p = 0; p < values.size(); ++p) weighted[p] = weights[p] * values[p];
+    return weighted;
+}
+
+TimingSums timingSumsFromMaps(const std::vector<double>& A, const std::vector<double>& B,
+                              const PixelTimes& times, double lightPathTime) {
+    const size_t n = A.size();
+    if (n == 0 || B.size() != n || times.camera.size() != n || times.merge.size() != n)
+        throw InputError("time sums: A, B, t_C, t_M must be non-empty maps of one size, got " +
+                         std::to_string(n) + ", " + std::to_string(B.size()) + ", " +
+                         std::to_string(times.camera.size()) + ", " + std::to_string(times.merge.size()));
+    TimingSums sums;
+    sums.tL = lightPathTime;
+    for (size_t p = 0; p < n; ++p) {
+        const double a = std::max(A[p], 0.0), b = std::max(B[p], 0.0);
+        // [Eq. (Q3)]
+        sums.Abar += a;
+        sums.Bbar += b;
+        sums.hatAtC += a * times.camera[p];
+        sums.hatAtM += a * times.merge[p];
+        sums.hatBtC += b * times.camera[p];
+        sums.hatBtM += b * times.merge[p];
+    }
+    sums.Abar /= static_cast<double>(n);
+    sums.Bbar /= static_cast<double>(n);
+    return sums;
+}
+
+}  // namespace bdpm
