@@ -7,7 +7,10 @@
 #include "ref/cli/run_support.h"
 #include "ref/core/error.h"
 #include "ref/io/coefficient_maps.h"
+#include "ref/io/objective_json.h"
+#include "ref/io/timing_maps.h"
 #include "ref/io/timing_sums_json.h"
+#include "ref/optimiser/objectives.h"
 #include "ref/optimiser/optimiser.h"
 #include "ref/optimiser/ray_rounding.h"
 #include "ref/scene/scene_parser.h"
@@ -247,13 +250,19 @@ int timingCommand(const std::vector<std::string>& argv) {
 
 int optimiseCommand(const std::vector<std::string>& argv) {
     Arguments args(
-        "optimize", "bdpm optimize --coeffs FILE --timing FILE --eps E [--nc-min 5 --nc-max 50] --out DIR",
+        "optimize",
+        "bdpm optimize --coeffs FILE --timing FILE --eps E [--nc-min 5 --nc-max 50] [--exact] "
+        "[--objective homogeneous|rms|relative] --out DIR",
         {{"coeffs", "", "coeffs.exr written by bdpm estimate (required)"},
          {"timing", "", "timing.json written by bdpm timing (required)"},
          {"eps", "0.1", "accepted excess of the noise over its limit sigma_inf: (1 + eps) sigma_inf"},
          {"nc-min", "5", "lower bound of the mean camera rays n_C"},
          {"nc-max", "50", "upper bound of the mean camera rays n_C"},
          {"exact", "", "keep the light term C in (5) (METHOD.md section 5, exact variant)", true},
+         {"objective", "homogeneous",
+          "homogeneous (the paper: worst pixel), rms (mean variance) or relative (worst D/I^2)"},
+         {"timing-maps", "", "timing.exr written by bdpm timing (default: beside --timing)"},
+         {"relative-floor", "0.01", "relative measures divide by max(I, this fraction of the mean I)^2"},
          {"seed", "1", "seed of the fractional allocation shown in N_C_fractional"},
          {"out", "", "output folder (required)"}});
     if (!args.parseOrPrintHelp(argv)) return 0;
@@ -269,10 +278,27 @@ int optimiseCommand(const std::vector<std::string>& argv) {
     const double ncMin = args.positiveReal("nc-min"), ncMax = args.positiveReal("nc-max");
     const std::string outDir = args.text("out");
     prepareOutputFolder(outDir);
-    const OptimalRays rays = optimise(maps.A, maps.B, maps.C, sums, eps, ncMin, ncMax, args.flag("exact"));
+    const ExrImage coeffs = readExr(args.text("coeffs"));
+    const std::string timingMapsPath =
+        args.given("timing-maps") ? args.text("timing-maps") : timingMapsBeside(timingPath);
+    const ObjectiveInputs inputs{maps.A,
+                                 maps.B,
+                                 maps.C,
+                                 smoothedCoefficient(coeffs, "mean", smoothing, args.text("coeffs")),
+                                 sums,
+                                 objectivePixelTimes(timingMapsPath, timing, timingPath, coeffs,
+                                                     args.text("coeffs"), maps.A, maps.B, sums)};
+    ObjectiveSettings settings;
+    settings.objective = parseObjective(args.text("objective"));
+    settings.eps = eps;
+    settings.ncMin = ncMin;
+    settings.ncMax = ncMax;
+    settings.keepLightTerm = args.flag("exact");
+    settings.relativeFloor = args.positiveReal("relative-floor");
+    const ObjectiveRays chosen = optimiseForObjective(inputs, settings);
+    const OptimalRays& rays = chosen.rays;
 
     // The map: real values and the integers of both rounding rules.
-    const ExrImage coeffs = readExr(args.text("coeffs"));
     const uint64_t seed = static_cast<uint64_t>(args.integer("seed", 0));
     std::vector<double> paperRays(rays.cameraRayMap.size()), fractionalRays(rays.cameraRayMap.size());
     for (size_t p = 0; p < rays.cameraRayMap.size(); ++p) {
@@ -292,6 +318,8 @@ int optimiseCommand(const std::vector<std::string>& argv) {
     summary["command"] = "optimize";
     summary["coeffs"] = args.text("coeffs");
     summary["timing"] = timingPath;
+    summary["timing_maps"] = timingMapsPath;
+    addObjectivePredictions(summary, chosen, settings);
     summary["eps"] = eps;
     summary["nc_min"] = ncMin;
     summary["nc_max"] = ncMax;
@@ -326,6 +354,11 @@ int optimiseCommand(const std::vector<std::string>& argv) {
         "tau = %.4g s; sigma_inf = %.4g\n",
         static_cast<unsigned long long>(rays.lightPathCount), rays.meanCameraRays, imageMean(paperRays),
         rays.sigmaPredicted, rays.iterationTimePredicted, rays.sigmaInf);
+    std::printf(
+        "objective %s, predicted for the real map: worst sigma %.4g, mean sigma %.4g, worst relative %.4g, "
+        "mean relative %.4g\n",
+        objectiveName(chosen.objective), chosen.real.worstSigma, chosen.real.meanSigma,
+        chosen.real.worstRelativeSigma, chosen.real.meanRelativeSigma);
     return 0;
 }
 
