@@ -40,8 +40,9 @@ struct ObjectiveSettings {
 struct ObjectiveRays {
     Objective objective = Objective::Homogeneous;
     // The chosen rays. sigmaInf, sigmaPredicted, cameraRaysForTolerance are on the objective's own measure:
-    // (S) for homogeneous, (R2) for rms, (S) of the weighted maps for relative. sums holds the sums the
-    // objective used (relative: those of the weighted maps, (Q3)).
+    // (S) for homogeneous, (R2) for rms, (S) of the weighted maps for relative. sums: homogeneous, the
+    // measured sums it used; relative, those of the weighted maps (Q3) it used; rms, which uses the maps
+    // themselves, the sums of the clamped A, B with the per-pixel times (Q3), for comparison.
     OptimalRays rays;
     RelativeWeights relative;  // the weights of every relative measure, and the floor
     // Every measure, for the real map and after each rounding rule.

@@ -10,12 +10,12 @@ namespace bdpm {
 
 // Why: a per-pixel timer also counts the time slices the shared machine gives to other processes. On the
 // 64x64 Cornell box (`bdpm timing`, 2 threads on a loaded 2-core machine) 124 of 4096 pixels had t_C(p) above
-// 5 times the median (up to 2000 times, one time slice on one path), 27 were negative and 83 untimed (no
+// 5 times the median (up to 2000 times: one time slice on one path), 27 were negative and 83 untimed (no
 // path in the timing runs); the median pixel was 5.7e-7 s, the 10-90 % range 4.8e-7 to 7.4e-7 s. A spike is
 // the machine, not the pixel, and the rms map's sqrt(g/s) would follow it. The window median removes sparse
 // spikes (a 5x5 median breaks only where 13 of 25 pixels are spikes) and keeps the variation across the
-// image on scales above the window. The per-pixel timers also miss work outside the pixel loops that the
-// phase timers of the sums see: on that run the raw maps' sums were 0.88-1.25 times the measured ones.
+// image on scales above the window. The waiting is real time all the same: the medians' sums were 0.11-0.29
+// of the measured sums (the raw maps' 0.39-1.25), so (T2) puts it back, spread evenly.
 constexpr int kTimeMedianRadius = 2;
 
 struct PixelTimes {
