@@ -548,7 +548,19 @@ TEST_CASE("objectives: degenerate inputs have defined answers", "[objectives]") 
         CHECK(weights.weights[1] == weights.weights[0]);
         CHECK(std::isfinite(weights.weights[0]));
         CHECK(relativeError(weights.floorLuminance, 0.01 * weights.meanLuminance) < 1e-15);
-        CHECK_THROWS_AS(relativeWeights(std::vector<double>(8, 0.0)), InputError);
+        // A black image: infinite weights; the relative objective refuses it, the others report relative
+        // noise 0 (no pixel has noise).
+        CHECK(relativeWeights(std::vector<double>(8, 0.0)).weights[0] == kInfinity);
+        ObjectiveInputs black = s.inputs();
+        std::fill(black.luminance.begin(), black.luminance.end(), 0.0);
+        for (std::vector<double>* map : {&black.A, &black.B, &black.C})
+            std::fill(map->begin(), map->end(), 0.0);
+        ObjectiveSettings blackSettings;
+        const ObjectiveRays homogeneous = optimiseForObjective(black, blackSettings);
+        CHECK(homogeneous.real.worstRelativeSigma == 0.0);
+        CHECK(homogeneous.paper.meanRelativeSigma == 0.0);
+        blackSettings.objective = Objective::Relative;
+        CHECK_THROWS_WITH(optimiseForObjective(black, blackSettings), Catch::Contains("black"));
         CHECK_THROWS_AS(relativeWeights(s.I, 0.0), InputError);
         CHECK_THROWS_AS(relativeWeights(s.I, 1.5), InputError);
         std::vector<double> bad = s.I;

@@ -39,8 +39,10 @@ double goldenMinimum(const F& f, double lo, double hi) {
     const double middle = 0.5 * (lo + hi);
     // The ends are candidates too: a minimum at the boundary of [1, nlMax].
     double best = middle, fBest = f(middle);
-    for (double end : {lo, hi})
-        if (f(end) < fBest) best = end, fBest = f(end);
+    for (double end : {lo, hi}) {
+        const double value = f(end);
+        if (value < fBest) best = end, fBest = value;
+    }
     return best;
 }
 

@@ -1,5 +1,7 @@
 #include "ref/optimiser/objectives.h"
 
+#include <string>
+
 #include "ref/core/error.h"
 #include "ref/optimiser/mean_variance_rays.h"
 
@@ -33,6 +35,9 @@ ObjectiveRays optimiseForObjective(const ObjectiveInputs& inputs, const Objectiv
     ObjectiveRays result;
     result.objective = settings.objective;
     result.relative = relativeWeights(inputs.luminance, settings.relativeFloor);
+    if (settings.objective == Objective::Relative && result.relative.meanLuminance == 0.0)
+        throw InputError(
+            "relative objective: the image is black (mean luminance 0): no noise relative to it");
     switch (settings.objective) {
         case Objective::Homogeneous:
             // [Eqs. (5)-(9)] unchanged.

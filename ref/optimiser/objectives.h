@@ -49,7 +49,7 @@ struct ObjectiveRays {
     NoiseMeasures real, paper, fractional, stochastic;
 };
 
-// Throws InputError on invalid inputs (sizes, eps, bounds; the relative measures need Ibar > 0).
+// Throws InputError on invalid inputs (sizes, eps, bounds; the relative objective needs Ibar > 0).
 ObjectiveRays optimiseForObjective(const ObjectiveInputs& inputs, const ObjectiveSettings& settings);
 
 }  // namespace bdpm

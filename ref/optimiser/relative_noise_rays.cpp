@@ -22,9 +22,6 @@ RelativeWeights relativeWeights(const std::vector<double>& luminance, double flo
     }
     RelativeWeights result;
     result.meanLuminance = sum / static_cast<double>(luminance.size());
-    if (!(result.meanLuminance > 0.0))
-        throw InputError(
-            "relative objective: the image is black (mean luminance 0): no noise relative to it");
     result.floorLuminance = floorFraction * result.meanLuminance;
     result.weights.resize(luminance.size());
     for (size_t p = 0; p < luminance.size(); ++p) {

@@ -27,8 +27,9 @@ struct RelativeWeights {
     std::size_t flooredPixelCount = 0;  // pixels with I(p) < f Ibar (the floor is used)
 };
 
-// [Eq. (Q1)] Throws InputError on an empty map, a non-finite luminance, f not in (0, 1] or a black image
-// (Ibar = 0: nothing to be relative to).
+// [Eq. (Q1)] A black image (Ibar = 0) has nothing to be relative to: every weight is +inf (a pixel without
+// noise then has relative noise 0, see predictNoise; the relative objective refuses it). Throws InputError on
+// an empty map, a non-finite luminance or f not in (0, 1].
 RelativeWeights relativeWeights(const std::vector<double>& luminance,
                                 double floorFraction = kRelativeLuminanceFloor);
 
