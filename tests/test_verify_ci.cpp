@@ -81,7 +81,7 @@ bool pngIsWellFormed(const std::vector<uint8_t>& png) {
 
 }  // namespace
 
-TEST_CASE("verify: the ci profile passes every claim, and its report opens", "[verify][ci]") {
+TEST_CASE("verify: the ci profile passes or skips every claim, and its report opens", "[verify][ci]") {
     const std::string out = std::string(BDPM_BINARY_DIR) + "/verify_ci_profile";
     const std::string command = "bash '" + std::string(BDPM_SOURCE_DIR) + "/verify/ci_check.sh' '" +
                                 std::string(BDPM_BINARY_DIR) + "' '" + out + "' > '" + out + ".log' 2>&1";
@@ -89,23 +89,21 @@ TEST_CASE("verify: the ci profile passes every claim, and its report opens", "[v
     const std::string log = readText(out + ".log");
     INFO(log);
     REQUIRE(WIFEXITED(status));
-    // 0: every claim passes; 1: a claim fails (its line in the log says which and why); 2: a missing or
-    // malformed output of bdpm.
+    // 0: every claim PASS or SKIP; 1: a claim FAILs and 3: one is UNDECIDED (its lines in the log say which
+    // and why); 2: an output of bdpm missing, malformed or not what its role says; 4: a verifier bug.
     CHECK(WEXITSTATUS(status) == 0);
     int verdicts = 0;
-    for (const char* verdict : {"PASS  ", "FAIL  ", "SKIP  "})
-        for (size_t at = log.find(verdict); at != std::string::npos; at = log.find(verdict, at + 1))
-            ++verdicts;
-    CHECK(verdicts == 7);
+    for (const char* verdict : {"PASS  ", "FAIL  ", "UNDECIDED  ", "SKIP  "})
+        for (size_t at = log.find(verdict); at != std::string::npos; at = log.find(verdict, at + 1)) ++verdicts;
+    CHECK(verdicts == 17);  // 16 sub-claims for the one radius, and claim 6 (SKIP)
 
     // The report names every claim and every embedded image decodes.
     const std::string html = readText(out + "/report.html");
     REQUIRE(!html.empty());
-    for (const char* claim :
-         {"1 prediction", "2 homogeneity", "3 monotone", "4 wide optimum", "5 timing model",
-          "6 small radius needs more light paths", "7 optimal beats uniform"}) {
+    for (const char* claim : {"1a ", "1b ", "1c ", "1d ", "2a ", "2b ", "2c ", "3 ", "4a ", "4b ", "5a ", "5b ", "5c ",
+                              "6 ", "7 ", "8a ", "8b "}) {
         INFO(claim);
-        CHECK(html.find(claim) != std::string::npos);
+        CHECK(html.find(std::string("<td>") + claim) != std::string::npos);
     }
     const std::string marker = "data:image/png;base64,";
     int images = 0;
@@ -116,5 +114,5 @@ TEST_CASE("verify: the ci profile passes every claim, and its report opens", "[v
         CHECK(pngIsWellFormed(png));
         ++images;
     }
-    CHECK(images >= 5);
+    CHECK(images >= 10);
 }
