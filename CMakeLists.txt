@@ -25,14 +25,14 @@ file(GLOB BDPM_REF_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/ref/*/*.cpp)
 list(FILTER BDPM_REF_SOURCES EXCLUDE REGEX "/ref/cli/")
 add_library(bdpm_ref STATIC ${BDPM_REF_SOURCES})
 target_include_directories(bdpm_ref PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(bdpm_ref PUBLIC OpenEXR::OpenEXR Threads::Threads)
+target_link_libraries(bdpm_ref PUBLIC OpenEXR::OpenEXR OpenEXR::OpenEXRCore Threads::Threads)
 
 # The paper's formulas alone: what the verifier may link.
 file(GLOB BDPM_FORMULA_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_SOURCE_DIR}/ref/optimiser/*.cpp ${CMAKE_SOURCE_DIR}/ref/io/*.cpp)
 add_library(bdpm_formulas STATIC ${BDPM_FORMULA_SOURCES})
 target_include_directories(bdpm_formulas PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(bdpm_formulas PUBLIC OpenEXR::OpenEXR)
+target_link_libraries(bdpm_formulas PUBLIC OpenEXR::OpenEXR OpenEXR::OpenEXRCore)
 
 file(GLOB BDPM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/ref/cli/*.cpp)
 add_executable(bdpm ${BDPM_CLI_SOURCES})

@@ -20,13 +20,21 @@ struct ExrImage {
     const std::vector<float>& channel(const std::string& name, const std::string& path) const;
 };
 
+// The largest image side readExr accepts: no scene renders more than 16384 x 16384 (scenes/README.md).
+constexpr int kMaxExrSide = 16384;
+
 // Writes every channel as FLOAT with ZIP compression, plus the string attributes, to PATH.tmp-<pid> in the
 // same folder, then renames it to path. Throws std::runtime_error("cannot write PATH: reason") on bad sizes
 // or an I/O failure, after removing the temporary.
 void writeExr(const std::string& path, const ExrImage& image);
-// Reads every channel of a scanline or tiled EXR (HALF, FLOAT and UINT converted to float; the data window
-// gives width and height) and every string attribute. Throws InputError("PATH: reason") on a missing,
-// non-EXR, truncated or otherwise malformed file.
+// Reads every channel of a single-part scanline or tiled EXR (HALF, FLOAT and UINT converted to float; the
+// data window gives width and height; level 0 of a mipmap) and every string attribute. Throws
+// InputError("PATH: reason") on a missing, non-EXR, truncated or otherwise malformed file, a multi-part, deep
+// or DWA-compressed file, a side above kMaxExrSide, and a file that would decode to more than max(64 MiB,
+// 4096 times its size), the most deflate and HALF-to-FLOAT expand it: what a malformed file can make it
+// allocate is bounded by its size.
 ExrImage readExr(const std::string& path);
+// The same for a file's bytes held in memory; name stands for the path in messages.
+ExrImage readExrBytes(const std::string& bytes, const std::string& name);
 
 }  // namespace bdpm

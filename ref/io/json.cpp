@@ -617,11 +617,15 @@ Json readJsonFile(const std::string& path) {
     std::ostringstream contents;
     contents << file.rdbuf();
     if (file.bad()) throw InputError(path, 0, "read error");
+    return parseJsonText(contents.str(), path);
+}
+
+Json parseJsonText(const std::string& text, const std::string& sourceName) {
     try {
-        return Json::parse(contents.str());
+        return Json::parse(text);
     } catch (const JsonParseError& error) {
-        throw InputError(path + ":" + std::to_string(error.line()) + ":" + std::to_string(error.column()) +
-                         ": " + error.message());
+        throw InputError(sourceName + ":" + std::to_string(error.line()) + ":" +
+                         std::to_string(error.column()) + ": " + error.message());
     }
 }
 

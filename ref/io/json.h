@@ -86,6 +86,8 @@ private:
     std::map<std::string, Json> members_;
 };
 
+// Parses JSON text read from sourceName; throws InputError "SOURCE:LINE:COLUMN: message" on a syntax error.
+Json parseJsonText(const std::string& text, const std::string& sourceName);
 // Reads and parses a JSON file; throws InputError "PATH:LINE:COLUMN: message" on a syntax error and
 // "PATH: message" when the file cannot be read.
 Json readJsonFile(const std::string& path);

@@ -321,7 +321,11 @@ void VarianceAccumulator::save(const std::string& path) const {
 VarianceAccumulator VarianceAccumulator::load(const std::string& path) {
     std::ifstream file(path, std::ios::binary);
     if (!file) throw InputError(path, 0, "cannot open the variance state file");
-    const std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+    return fromBytes(std::string(std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>()),
+                     path);
+}
+
+VarianceAccumulator VarianceAccumulator::fromBytes(const std::string& bytes, const std::string& path) {
     if (bytes.size() < kHeaderBytes)
         throw InputError(path, 0,
                          "file of " + std::to_string(bytes.size()) + " bytes is shorter than the header");

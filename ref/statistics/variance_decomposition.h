@@ -150,6 +150,8 @@ public:
     void save(const std::string& path) const;
     // Throws InputError naming the file on a missing file, bad magic, version, size or impossible state.
     static VarianceAccumulator load(const std::string& path);
+    // The same for a file's bytes held in memory; path names them in messages.
+    static VarianceAccumulator fromBytes(const std::string& bytes, const std::string& path);
 
     static constexpr uint32_t kFileVersion = 1;
 
