@@ -10,6 +10,27 @@ endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow)
 
+# AddressSanitizer + UndefinedBehaviorSanitizer for CI (build folder build-sanitize, `make test-sanitize`):
+# -O1 -g with assertions on, and the first error aborts the test (no recovery).
+# GCC's "undefined" leaves out float-cast-overflow (a NaN or huge float converted to an integer): named here.
+option(BDPM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# libFuzzer (clang only): `make fuzz` configures build-fuzz with clang++ and BDPM_FUZZ=ON, builds bdpm_fuzz and
+# bdpm_fuzz_seeds, and runs every fuzz target for a fixed time (fuzz/run_fuzzers.sh).
+option(BDPM_FUZZ "Build the libFuzzer program bdpm_fuzz with ASan and UBSan (clang only)" OFF)
+set(BDPM_SANITIZERS address,undefined,float-cast-overflow)
+if(BDPM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "BDPM_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  set(CMAKE_CXX_FLAGS_RELEASE "-O1 -g")
+  add_compile_options(-fsanitize=fuzzer-no-link,${BDPM_SANITIZERS} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${BDPM_SANITIZERS})
+elseif(BDPM_SANITIZE)
+  set(CMAKE_CXX_FLAGS_RELEASE "-O1 -g")
+  add_compile_options(-fsanitize=${BDPM_SANITIZERS} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${BDPM_SANITIZERS})
+endif()
+
 find_package(Threads REQUIRED)
 find_package(OpenEXR CONFIG QUIET)
 if(NOT OpenEXR_FOUND)
@@ -48,10 +69,21 @@ file(GLOB BDPM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
 add_executable(bdpm_bench ${BDPM_BENCH_SOURCES})
 target_link_libraries(bdpm_bench PRIVATE bdpm_ref)
 
+# The readers of outside input as fuzz targets, shared by the mutation fuzz tests and the libFuzzer program.
+add_library(bdpm_fuzz_targets STATIC ${CMAKE_SOURCE_DIR}/fuzz/fuzz_targets.cpp ${CMAKE_SOURCE_DIR}/fuzz/mutator.cpp)
+target_link_libraries(bdpm_fuzz_targets PUBLIC bdpm_ref)
+if(BDPM_FUZZ)
+  add_executable(bdpm_fuzz ${CMAKE_SOURCE_DIR}/fuzz/libfuzzer_target.cpp)
+  target_link_options(bdpm_fuzz PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(bdpm_fuzz PRIVATE bdpm_fuzz_targets)
+  add_executable(bdpm_fuzz_seeds ${CMAKE_SOURCE_DIR}/fuzz/write_seeds.cpp)
+  target_link_libraries(bdpm_fuzz_seeds PRIVATE bdpm_fuzz_targets)
+endif()
+
 enable_testing()
 file(GLOB BDPM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
 add_executable(bdpm_tests ${BDPM_TEST_SOURCES})
-target_link_libraries(bdpm_tests PRIVATE bdpm_ref Catch2::Catch2)
+target_link_libraries(bdpm_tests PRIVATE bdpm_ref bdpm_fuzz_targets Catch2::Catch2)
 target_compile_definitions(bdpm_tests PRIVATE BDPM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   BDPM_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(bdpm_tests bdpm)
@@ -59,8 +91,16 @@ if(TARGET bdpm-verify)
   add_dependencies(bdpm_tests bdpm-verify)
 endif()
 include(Catch)
-# The verifier's ci profile measures iteration times, so it runs alone (RUN_SERIAL): the CI gate.
-catch_discover_tests(bdpm_tests TEST_SPEC "~[ci]")
-add_test(NAME verify_ci_profile COMMAND bdpm_tests "[ci]")
-set_tests_properties(verify_ci_profile PROPERTIES RUN_SERIAL TRUE
-  TIMEOUT 900)
+if(BDPM_SANITIZE)
+  # Under the sanitizers (3-10x slower) the statistical convergence tests, which render thousands of
+  # iterations to reach their tolerances, stay with the normal build: [analytic] (the closed sphere), [bias]
+  # (BDPM against the path tracer), [prediction] (formula (D) against measured noise). Their code paths run
+  # under the sanitizers in the short render, determinism and command-line tests. [ci] is the timed gate.
+  catch_discover_tests(bdpm_tests TEST_SPEC "~[ci]~[analytic]~[bias]~[prediction]")
+else()
+  # The verifier's ci profile measures iteration times, so it runs alone (RUN_SERIAL): the CI gate.
+  catch_discover_tests(bdpm_tests TEST_SPEC "~[ci]")
+  add_test(NAME verify_ci_profile COMMAND bdpm_tests "[ci]")
+  set_tests_properties(verify_ci_profile PROPERTIES RUN_SERIAL TRUE
+    TIMEOUT 900)
+endif()

@@ -1,10 +1,15 @@
-# Thin wrapper over CMake: `make`, `make test`, `make run`, `make bench`, `make verify-ci`, `make verify-seeds`.
+# Thin wrapper over CMake: `make`, `make test`, `make run`, `make bench`, `make verify-ci`, `make verify-seeds`,
+# `make test-sanitize`, `make fuzz`.
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 RUN_DIR ?= runs/cornell
 SCENE ?= scenes/cornell_paper.scene
 
-.PHONY: all configure test run pipeline bench verify-ci verify-seeds clean
+SANITIZE_DIR ?= build-sanitize
+FUZZ_DIR ?= build-fuzz
+FUZZ_SECONDS ?= 60
+
+.PHONY: all configure test test-sanitize fuzz run pipeline bench verify-ci verify-seeds clean
 
 all: configure
 	cmake --build $(BUILD_DIR) -j $(JOBS)
@@ -14,6 +19,19 @@ configure:
 
 test: all
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+
+# The unit tests built with AddressSanitizer and UndefinedBehaviorSanitizer (.ci/run runs it after make test).
+test-sanitize:
+	@test -f $(SANITIZE_DIR)/CMakeCache.txt || cmake -S . -B $(SANITIZE_DIR) -DCMAKE_BUILD_TYPE=Release -DBDPM_SANITIZE=ON
+	cmake --build $(SANITIZE_DIR) -j $(JOBS) --target bdpm_tests
+	cd $(SANITIZE_DIR) && ctest --output-on-failure -j $(JOBS)
+
+# libFuzzer on every reader of outside input for FUZZ_SECONDS each (needs clang: apt-get install -y clang).
+fuzz:
+	@command -v clang++ > /dev/null || { echo "make fuzz needs clang++ (apt-get install -y clang)"; exit 2; }
+	@test -f $(FUZZ_DIR)/CMakeCache.txt || cmake -S . -B $(FUZZ_DIR) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ -DBDPM_FUZZ=ON
+	cmake --build $(FUZZ_DIR) -j $(JOBS) --target bdpm_fuzz bdpm_fuzz_seeds
+	fuzz/run_fuzzers.sh $(FUZZ_DIR) $(CURDIR) $(FUZZ_SECONDS)
 
 # The paper's experiment on its Cornell box (verifier profile `default`): runs, report, verdicts.
 run: all
@@ -34,4 +52,4 @@ verify-seeds: all
 	for seed in 1 2 3 4 5; do scripts/run_experiment.sh $(BUILD_DIR) $(SCENE) runs/verify-seed$$seed ci $$seed; done
 
 clean:
-	rm -rf $(BUILD_DIR)
+	rm -rf $(BUILD_DIR) $(SANITIZE_DIR) $(FUZZ_DIR)
