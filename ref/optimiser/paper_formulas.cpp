@@ -28,6 +28,14 @@ void requirePositiveFinite(double value, const char* what) {
                          std::to_string(value));
 }
 
+// A coefficient map may hold negative estimates (clamped where used) but not NaN or infinity.
+void requireFiniteMap(const std::vector<double>& values, const char* what) {
+    for (std::size_t p = 0; p < values.size(); ++p)
+        if (!std::isfinite(values[p]))
+            throw InputError(std::string("paper_formulas: ") + what + " is not finite at pixel " +
+                             std::to_string(p) + ": " + std::to_string(values[p]));
+}
+
 }  // namespace
 
 double varianceExact(double V, double B, double C, double lightPathCount, double cameraPathCount) {
@@ -112,6 +120,12 @@ CameraRayMap cameraRayMap(const std::vector<double>& A, const std::vector<double
                           double meanCameraRays) {
     requireSameSize(A.size(), B.size(), "B");
     if (A.empty()) throw InputError("paper_formulas: empty coefficient map");
+    requireFiniteMap(A, "A");
+    requireFiniteMap(B, "B");
+    requirePositiveFinite(lightPathCount, "N_L");
+    if (!(meanCameraRays >= 0.0) || !std::isfinite(meanCameraRays))
+        throw InputError("paper_formulas: n_C must be finite and >= 0, got " +
+                         std::to_string(meanCameraRays));
     CameraRayMap map;
     // Clamp negative estimates per pixel and average the clamped values.
     double sumA = 0.0;
@@ -140,6 +154,9 @@ ExactCameraRayMap cameraRayMapWithLightTerm(const std::vector<double>& A, const 
     requireSameSize(A.size(), B.size(), "B");
     requireSameSize(A.size(), C.size(), "C");
     if (A.empty()) throw InputError("paper_formulas: empty coefficient map");
+    requireFiniteMap(A, "A");
+    requireFiniteMap(B, "B");
+    requireFiniteMap(C, "C");
     requirePositiveFinite(lightPathCount, "N_L");
     requirePositiveFinite(meanCameraRays, "n_C");
     const std::size_t n = A.size();

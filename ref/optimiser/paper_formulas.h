@@ -59,7 +59,8 @@ double cameraRaysPerPixel(double A, double B, double lightPathCount, double mean
                           double Bbar);
 
 // [Eq. (5)] The whole map. A, B are clamped to >= 0 per pixel first; Abar, Bbar are the clamped averages,
-// so the map's mean is n_C exactly (unless every pixel has A = B = 0, then the map is 0).
+// so the map's mean is n_C exactly (unless every pixel has A = B = 0, then the map is 0). Throws InputError
+// for a NaN or infinite coefficient (naming the pixel), N_L not finite and > 0, or n_C not finite and >= 0.
 struct CameraRayMap {
     std::vector<double> rays;            // N_C(p), real
     double Abar = 0.0;                   // mean of max(A, 0)
@@ -74,7 +75,8 @@ CameraRayMap cameraRayMap(const std::vector<double>& A, const std::vector<double
 // found by geometric bisection on w = D0 - max_p C(p)/N_L inside a proven bracket. A, B, C clamped to >= 0.
 // Pixels with A = B = 0 get N_C(p) = 0; if they have C > 0 their noise C/N_L cannot be lowered by camera
 // rays and may exceed D0 ("irreducible": the homogeneous solution breaks there). If every pixel has
-// A = B = 0 the map is 0 and D0 = +inf.
+// A = B = 0 the map is 0 and D0 = +inf. Throws InputError for a NaN or infinite coefficient, or N_L, n_C not
+// finite and > 0.
 struct ExactCameraRayMap {
     std::vector<double> rays;               // N_C(p), real
     double noiseLevel = 0.0;                // D0: the common D'(p) of every pixel with A/N_L + B > 0;
