@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "ref/core/error.h"
+#include "ref/io/output_folder_lock.h"
 #include "ref/io/png_writer.h"
 
 namespace bdpm::cli {
@@ -40,6 +41,7 @@ void prepareOutputFolder(const std::string& dir) {
     out.close();
     std::remove(probe.c_str());
     if (!writable) throw InputError(dir + ": output folder is not writable");
+    holdOutputFolderLock(dir);
 }
 
 void installInterruptHandler() {

@@ -5,13 +5,14 @@
 #include <string>
 #include <vector>
 
+#include "ref/camera/first_hit_objects.h"
 #include "ref/io/exr_io.h"
 #include "ref/io/json.h"
-#include "ref/camera/first_hit_objects.h"
 
 namespace bdpm::cli {
 
-// Creates dir if needed and checks a file can be written there; throws InputError naming dir.
+// Creates dir if needed, checks a file can be written there and locks it for this process
+// (holdOutputFolderLock); throws InputError naming dir.
 void prepareOutputFolder(const std::string& dir);
 
 // Installs a SIGINT handler that only sets a flag; long loops poll interrupted() between iterations.

@@ -1,4 +1,4 @@
-// OpenEXR writing through the Imf scanline API (to a temporary name, then rename) and reading through
+// OpenEXR writing through the Imf scanline API (into memory, then writeFileAtomic) and reading through
 // OpenEXRCore, whose header checks and allocator hook bound what a malformed file can make us allocate.
 #include "ref/io/exr_io.h"
 
@@ -10,12 +10,10 @@
 #include <ImfStringAttribute.h>
 #include <ImfVersion.h>
 #include <openexr.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cstdint>
-#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -23,16 +21,34 @@
 #include <stdexcept>
 
 #include "ref/core/error.h"
+#include "ref/io/json.h"
 
 namespace bdpm {
 
 namespace {
 
-[[noreturn]] void failExrWrite(const std::string& path, const std::string& temporary,
-                               const std::string& reason) {
-    std::remove(temporary.c_str());
+[[noreturn]] void failExrWrite(const std::string& path, const std::string& reason) {
     throw std::runtime_error("cannot write " + path + ": " + reason);
 }
+
+// The encoded file in memory, so that it reaches the disk through writeFileAtomic like every output.
+class MemoryOutputStream : public Imf::OStream {
+public:
+    explicit MemoryOutputStream(const std::string& name) : Imf::OStream(name.c_str()) {}
+    void write(const char c[], int n) override {
+        const size_t count = static_cast<size_t>(n);
+        if (bytes_.size() < position_ + count) bytes_.resize(position_ + count);
+        std::memcpy(&bytes_[position_], c, count);
+        position_ += count;
+    }
+    uint64_t tellp() override { return position_; }
+    void seekp(uint64_t position) override { position_ = static_cast<size_t>(position); }
+    const std::string& bytes() const { return bytes_; }
+
+private:
+    std::string bytes_;
+    size_t position_ = 0;
+};
 
 // Decoded FLOAT samples may exceed the file's bytes by at most this factor: deflate expands at most 1032:1
 // (ZIP, and PXR24's 24-bit floats after it: x 4/3), and a HALF sample doubles when read as FLOAT. A file
@@ -270,22 +286,18 @@ const std::vector<float>& ExrImage::channel(const std::string& name, const std::
 }
 
 void writeExr(const std::string& path, const ExrImage& image) {
-    // The temporary lives in the target's folder so that rename() cannot cross file systems.
-    const std::string temporary = path + ".tmp-" + std::to_string(static_cast<long>(::getpid()));
-    if (image.width <= 0 || image.height <= 0) {
-        failExrWrite(path, temporary,
+    if (image.width <= 0 || image.height <= 0)
+        failExrWrite(path,
                      "invalid size " + std::to_string(image.width) + "x" + std::to_string(image.height));
-    }
-    if (image.channels.empty()) failExrWrite(path, temporary, "no channels");
+    if (image.channels.empty()) failExrWrite(path, "no channels");
     const size_t pixelCount = static_cast<size_t>(image.width) * static_cast<size_t>(image.height);
     for (const auto& [name, values] : image.channels) {
-        if (name.empty()) failExrWrite(path, temporary, "empty channel name");
-        if (values.size() != pixelCount) {
-            failExrWrite(path, temporary,
-                         "channel '" + name + "' has " + std::to_string(values.size()) +
-                             " values, expected " + std::to_string(pixelCount));
-        }
+        if (name.empty()) failExrWrite(path, "empty channel name");
+        if (values.size() != pixelCount)
+            failExrWrite(path, "channel '" + name + "' has " + std::to_string(values.size()) +
+                                   " values, expected " + std::to_string(pixelCount));
     }
+    MemoryOutputStream stream(path);
     try {
         Imf::Header header(image.width, image.height);
         header.compression() = Imf::ZIP_COMPRESSION;
@@ -295,17 +307,14 @@ void writeExr(const std::string& path, const ExrImage& image) {
             header.channels().insert(name, Imf::Channel(Imf::FLOAT));
             frameBuffer.insert(name, Imf::Slice::Make(Imf::FLOAT, values.data(), header.dataWindow()));
         }
-        // The file is closed when it goes out of scope, before the rename.
-        {
-            Imf::OutputFile file(temporary.c_str(), header);
-            file.setFrameBuffer(frameBuffer);
-            file.writePixels(image.height);
-        }
+        // The offset table is written when the file goes out of scope.
+        Imf::OutputFile file(stream, header);
+        file.setFrameBuffer(frameBuffer);
+        file.writePixels(image.height);
     } catch (const std::exception& error) {
-        failExrWrite(path, temporary, error.what());
+        failExrWrite(path, error.what());
     }
-    if (std::rename(temporary.c_str(), path.c_str()) != 0)
-        failExrWrite(path, temporary, std::strerror(errno));
+    writeFileAtomic(path, stream.bytes());
 }
 
 ExrImage readExr(const std::string& path) {

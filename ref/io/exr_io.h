@@ -1,4 +1,4 @@
-// OpenEXR images with named single-precision channels; written to a temporary name, then renamed.
+// OpenEXR images with named single-precision channels; written atomically, read with bounded allocation.
 #pragma once
 
 #include <map>
@@ -23,9 +23,9 @@ struct ExrImage {
 // The largest image side readExr accepts: no scene renders more than 16384 x 16384 (scenes/README.md).
 constexpr int kMaxExrSide = 16384;
 
-// Writes every channel as FLOAT with ZIP compression, plus the string attributes, to PATH.tmp-<pid> in the
-// same folder, then renames it to path. Throws std::runtime_error("cannot write PATH: reason") on bad sizes
-// or an I/O failure, after removing the temporary.
+// Writes every channel as FLOAT with ZIP compression, plus the string attributes, encoded in memory and
+// written by writeFileAtomic (ref/io/json.h). Throws std::runtime_error("cannot write PATH: reason") on bad
+// sizes or an I/O failure (a full disk included), leaving no temporary and an existing file as it was.
 void writeExr(const std::string& path, const ExrImage& image);
 // Reads every channel of a single-part scanline or tiled EXR (HALF, FLOAT and UINT converted to float; the
 // data window gives width and height; level 0 of a mipmap) and every string attribute. Throws

@@ -1,11 +1,14 @@
 // JSON value, writer and strict RFC 8259 parser; the atomic file writer shared by the io module.
 #include "ref/io/json.h"
 
+#include <fcntl.h>
+#include <pthread.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -465,6 +468,32 @@ private:
     size_t pos_ = 0;
 };
 
+// A write beyond the file-size limit (RLIMIT_FSIZE, `ulimit -f`) raises SIGXFSZ, whose default action kills
+// the process and leaves the temporary behind. Blocked in this thread while writing, the write fails with
+// EFBIG instead, a named error; the signal it left pending is taken back before the old mask returns.
+class FileSizeSignalBlock {
+public:
+    FileSizeSignalBlock() {
+        sigemptyset(&signal_);
+        sigaddset(&signal_, SIGXFSZ);
+        pthread_sigmask(SIG_BLOCK, &signal_, &previous_);
+    }
+    ~FileSizeSignalBlock() {
+        if (!sigismember(&previous_, SIGXFSZ)) {
+            const timespec now{0, 0};
+            while (sigtimedwait(&signal_, nullptr, &now) == SIGXFSZ) {
+            }
+        }
+        pthread_sigmask(SIG_SETMASK, &previous_, nullptr);
+    }
+    FileSizeSignalBlock(const FileSizeSignalBlock&) = delete;
+    FileSizeSignalBlock& operator=(const FileSizeSignalBlock&) = delete;
+
+private:
+    sigset_t signal_;
+    sigset_t previous_;
+};
+
 [[noreturn]] void failAtomicWrite(const std::string& path, const std::string& temporary,
                                   const std::string& reason) {
     std::remove(temporary.c_str());
@@ -632,13 +661,27 @@ Json parseJsonText(const std::string& text, const std::string& sourceName) {
 void writeFileAtomic(const std::string& path, const std::string& contents) {
     // The temporary lives in the target's folder so that rename() cannot cross file systems.
     const std::string temporary = path + ".tmp-" + std::to_string(static_cast<long>(::getpid()));
-    std::FILE* file = std::fopen(temporary.c_str(), "wb");
-    if (file == nullptr) failAtomicWrite(path, temporary, std::strerror(errno));
-    const bool written = std::fwrite(contents.data(), 1, contents.size(), file) == contents.size();
-    const int writeErrno = errno;
-    const bool closed = std::fclose(file) == 0;
-    if (!written) failAtomicWrite(path, temporary, std::strerror(writeErrno));
-    if (!closed) failAtomicWrite(path, temporary, std::strerror(errno));
+    const FileSizeSignalBlock blockFileSizeSignal;
+    const int file = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    if (file < 0) failAtomicWrite(path, temporary, std::strerror(errno));
+    for (size_t written = 0; written < contents.size();) {
+        const ssize_t count = ::write(file, contents.data() + written, contents.size() - written);
+        if (count < 0 && errno == EINTR) continue;
+        if (count <= 0) {
+            const int writeErrno = count < 0 ? errno : EIO;
+            ::close(file);
+            failAtomicWrite(path, temporary, std::strerror(writeErrno));
+        }
+        written += static_cast<size_t>(count);
+    }
+    // A file system may accept the writes and report a full disk only when the data reaches it: fsync
+    // before the rename, so that a renamed output is complete.
+    if (::fsync(file) != 0) {
+        const int syncErrno = errno;
+        ::close(file);
+        failAtomicWrite(path, temporary, std::strerror(syncErrno));
+    }
+    if (::close(file) != 0) failAtomicWrite(path, temporary, std::strerror(errno));
     if (std::rename(temporary.c_str(), path.c_str()) != 0)
         failAtomicWrite(path, temporary, std::strerror(errno));
 }

@@ -91,8 +91,9 @@ Json parseJsonText(const std::string& text, const std::string& sourceName);
 // Reads and parses a JSON file; throws InputError "PATH:LINE:COLUMN: message" on a syntax error and
 // "PATH: message" when the file cannot be read.
 Json readJsonFile(const std::string& path);
-// Writes bytes atomically: path + ".tmp-<pid>" in the same folder, then rename; the temporary is removed
-// on failure. Throws std::runtime_error("cannot write PATH: reason").
+// Writes bytes atomically: path + ".tmp-<pid>" in the same folder, fsync, then rename; the temporary is
+// removed on failure and an existing file at path is left as it was. Throws std::runtime_error("cannot write
+// PATH: reason"), also for a full disk (ENOSPC) and a file-size limit (EFBIG, SIGXFSZ held off meanwhile).
 void writeFileAtomic(const std::string& path, const std::string& contents);
 
 }  // namespace bdpm
