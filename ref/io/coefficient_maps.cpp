@@ -41,13 +41,21 @@ std::vector<double> smoothedCoefficient(const ExrImage& coeffs, const std::strin
     const std::vector<double> asDouble(values.begin(), values.end());
     if (settings.radius == 0) return asDouble;
     const std::vector<float>& objects = coeffs.channel("object_id", path);
+    std::vector<int> objectIds(objects.size());
+    for (size_t p = 0; p < objects.size(); ++p) {
+        // -1 (the pixel sees nothing) or an object's index; anything else would not convert to an int.
+        if (!(objects[p] >= -1.0f && objects[p] < 2147483648.0f) || objects[p] != std::floor(objects[p]))
+            throw InputError(path, 0,
+                             "channel object_id: value " + std::to_string(objects[p]) + " at pixel " +
+                                 std::to_string(p) + " is not an object index");
+        objectIds[p] = static_cast<int>(objects[p]);
+    }
     std::vector<double> errors;
     if (settings.errorTolerance > 0) {
         const std::vector<float>& stderrs = coeffs.channel(name + "_stderr", path);
         errors.assign(stderrs.begin(), stderrs.end());
     }
-    return smoothWithinObjects(asDouble, errors, std::vector<int>(objects.begin(), objects.end()),
-                               coeffs.width, coeffs.height, settings);
+    return smoothWithinObjects(asDouble, errors, objectIds, coeffs.width, coeffs.height, settings);
 }
 
 }  // namespace bdpm

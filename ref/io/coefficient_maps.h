@@ -18,7 +18,7 @@ SmoothingSettings smoothingFromJson(const Json& object, const std::string& path)
 
 // The channel `name` of coeffs (read from path), every value finite, smoothed within objects
 // (smoothWithinObjects) with the standard errors of channel `name`_stderr. Throws InputError naming path,
-// channel and pixel on a missing channel or a non-finite value.
+// channel and pixel on a missing channel, a non-finite value or an object_id that is not -1 or an index.
 std::vector<double> smoothedCoefficient(const ExrImage& coeffs, const std::string& name,
                                         const SmoothingSettings& settings, const std::string& path);
 
