@@ -313,10 +313,10 @@ const std::vector<FuzzTarget>& fuzzTargets() {
                       "\"hat_B_tM\"", "\"smooth\"", "\"smooth_tolerance\"", "null", "true", "\"1\"", "[]",
                       "{}", ",", ":"}),
          4096, uint64_t{16} << 20},
-        // The decoded image may reach readExr's floor of 64 MiB.
-        {"exr", "readExrBytes", readExrFile, exrSeeds, kExrTokens, 8192, uint64_t{256} << 20},
+        // The decoded image may reach readExr's floor of 64 MiB, and OpenEXRCore's buffers 4 times that.
+        {"exr", "readExrBytes", readExrFile, exrSeeds, kExrTokens, 8192, uint64_t{512} << 20},
         {"coefficients", "readExrBytes, smoothedCoefficient", readCoefficients, coefficientSeeds, kExrTokens,
-         8192, uint64_t{256} << 20},
+         8192, uint64_t{512} << 20},
         {"variance_state",
          "VarianceAccumulator::fromBytes",
          readVarianceState,

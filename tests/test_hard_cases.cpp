@@ -155,7 +155,11 @@ TEST_CASE("hard cases: the photon grid's memory does not depend on the radius", 
             grid.build(photons, radius);
             allocated = probe.requestedBytes();
         }
-        if (test::AllocationProbe::available()) CHECK(allocated <= bound);
+        if (test::AllocationProbe::available()) {
+            std::printf("hard cases: photon grid at radius %g: %.1f bytes per photon built\n", radius,
+                        static_cast<double>(allocated) / static_cast<double>(photons.size()));
+            CHECK(allocated <= bound);
+        }
         // A query at the radius finds what the brute force finds (the grid still works at the extremes).
         const Vec3 centre{0.5, 0.5, 0.5};
         size_t found = 0, expected = 0;

@@ -55,9 +55,15 @@ private:
 // that decodes to at most kDecodedBytesFloor is read whatever its ratio.
 constexpr double kMaxExpansion = 4096;
 constexpr double kDecodedBytesFloor = 64.0 * (1 << 20);
-// What OpenEXRCore may allocate besides the decoded image: the header's attributes and the chunk offset
-// table are in the file (a few bookkeeping bytes per file byte), the decoding buffers are one chunk each.
+// The most a file of byteCount bytes may decode to.
+double decodedBytesAllowed(uint64_t byteCount) {
+    return std::max(kDecodedBytesFloor, kMaxExpansion * static_cast<double>(byteCount));
+}
+// What OpenEXRCore may allocate: the header's attributes and the chunk offset table are in the file (a few
+// bookkeeping bytes per file byte), and its decoding buffers (packed, unpacked, two scratch) hold one chunk
+// each, at most the whole image.
 constexpr double kCoreBytesPerFileByte = 64;
+constexpr double kCoreBuffersPerImage = 4;
 
 // OpenEXRCore's allocator counts against a budget (its allocator takes no user data; a read runs on one
 // thread), and its error handler keeps the last message.
@@ -108,7 +114,8 @@ int64_t memorySize(exr_const_context_t, void* userData) {
 class CoreReader {
 public:
     CoreReader(const std::string& name, uint64_t byteCount, const MemoryFile* memory) : name_(name) {
-        state_.budget = kCoreBytesPerFileByte * static_cast<double>(byteCount) + kDecodedBytesFloor;
+        state_.budget = kCoreBytesPerFileByte * static_cast<double>(byteCount) +
+                        kCoreBuffersPerImage * decodedBytesAllowed(byteCount);
         coreReadState = &state_;
         exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
         init.error_handler_fn = keepCoreMessage;
@@ -206,7 +213,7 @@ ExrImage readWithCore(const std::string& name, uint64_t byteCount, const MemoryF
     reader.check(exr_get_channels(context, 0, &channels));
     const double decodedBytes = 4.0 * static_cast<double>(width) * static_cast<double>(height) *
                                 static_cast<double>(channels->num_channels);
-    if (decodedBytes > std::max(kDecodedBytesFloor, kMaxExpansion * static_cast<double>(byteCount)))
+    if (decodedBytes > decodedBytesAllowed(byteCount))
         throw InputError(name, 0,
                          "malformed OpenEXR file: " + std::to_string(byteCount) + " bytes cannot hold " +
                              std::to_string(channels->num_channels) + " channels of " +
