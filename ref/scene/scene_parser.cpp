@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
+#include <utility>
 #include <vector>
 
 #include "ref/core/error.h"
@@ -90,6 +91,7 @@ public:
             fail("unknown keyword '" + keyword + "'");
     }
 
+    // Hands the scene over (the reader is done with it): moved, not copied, so a large mesh is held once.
     Scene finish() {
         line_ = 0;
         if (scene_.triangles.empty()) fail("empty scene (no triangle, quad, box or sphere)");
@@ -102,7 +104,7 @@ public:
             line_ = objectLines_[i];
             if (trianglesOfObject[i] == 0) fail("object '" + scene_.objects[i].name + "' has no geometry");
         }
-        return scene_;
+        return std::move(scene_);
     }
 
 private:
