@@ -236,7 +236,7 @@ ExrImage readWithCore(const std::string& name, uint64_t byteCount, const MemoryF
         outputs.push_back(&values);
     }
 
-    exr_decode_pipeline_t decoder = EXR_DECODE_PIPELINE_INITIALIZER;
+    exr_decode_pipeline_t decoder{};  // all zero, as EXR_DECODE_PIPELINE_INITIALIZER
     try {
         if (storage == EXR_STORAGE_SCANLINE) {
             int32_t linesPerChunk = 0;
