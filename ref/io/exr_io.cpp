@@ -132,7 +132,14 @@ public:
             init.read_fn = readMemory;
             init.size_fn = memorySize;
         }
-        check(exr_start_read(&context_, name.c_str(), &init));
+        try {
+            check(exr_start_read(&context_, name.c_str(), &init));
+        } catch (...) {
+            // No destructor runs for a constructor that throws.
+            if (context_ != nullptr) exr_finish(&context_);
+            coreReadState = nullptr;
+            throw;
+        }
     }
     ~CoreReader() {
         if (context_ != nullptr) exr_finish(&context_);
