@@ -7,7 +7,6 @@
 #include <ImfTileDescriptionAttribute.h>
 #include <ImfTiledOutputFile.h>
 #include <half.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -61,8 +60,8 @@ std::string readBytes(const std::string& path) {
 
 // ---------------------------------------------------------------- seeds
 
-// The repository's scenes, with every icosphere at one subdivision: a mutant of the 20480-triangle sphere
-// would cost milliseconds to parse, one of 80 triangles microseconds (mutations still raise it).
+// The repository's scenes, the analytic sphere at subdivision 1 instead of 5: a mutant of the 20480-triangle
+// sphere would cost milliseconds to parse, one of 80 triangles microseconds (mutations still raise it).
 std::vector<std::string> sceneSeeds(const std::string& sourceDir) {
     std::vector<std::string> seeds;
     for (const char* name : {"cornell_paper.scene", "box_closed.scene", "sphere_analytic.scene"}) {
