@@ -65,7 +65,9 @@ TEST_CASE("hard cases: the Cornell box far from the origin and at scales 1e-4 an
     };
     for (const Variant& variant :
          {Variant{"translated by 1e6", 1.0, Vec3{1e6, -1e6, 1e6}},
-          Variant{"scaled by 1e-4", 1e-4, Vec3{0, 0, 0}}, Variant{"scaled by 1e4", 1e4, Vec3{0, 0, 0}}}) {
+          Variant{"scaled by 1e-4", 1e-4, Vec3{0, 0, 0}}, Variant{"scaled by 1e4", 1e4, Vec3{0, 0, 0}},
+          // A box of 0.0555 units at 1e6: its coordinates keep only 2e-9 of its size.
+          Variant{"scaled by 1e-4 and translated by 1e6", 1e-4, Vec3{1e6, -1e6, 1e6}}}) {
         INFO(variant.name);
         const Render render = renderCornell(variant.scale, variant.offset);
         // If the two renders were independent with the measured standard errors, the sum of the squared
