@@ -122,9 +122,8 @@ TEST_CASE("hard cases: merge radii from 1e-6 to 0.5 of the scene give defined im
             REQUIRE(value >= 0);
             mean += value / static_cast<double>(image.size());
         }
-        std::printf("hard cases: radius %g: %llu of %llu queries found photons in all, image mean %.4g\n",
-                    radius, static_cast<unsigned long long>(found), static_cast<unsigned long long>(queries),
-                    mean);
+        std::printf("hard cases: radius %g: %llu photons found by %llu queries, image mean %.4g\n", radius,
+                    static_cast<unsigned long long>(found), static_cast<unsigned long long>(queries), mean);
         CHECK(queries > 0);
         // Black where nothing merges: with no photon found the image is exactly 0, not NaN.
         if (found == 0) CHECK(mean == 0);
