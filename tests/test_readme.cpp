@@ -74,7 +74,7 @@ TEST_CASE("readme: the output table lists exactly the schema's channels of every
         CHECK(readmeChannels(rows[0]) == asSet(declared));
     }
     // The batch count the README states in words is the schema's.
-    const std::string batchRow = "k mod " + std::to_string(schema::kVarianceBatches) + " = b";
+    const std::string batchRow = "floor(" + std::to_string(schema::kVarianceBatches) + " frac(k / golden ratio))";
     CHECK(readText(kReadme).find(batchRow) != std::string::npos);
 }
 

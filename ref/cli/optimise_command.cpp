@@ -166,7 +166,7 @@ int optimiseCommand(const std::vector<std::string>& argv) {
     summary[key::kCommand] = "optimize";
     summary[key::kCoeffs] = coeffsPath;
     summary[key::kTiming] = timingPath;
-    summary["timing_maps"] = timingMapsPath;
+    summary[key::kTimingMaps] = timingMapsPath;
     addObjectivePredictions(summary, chosen, settings);
     summary[key::kEps] = eps;
     summary[key::kCameraRaysMin] = ncMin;

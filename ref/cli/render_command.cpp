@@ -46,8 +46,8 @@ void writeRenderFolder(const std::string& dir, const Scene& scene, const std::ve
     summary[key::kRegionMeanLuminance] = regionMeans(scene.objectNames(), objectOfPixel, mean);
     summary[key::kRegionMeanVariance] = regionMeans(scene.objectNames(), objectOfPixel, variance);
     addRegionLabels(image, summary, scene.objectNames(), objectOfPixel);
-    writeExr(dir + "/" + file::kCheckpointsExr, checkpointImage(scene, set.checkpoints(m)));
     writeRunOutputs(dir, file::kRenderExr, file::kRenderPng, file::kRenderJson, image, channel::kMean, summary);
+    writeExr(dir + "/" + file::kCheckpointsExr, checkpointImage(scene, set.checkpoints(m)));
 }
 
 // Renders the set with progress on stderr and Ctrl-C between rotations, then writes member m into folder(m).

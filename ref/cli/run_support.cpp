@@ -11,6 +11,7 @@
 
 #include "ref/core/error.h"
 #include "ref/io/camera_ray_map.h"
+#include "ref/io/output_folder_lock.h"
 #include "ref/io/run_schema.h"
 #include "ref/render/render_json.h"
 #include "ref/scene/scene_parser.h"
@@ -125,6 +126,7 @@ void prepareOutputFolder(const std::string& dir) {
     out.close();
     std::remove(probe.c_str());
     if (!writable) throw InputError(dir + ": output folder is not writable");
+    holdOutputFolderLock(dir);
 }
 
 void installInterruptHandler() {

@@ -1,5 +1,7 @@
 #include "ref/io/objective_json.h"
 
+#include "ref/io/run_schema.h"
+
 namespace bdpm {
 
 Json noiseMeasuresJson(const NoiseMeasures& measures) {
@@ -14,20 +16,20 @@ Json noiseMeasuresJson(const NoiseMeasures& measures) {
 }
 
 void addObjectivePredictions(Json& object, const ObjectiveRays& rays, const ObjectiveSettings& settings) {
-    object["objective"] = objectiveName(rays.objective);
+    object[run_schema::key::kObjective] = objectiveName(rays.objective);
     Json floor = Json::object();
     floor["fraction"] = settings.relativeFloor;
     floor["luminance"] = rays.relative.floorLuminance;
     floor["mean_luminance"] = rays.relative.meanLuminance;
     floor["floored_pixels"] = static_cast<uint64_t>(rays.relative.flooredPixelCount);
-    object["relative_floor"] = floor;
-    object["variance_model"] = settings.keepLightTerm ? "(D')" : "(4)";
+    object[run_schema::key::kRelativeFloor] = floor;
+    object[run_schema::key::kVarianceModel] = settings.keepLightTerm ? "(D')" : "(4)";
     Json predicted = Json::object();
     predicted["real"] = noiseMeasuresJson(rays.real);
     predicted["paper"] = noiseMeasuresJson(rays.paper);
     predicted["fractional"] = noiseMeasuresJson(rays.fractional);
     predicted["stochastic"] = noiseMeasuresJson(rays.stochastic);
-    object["predicted"] = predicted;
+    object[run_schema::key::kPredicted] = predicted;
 }
 
 }  // namespace bdpm

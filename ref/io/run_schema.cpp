@@ -118,7 +118,12 @@ std::vector<std::string> optimalJsonKeys() {
             kMeanCameraRaysPaperRounding,
             kNegativePixels,
             kEmptyPixels,
-            kLightTermKept};
+            kLightTermKept,
+            kTimingMaps,
+            kObjective,
+            kRelativeFloor,
+            kVarianceModel,
+            kPredicted};
 }
 
 std::vector<std::string> iterationRecordKeys() {

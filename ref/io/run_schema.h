@@ -220,6 +220,11 @@ inline constexpr char kWorstVarianceOfPaperMap[] = "worst_variance_of_paper_map"
 inline constexpr char kNoiseLevelWithLightTerm[] = "noise_level_with_light_term";
 inline constexpr char kMaxRelativeRayChange[] = "max_relative_ray_change";
 inline constexpr char kIrreduciblePixels[] = "irreducible_pixels";
+inline constexpr char kTimingMaps[] = "timing_maps";        // path of timing.exr
+inline constexpr char kObjective[] = "objective";           // homogeneous, rms or relative
+inline constexpr char kRelativeFloor[] = "relative_floor";  // the floor of the relative measures
+inline constexpr char kVarianceModel[] = "variance_model";  // "(4)" or "(D')"
+inline constexpr char kPredicted[] = "predicted";           // every measure, real map and each rounding
 // predicted.json
 inline constexpr char kMeanD[] = "mean_D";
 inline constexpr char kMeanDPaper[] = "mean_D_paper";
