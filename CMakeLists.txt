@@ -7,8 +7,17 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
-set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow)
+# No FMA contraction anywhere: the watertight triangle test needs a * b - c * d rounded as written, and the
+# images stay the same bits whatever -march allows.
+add_compile_options(-ffp-contract=off)
+# The SIMD ray casters are plain loops over fixed-width arrays; -march=native lets the compiler use the
+# machine's full vector width (AVX-512 here). OFF gives a portable x86-64 build with the same results.
+option(BDPM_NATIVE "Compile for the building machine's instruction set (-march=native)" ON)
+if(BDPM_NATIVE)
+  add_compile_options(-march=native)
+endif()
 
 find_package(Threads REQUIRED)
 find_package(OpenEXR CONFIG QUIET)
@@ -47,6 +56,15 @@ endif()
 file(GLOB BDPM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
 add_executable(bdpm_bench ${BDPM_BENCH_SOURCES})
 target_link_libraries(bdpm_bench PRIVATE bdpm_ref)
+# Optional: the same rays through Embree 3 (Debian's libembree-dev), for the benchmark's comparison only.
+find_package(embree 3 QUIET)
+if(embree_FOUND)
+  target_link_libraries(bdpm_bench PRIVATE embree)
+  target_compile_definitions(bdpm_bench PRIVATE BDPM_WITH_EMBREE=1)
+  message(STATUS "bdpm_bench: comparing with Embree ${embree_VERSION}")
+else()
+  message(STATUS "bdpm_bench: Embree 3 not found, the comparison with it is skipped")
+endif()
 
 enable_testing()
 file(GLOB BDPM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)

@@ -10,6 +10,9 @@
 
 #include "ref/core/rng.h"
 #include "ref/geometry/bvh.h"
+#include "ref/geometry/flat_triangles.h"
+#include "ref/geometry/ray_caster.h"
+#include "ref/geometry/wide_bvh.h"
 
 namespace bdpm {
 namespace {
@@ -143,9 +146,41 @@ std::vector<Triangle> placed(std::vector<Triangle> triangles, const Placement& p
 
 Vec3 place(const Vec3& p, const Placement& placement) { return p * placement.scale + placement.offset; }
 
+// Every ray caster over one triangle list: the scalar binary BVH (the reference), the 8-wide float-box BVH
+// collapsed from it, and the flat SIMD scan.
+struct Casters {
+    explicit Casters(const std::vector<Triangle>& triangles, const BvhBuildOptions& options = {})
+        : bvh(triangles, options), wide(bvh), flat(triangles) {}
+    Bvh bvh;
+    WideBvh wide;
+    FlatTriangles flat;
+};
+
+// The wide BVH and the flat scan return exactly the binary BVH's hit (triangle, t, barycentrics): the same
+// double-precision triangle test decides, and the float boxes only ever cull what the ray cannot reach.
+void requireCastersAgree(const Casters& casters, const Ray& ray) {
+    Hit bvhHit, wideHit, flatHit;
+    const bool bvhFound = casters.bvh.intersect(ray, bvhHit);
+    REQUIRE(casters.wide.intersect(ray, wideHit) == bvhFound);
+    REQUIRE(casters.flat.intersect(ray, flatHit) == bvhFound);
+    if (bvhFound) {
+        for (const Hit& other : {wideHit, flatHit}) {
+            REQUIRE(other.triangle == bvhHit.triangle);
+            REQUIRE(other.t == bvhHit.t);
+            REQUIRE(other.b1 == bvhHit.b1);
+            REQUIRE(other.b2 == bvhHit.b2);
+        }
+    }
+    const bool bvhOccluded = casters.bvh.occluded(ray);
+    REQUIRE(casters.wide.occluded(ray) == bvhOccluded);
+    REQUIRE(casters.flat.occluded(ray) == bvhOccluded);
+}
+
 // Checks the BVH against the linear scan for one ray; the same per-triangle arithmetic runs in both, so the
-// closest hit agrees exactly (triangle, t and barycentrics), not just to a tolerance.
-void requireSameAsLinear(const Bvh& bvh, const std::vector<Triangle>& triangles, const Ray& ray) {
+// closest hit agrees exactly (triangle, t and barycentrics), not just to a tolerance. The other casters must
+// agree with the BVH in the same way.
+void requireSameAsLinear(const Casters& casters, const std::vector<Triangle>& triangles, const Ray& ray) {
+    const Bvh& bvh = casters.bvh;
     Hit bvhHit, linearHit;
     const bool bvhFound = bvh.intersect(ray, bvhHit);
     const bool linearFound = intersectLinear(triangles, ray, linearHit);
@@ -162,6 +197,7 @@ void requireSameAsLinear(const Bvh& bvh, const std::vector<Triangle>& triangles,
     }
     REQUIRE(bvh.occluded(ray) == occludedLinear(triangles, ray));
     REQUIRE(bvh.occluded(ray) == linearFound);
+    requireCastersAgree(casters, ray);
 }
 
 }  // namespace
@@ -275,7 +311,7 @@ TEST_CASE("bvh: closest hit and any hit equal the linear scan on random soups", 
         for (int maxLeafSize : {1, 4}) {
             BvhBuildOptions options;
             options.maxLeafSize = maxLeafSize;
-            const Bvh bvh(triangles, options);
+            const Casters casters(triangles, options);
             for (uint32_t i = 0; i < 10000; ++i) {
                 PathRng rng(size, maxLeafSize, RngRole::Test, i);
                 Ray ray;
@@ -286,7 +322,7 @@ TEST_CASE("bvh: closest hit and any hit equal the linear scan on random soups", 
                 ray.direction *= 0.1 + 3 * rng.uniform();  // t is in units of |direction|
                 if (i % 3 == 0) ray.tMax = 2 * rng.uniform();
                 if (i % 5 == 0) ray.originTriangle = static_cast<uint32_t>(rng.uniform() * triangles.size());
-                requireSameAsLinear(bvh, triangles, ray);
+                requireSameAsLinear(casters, triangles, ray);
                 ++rayCount;
             }
         }
@@ -302,7 +338,8 @@ TEST_CASE("bvh: rays aimed at shared edges and vertices of closed meshes hit (no
     for (size_t m = 0; m < meshes.size(); ++m) {
         for (const Placement& placement : kPlacements) {
             const std::vector<Triangle> triangles = placed(meshes[m], placement);
-            const Bvh bvh(triangles);
+            const Casters casters(triangles);
+            const Bvh& bvh = casters.bvh;
             for (uint32_t i = 0; i < 6000; ++i) {
                 PathRng rng(100 + m, static_cast<uint64_t>(placement.scale), RngRole::Test, i);
                 const Triangle& target = triangles[static_cast<size_t>(rng.uniform() * triangles.size())];
@@ -322,7 +359,7 @@ TEST_CASE("bvh: rays aimed at shared edges and vertices of closed meshes hit (no
                 // vertex.
                 REQUIRE(bvh.intersect(ray, hit));
                 REQUIRE(bvh.occluded(ray));
-                requireSameAsLinear(bvh, triangles, ray);
+                requireSameAsLinear(casters, triangles, ray);
                 ++rayCount;
             }
         }
@@ -337,7 +374,8 @@ TEST_CASE("bvh: spawned rays on a closed box never hit their own face and never 
     auto faceOf = [](uint32_t triangle) { return triangle / (2 * kGrid * kGrid); };
     for (const Placement& placement : kPlacements) {
         const std::vector<Triangle> triangles = placed(unitBox, placement);
-        const Bvh bvh(triangles);
+        const Casters casters(triangles);
+        const Bvh& bvh = casters.bvh;
         const Vec3 centre = place({0.5, 0.5, 0.5}, placement);
         // Hit points lie on the box up to their rounding error, u * max |coordinate| with u ~ 1.1e-16: allow
         // 1000x.
@@ -371,6 +409,7 @@ TEST_CASE("bvh: spawned rays on a closed box never hit their own face and never 
                 const bool found = bvh.intersect(ray, hit);
                 INFO("placement " << placement.scale << " skip " << skipOrigin << " i " << i << " t "
                                   << hit.t);
+                requireCastersAgree(casters, ray);
                 if (dot(direction, normal) > 0) {
                     ++inwardCount;
                     // Inward: the ray must meet another face of the closed box.
@@ -404,7 +443,9 @@ TEST_CASE("bvh: spawned rays on a closed box never hit their own face and never 
             if (dot(direction, normal) < 0) direction = -direction;
             const uint32_t from = hit.triangle;
             hit = Hit{};
-            REQUIRE(bvh.intersect(spawnRay(point, normal, direction, from), hit));
+            const Ray ray = spawnRay(point, normal, direction, from);
+            requireCastersAgree(casters, ray);
+            REQUIRE(bvh.intersect(ray, hit));
             REQUIRE(faceOf(hit.triangle) != faceOf(from));
         }
     }
@@ -422,6 +463,7 @@ TEST_CASE("bvh: spawnRayTo reaches surface targets and the light, and is blocked
         blocker.p2 = place({-0.1, 0.5, 1.1}, placement);
         triangles.push_back(blocker);
         const Bvh blockedBvh(triangles);
+        const Casters blocked(triangles);
         const Vec3 light = place({0.5, 0.99, 0.5}, placement);
         for (uint32_t i = 0; i < 2000; ++i) {
             PathRng rng(9, 0, RngRole::Test, i);
@@ -436,6 +478,8 @@ TEST_CASE("bvh: spawnRayTo reaches surface targets and the light, and is blocked
             CHECK_FALSE(openBvh.occluded(toCeiling));
             CHECK_FALSE(openBvh.occluded(toLight));
             CHECK(occludedLinear(triangles, toCeiling) == blockedBvh.occluded(toCeiling));
+            requireCastersAgree(blocked, toCeiling);
+            requireCastersAgree(blocked, toLight);
             // The segment crosses height 0.5 at the mean of its endpoints' (x, z): blocked when that is under
             // it.
             const Vec3 crossing = (floorPoint + ceilingPoint) * 0.5 - placement.offset;
@@ -445,6 +489,52 @@ TEST_CASE("bvh: spawnRayTo reaches surface targets and the light, and is blocked
             }
         }
     }
+}
+
+}  // namespace bdpm
+
+namespace bdpm {
+
+TEST_CASE("ray caster: the flat scan up to the crossover, the wide BVH above it", "[bvh]") {
+    std::vector<Triangle> small = randomSoup(RayCaster::kFlatTriangleLimit, 1);
+    small.resize(RayCaster::kFlatTriangleLimit);
+    std::vector<Triangle> large = small;
+    large.push_back(small.front());
+    CHECK(RayCaster(small).kind() == RayCasterKind::Flat);
+    CHECK(RayCaster(large).kind() == RayCasterKind::WideBvh);
+    CHECK(RayCaster(std::vector<Triangle>{}).kind() == RayCasterKind::Flat);
+    // An empty scene hits nothing whichever caster is used.
+    for (RayCasterKind kind : {RayCasterKind::Flat, RayCasterKind::WideBvh, RayCasterKind::BinaryBvh}) {
+        const RayCaster empty(std::vector<Triangle>{}, kind);
+        Hit hit;
+        CHECK_FALSE(empty.intersect(Ray{{0, 0, 0}, {0, 0, 1}}, hit));
+        CHECK_FALSE(empty.occluded(Ray{{0, 0, 0}, {0, 0, 1}}));
+    }
+}
+
+TEST_CASE("wide bvh: every node has 2 to 8 children and leaves cover each triangle once", "[bvh]") {
+    const std::vector<Triangle> triangles = randomSoup(3000, 3000);
+    const Bvh binary(triangles);
+    const WideBvh wide(binary);
+    std::vector<int> covered(triangles.size(), 0);
+    size_t interiorChildren = 0;
+    for (const WideBvh::Node& node : wide.nodes()) {
+        int children = 0;
+        for (int c = 0; c < WideBvh::kWidth; ++c) {
+            if (node.lower[0][c] > node.upper[0][c]) continue;  // empty slot
+            ++children;
+            if (node.count[c] == 0) {
+                ++interiorChildren;
+                REQUIRE(node.child[c] < wide.nodes().size());
+            }
+            for (uint32_t k = node.child[c]; node.count[c] > 0 && k < node.child[c] + node.count[c]; ++k)
+                ++covered[k];
+        }
+        CHECK(children >= 2);
+    }
+    // Every node but the root is some node's child: a tree.
+    CHECK(interiorChildren + 1 == wide.nodes().size());
+    for (int count : covered) REQUIRE(count == 1);
 }
 
 }  // namespace bdpm

@@ -51,7 +51,7 @@ inline double directRadiance(const SceneGeometry& geometry, const SurfacePoint& 
     if (!(cosine > 0)) return 0.0;
     ++shadowRays;
     const Ray shadow = spawnRayTo(surface.position, surface.frontNormal, light.position, surface.triangle);
-    if (geometry.bvh().occluded(shadow)) return 0.0;
+    if (geometry.occluded(shadow)) return 0.0;
     return surface.albedo * kInvPi * (light.power / (4.0 * kPi)) * cosine / distanceSquared;
 }
 

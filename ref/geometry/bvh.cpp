@@ -6,6 +6,8 @@
 #include <cstring>
 #include <limits>
 
+#include "ref/geometry/watertight.h"
+
 // Watertightness needs a * b - c * d rounded as written, so that a shared edge gives exactly opposite edge
 // functions: no FMA contraction, whatever -march or -std=gnu++17 would allow.
 #if defined(__clang__)
@@ -16,6 +18,8 @@
 
 namespace bdpm {
 namespace {
+
+using namespace watertight;
 
 constexpr double kUnitRoundoff = std::numeric_limits<double>::epsilon() * 0.5;
 // pbrt's gamma(n): bound on the relative error of n chained floating-point operations.
@@ -35,42 +39,24 @@ constexpr double kPointRelativeError = 16 * kUnitRoundoff;
 // Relative shortfall of a shadow segment, so a target lying on a surface is not occluded by that surface.
 constexpr double kShadowEpsilon = 1e-6;
 
-template <int Axis>
-double component(const Vec3& v) {
-    if constexpr (Axis == 0)
-        return v.x;
-    else if constexpr (Axis == 1)
-        return v.y;
-    else
-        return v.z;
-}
-
-int dominantAxis(const Vec3& d) {
-    const double ax = std::fabs(d.x), ay = std::fabs(d.y), az = std::fabs(d.z);
-    if (ax >= ay) return ax >= az ? 0 : 2;
-    return ay >= az ? 1 : 2;
-}
-
 // Two doubles processed together, one per child of a node (GCC/Clang vector extension: SSE2 on x86-64).
 typedef double Double2 __attribute__((vector_size(16)));
 
 // Per-ray constants of the slab test and of the watertight test; Kz is the dominant axis of the direction.
 struct RayFrame {
-    Vec3 origin;
+    ShearFrame shear;
     Double2 slabOrigin[3];        // origin coordinate, once per child
     Double2 inverseDirection[3];  // +-inf for a zero component: the slab test then sees 0 * inf = NaN
     // Byte offsets in BvhNode::childBounds of the planes each axis enters and leaves by: the upper plane is
     // entered first where the direction is negative.
     size_t enterOffset[3], leaveOffset[3];
-    double shearX, shearY, shearZ;  // Woop et al.'s S_x, S_y, S_z
 };
 
 template <int Kz>
 RayFrame makeRayFrame(const Ray& ray) {
-    constexpr int kx = (Kz + 1) % 3, ky = (Kz + 2) % 3;
     const Vec3& d = ray.direction;
     RayFrame frame;
-    frame.origin = ray.origin;
+    frame.shear = makeShearFrame<Kz>(ray);
     for (int axis = 0; axis < 3; ++axis) {
         const double inverse = 1 / d[axis];
         frame.slabOrigin[axis] = Double2{ray.origin[axis], ray.origin[axis]};
@@ -79,42 +65,7 @@ RayFrame makeRayFrame(const Ray& ray) {
         frame.enterOffset[axis] = (2 * axis + upperFirst) * sizeof(Double2);
         frame.leaveOffset[axis] = (2 * axis + 1 - upperFirst) * sizeof(Double2);
     }
-    frame.shearZ = frame.inverseDirection[Kz][0];
-    frame.shearX = component<kx>(d) * frame.shearZ;
-    frame.shearY = component<ky>(d) * frame.shearZ;
     return frame;
-}
-
-struct EdgeFunctions {
-    double u, v, w, det, t;  // u, v, w weight p0, p1, p2; t = hit distance in units of |direction|
-};
-
-// Watertight test [Woop, Benthin, Wald 2013]: the vertices are translated to the origin, permuted so that the
-// direction's dominant axis is z and sheared so the ray is the +z axis; the signs of the 2D edge functions
-// decide. A shared edge gives the two triangles exactly opposite edge functions, so no ray slips between
-// them. The test is two-sided, so kx and ky need not be swapped for a negative direction.
-template <int Kz>
-inline bool hitTriangle(const RayFrame& r, const Triangle& triangle, EdgeFunctions& e) {
-    constexpr int kx = (Kz + 1) % 3, ky = (Kz + 2) % 3;
-    const Vec3 a = triangle.p0 - r.origin, b = triangle.p1 - r.origin, c = triangle.p2 - r.origin;
-    const double ax = component<kx>(a) - r.shearX * component<Kz>(a);
-    const double ay = component<ky>(a) - r.shearY * component<Kz>(a);
-    const double bx = component<kx>(b) - r.shearX * component<Kz>(b);
-    const double by = component<ky>(b) - r.shearY * component<Kz>(b);
-    const double cx = component<kx>(c) - r.shearX * component<Kz>(c);
-    const double cy = component<ky>(c) - r.shearY * component<Kz>(c);
-    e.u = cx * by - cy * bx;
-    e.v = ax * cy - ay * cx;
-    e.w = bx * ay - by * ax;
-    // Edge functions of both signs: the ray passes outside; zeros (on an edge) count as inside.
-    if ((e.u < 0 || e.v < 0 || e.w < 0) && (e.u > 0 || e.v > 0 || e.w > 0)) return false;
-    e.det = e.u + e.v + e.w;
-    if (e.det == 0) return false;  // edge-on or degenerate
-    const double az = r.shearZ * component<Kz>(a);
-    const double bz = r.shearZ * component<Kz>(b);
-    const double cz = r.shearZ * component<Kz>(c);
-    e.t = (e.u * az + e.v * bz + e.w * cz) / e.det;
-    return e.t > 0;
 }
 
 Double2 loadPair(const char* pair) {
@@ -147,14 +98,6 @@ inline Double2 enterChildren(const BvhNode& node, const RayFrame& r, double tLim
     return tEntry <= limit ? tEntry : Double2{kInfinity, kInfinity};
 }
 
-void fillHit(const EdgeFunctions& e, uint32_t triangle, Hit& hit) {
-    hit.t = e.t;
-    hit.triangle = triangle;
-    const double inverseDet = 1 / e.det;
-    hit.b1 = e.v * inverseDet;
-    hit.b2 = e.w * inverseDet;
-}
-
 template <int Kz, bool AnyHit>
 bool scanLinear(const std::vector<Triangle>& triangles, const Ray& ray, Hit& hit) {
     const RayFrame frame = makeRayFrame<Kz>(ray);
@@ -163,7 +106,7 @@ bool scanLinear(const std::vector<Triangle>& triangles, const Ray& ray, Hit& hit
     EdgeFunctions best{}, e{};
     uint32_t bestIndex = kNoTriangle;
     for (uint32_t i = 0; i < triangles.size(); ++i) {
-        if (i == ray.originTriangle || !hitTriangle<Kz>(frame, triangles[i], e)) continue;
+        if (i == ray.originTriangle || !hitTriangle<Kz>(frame.shear, triangles[i], e)) continue;
         // Strictly closer: among equal t the lowest index wins.
         if (e.t < bestT) {
             if constexpr (AnyHit) return true;
@@ -443,7 +386,7 @@ bool Bvh::traverse(const Ray& ray, Hit& hit) const {
         } else {
             const uint32_t end = current.index + current.count;
             for (uint32_t i = current.index; i < end; ++i) {
-                if (i == skipped || !hitTriangle<Kz>(frame, triangles[i], e)) continue;
+                if (i == skipped || !hitTriangle<Kz>(frame.shear, triangles[i], e)) continue;
                 if constexpr (AnyHit) {
                     if (e.t < bestT) return true;
                 } else if (e.t < bestT || (e.t == bestT && originalIndex_[i] < bestIndex)) {
@@ -494,13 +437,13 @@ bool intersectTriangle(const Ray& ray, const Triangle& triangle, double& t, doub
     bool hit = false;
     switch (dominantAxis(ray.direction)) {
         case 0:
-            hit = hitTriangle<0>(makeRayFrame<0>(ray), triangle, e);
+            hit = hitTriangle<0>(makeShearFrame<0>(ray), triangle, e);
             break;
         case 1:
-            hit = hitTriangle<1>(makeRayFrame<1>(ray), triangle, e);
+            hit = hitTriangle<1>(makeShearFrame<1>(ray), triangle, e);
             break;
         default:
-            hit = hitTriangle<2>(makeRayFrame<2>(ray), triangle, e);
+            hit = hitTriangle<2>(makeShearFrame<2>(ray), triangle, e);
             break;
     }
     if (!hit || !(e.t < ray.tMax)) return false;

@@ -31,7 +31,7 @@ double tracePath(const SceneGeometry& geometry, const PinholeModel& camera, doub
             ++counters.rays;
             const Ray shadow =
                 spawnRayTo(surface.position, surface.frontNormal, light.position, surface.triangle);
-            if (!geometry.bvh().occluded(shadow))
+            if (!geometry.occluded(shadow))
                 radiance += surface.albedo * kInvPi * intensity * cosine / distanceSquared;
         }
         // Russian roulette with the albedo, then a cosine-weighted bounce: throughput stays 1.

@@ -2,7 +2,8 @@
 
 namespace bdpm {
 
-SceneGeometry::SceneGeometry(const Scene& scene) : scene_(scene), bvh_(scene.triangles) {
+SceneGeometry::SceneGeometry(const Scene& scene, RayCasterKind casterKind)
+    : scene_(scene), caster_(scene.triangles, casterKind) {
     normals_.reserve(scene.triangles.size());
     albedos_.reserve(scene.triangles.size());
     for (const Triangle& triangle : scene.triangles) {
@@ -13,7 +14,7 @@ SceneGeometry::SceneGeometry(const Scene& scene) : scene_(scene), bvh_(scene.tri
 
 bool SceneGeometry::intersect(const Ray& ray, SurfacePoint& surface) const {
     Hit hit;
-    if (!bvh_.intersect(ray, hit)) return false;
+    if (!caster_.intersect(ray, hit)) return false;
     const Triangle& triangle = scene_.triangles[hit.triangle];
     surface.position = hitPoint(triangle, hit);
     const Vec3& normal = normals_[hit.triangle];

@@ -1,9 +1,9 @@
-// The scene ready for tracing: the BVH plus per-triangle normals and albedos.
+// The scene ready for tracing: the ray caster (sized to the scene) plus per-triangle normals and albedos.
 #pragma once
 
 #include <vector>
 
-#include "ref/geometry/bvh.h"
+#include "ref/geometry/ray_caster.h"
 #include "ref/scene/scene.h"
 
 namespace bdpm {
@@ -18,17 +18,19 @@ struct SurfacePoint {
 
 class SceneGeometry {
 public:
-    explicit SceneGeometry(const Scene& scene);
+    explicit SceneGeometry(const Scene& scene, RayCasterKind casterKind = RayCasterKind::Automatic);
 
     const Scene& scene() const { return scene_; }
-    const Bvh& bvh() const { return bvh_; }
+    const RayCaster& rayCaster() const { return caster_; }
 
     // Closest hit along ray; fills the surface point with the normal facing against ray.direction.
     bool intersect(const Ray& ray, SurfacePoint& surface) const;
+    // Any hit along the segment (a shadow ray).
+    bool occluded(const Ray& ray) const { return caster_.occluded(ray); }
 
 private:
     const Scene& scene_;
-    Bvh bvh_;
+    RayCaster caster_;
     std::vector<Vec3> normals_;
     std::vector<double> albedos_;
 };

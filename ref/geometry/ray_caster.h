@@ -1,0 +1,55 @@
+// Ray casting sized to the scene: the flat SIMD scan below kFlatTriangleLimit triangles, the 8-wide BVH
+// above. Both return the hits of the scalar reference (Bvh, intersectLinear) bit for bit, so the choice
+// changes speed only.
+#pragma once
+
+#include <vector>
+
+#include "ref/geometry/flat_triangles.h"
+#include "ref/geometry/wide_bvh.h"
+
+namespace bdpm {
+
+enum class RayCasterKind { Automatic, Flat, WideBvh, BinaryBvh };
+
+class RayCaster {
+public:
+    // The crossover measured by `bdpm_bench crossover` (paper_notes.md, "Speed"): up to this many
+    // triangles testing all of them beats the tree's traversal.
+    static constexpr size_t kFlatTriangleLimit = 64;
+
+    RayCaster() = default;
+    explicit RayCaster(const std::vector<Triangle>& triangles, RayCasterKind kind = RayCasterKind::Automatic);
+
+    bool intersect(const Ray& ray, Hit& hit) const {
+        switch (kind_) {
+            case RayCasterKind::Flat:
+                return flat_.intersect(ray, hit);
+            case RayCasterKind::WideBvh:
+                return wide_.intersect(ray, hit);
+            default:
+                return binary_.intersect(ray, hit);
+        }
+    }
+    bool occluded(const Ray& ray) const {
+        switch (kind_) {
+            case RayCasterKind::Flat:
+                return flat_.occluded(ray);
+            case RayCasterKind::WideBvh:
+                return wide_.occluded(ray);
+            default:
+                return binary_.occluded(ray);
+        }
+    }
+
+    // The kind in use (never Automatic).
+    RayCasterKind kind() const { return kind_; }
+
+private:
+    RayCasterKind kind_ = RayCasterKind::BinaryBvh;
+    FlatTriangles flat_;
+    WideBvh wide_;
+    Bvh binary_;  // kept only when it is the one in use
+};
+
+}  // namespace bdpm

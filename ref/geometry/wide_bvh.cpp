@@ -1,0 +1,273 @@
+// Collapse of the binary tree into 8-wide nodes, and the ordered traversal with a conservative float slab
+// test.
+#include "ref/geometry/wide_bvh.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstring>
+#include <limits>
+
+#include "ref/geometry/watertight.h"
+
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("fp-contract=off")
+#endif
+
+namespace bdpm {
+namespace {
+
+using namespace watertight;
+
+constexpr float kFloatInfinity = std::numeric_limits<float>::infinity();
+constexpr float kFloatRoundoff = std::numeric_limits<float>::epsilon() * 0.5f;
+// A slab distance (plane - origin) * (1 / d) carries four float roundings (the subtraction, 1 / d in double
+// and its conversion to float, the product): pbrt's gamma(4), doubled as pbrt does for the interval's ends.
+constexpr float kSlabGamma = 4 * kFloatRoundoff / (1 - 4 * kFloatRoundoff);
+constexpr float kSlabEntryScale = 1 - 2 * kSlabGamma;
+constexpr float kSlabExitScale = 1 + 2 * kSlabGamma;
+// Each level pushes at most kWidth - 1 subtrees and the binary tree is at most 64 deep.
+constexpr int kStackSize = 64 * (WideBvh::kWidth - 1) + 1;
+
+float roundDown(double value) {
+    float f = static_cast<float>(value);
+    if (static_cast<double>(f) > value) f = std::nextafter(f, -kFloatInfinity);
+    return f;
+}
+
+float roundUp(double value) {
+    float f = static_cast<float>(value);
+    if (static_cast<double>(f) < value) f = std::nextafter(f, kFloatInfinity);
+    return f;
+}
+
+// A child of the binary tree as the collapse sees it.
+struct BinaryChild {
+    Bounds3 bounds;
+    uint32_t index = 0;  // node or first triangle
+    uint32_t count = 0;  // 0 for an interior node
+};
+
+class Collapser {
+public:
+    Collapser(const Bvh& binary, std::vector<WideBvh::Node>& nodes) : binary_(binary), nodes_(nodes) {}
+
+    // Builds the wide node that replaces binary node `index` and everything below it; returns its index.
+    uint32_t collapse(uint32_t index) {
+        // Open the interior child with the largest surface area until kWidth children or only leaves.
+        std::vector<BinaryChild> children = childrenOf(index);
+        while (static_cast<int>(children.size()) < WideBvh::kWidth) {
+            int widest = -1;
+            for (int c = 0; c < static_cast<int>(children.size()); ++c)
+                if (children[c].count == 0 &&
+                    (widest < 0 || children[c].bounds.surfaceArea() > children[widest].bounds.surfaceArea()))
+                    widest = c;
+            if (widest < 0) break;
+            const std::vector<BinaryChild> opened = childrenOf(children[widest].index);
+            children.erase(children.begin() + widest);
+            children.insert(children.end(), opened.begin(), opened.end());
+        }
+        const uint32_t wideIndex = static_cast<uint32_t>(nodes_.size());
+        nodes_.emplace_back();
+        WideBvh::Node node;
+        for (int axis = 0; axis < 3; ++axis) {
+            std::fill(node.lower[axis], node.lower[axis] + WideBvh::kWidth, kFloatInfinity);
+            std::fill(node.upper[axis], node.upper[axis] + WideBvh::kWidth, -kFloatInfinity);
+        }
+        std::fill(node.child, node.child + WideBvh::kWidth, 0u);
+        std::fill(node.count, node.count + WideBvh::kWidth, 0u);
+        for (size_t c = 0; c < children.size(); ++c) {
+            for (int axis = 0; axis < 3; ++axis) {
+                node.lower[axis][c] = roundDown(children[c].bounds.lower[axis]);
+                node.upper[axis][c] = roundUp(children[c].bounds.upper[axis]);
+            }
+            node.count[c] = children[c].count;
+            node.child[c] = children[c].count > 0 ? children[c].index : collapse(children[c].index);
+        }
+        nodes_[wideIndex] = node;
+        return wideIndex;
+    }
+
+private:
+    // The non-empty children of a binary node (the root of a one-leaf scene has an empty right box).
+    std::vector<BinaryChild> childrenOf(uint32_t index) const {
+        std::vector<BinaryChild> children;
+        const BvhNode& node = binary_.nodes()[index];
+        for (int c = 0; c < 2; ++c) {
+            const Bounds3 box = node.childBox(c);
+            if (box.lower.x > box.upper.x) continue;
+            children.push_back({box, node.child[c], node.childCount[c]});
+        }
+        return children;
+    }
+
+    const Bvh& binary_;
+    std::vector<WideBvh::Node>& nodes_;
+};
+
+// Per-ray constants of the float slab test.
+struct SlabFrame {
+    // Origins rounded up (used with lower planes) and down (with upper planes): (plane - origin) then errs
+    // towards a larger box.
+    float originForEntry[3], originForExit[3];
+    float inverseDirection[3];  // +-inf for a zero component: a parallel ray on a plane gives 0 * inf = NaN
+    // Byte offsets in Node of the planes each axis enters and leaves by: upper first where d < 0.
+    size_t enterOffset[3], leaveOffset[3];
+};
+
+SlabFrame makeSlabFrame(const Ray& ray) {
+    SlabFrame frame;
+    for (int axis = 0; axis < 3; ++axis) {
+        const double d = ray.direction[axis];
+        frame.inverseDirection[axis] = static_cast<float>(1 / d);
+        const bool upperFirst = std::signbit(d);
+        const float up = roundUp(ray.origin[axis]), down = roundDown(ray.origin[axis]);
+        frame.originForEntry[axis] = upperFirst ? down : up;
+        frame.originForExit[axis] = upperFirst ? up : down;
+        const size_t lower = offsetof(WideBvh::Node, lower) + axis * WideBvh::kWidth * sizeof(float);
+        const size_t upper = offsetof(WideBvh::Node, upper) + axis * WideBvh::kWidth * sizeof(float);
+        frame.enterOffset[axis] = upperFirst ? upper : lower;
+        frame.leaveOffset[axis] = upperFirst ? lower : upper;
+    }
+    return frame;
+}
+
+// Entry distances of all children whose box the ray enters within [0, tLimit], as a bit mask; a NaN slab
+// (ray parallel to it, on one of its planes) does not restrict the interval, as in the binary BVH.
+inline uint32_t enterChildren(const WideBvh::Node& node, const SlabFrame& r, float tLimit,
+                              float tEntry[WideBvh::kWidth]) {
+    const char* base = reinterpret_cast<const char*>(&node);
+    float tNear[WideBvh::kWidth], tFar[WideBvh::kWidth];
+    for (int c = 0; c < WideBvh::kWidth; ++c) {
+        tNear[c] = 0;
+        tFar[c] = kFloatInfinity;
+    }
+    for (int axis = 0; axis < 3; ++axis) {
+        float enterPlane[WideBvh::kWidth], leavePlane[WideBvh::kWidth];
+        std::memcpy(enterPlane, base + r.enterOffset[axis], sizeof enterPlane);
+        std::memcpy(leavePlane, base + r.leaveOffset[axis], sizeof leavePlane);
+        for (int c = 0; c < WideBvh::kWidth; ++c) {
+            const float enter = (enterPlane[c] - r.originForEntry[axis]) * r.inverseDirection[axis];
+            const float leave = (leavePlane[c] - r.originForExit[axis]) * r.inverseDirection[axis];
+            tNear[c] = enter > tNear[c] ? enter : tNear[c];
+            tFar[c] = leave < tFar[c] ? leave : tFar[c];
+        }
+    }
+    uint32_t mask = 0;
+    for (int c = 0; c < WideBvh::kWidth; ++c) {
+        tEntry[c] = tNear[c] * kSlabEntryScale;
+        const float exit = tFar[c] * kSlabExitScale;
+        const float limit = exit < tLimit ? exit : tLimit;
+        mask |= static_cast<uint32_t>(tEntry[c] <= limit) << c;
+    }
+    return mask;
+}
+
+}  // namespace
+
+WideBvh::WideBvh(const Bvh& binary)
+    : triangles_(binary.triangles()),
+      originalIndex_(binary.originalIndices()),
+      reorderedIndex_(binary.originalIndices().size()) {
+    for (size_t k = 0; k < originalIndex_.size(); ++k)
+        reorderedIndex_[originalIndex_[k]] = static_cast<uint32_t>(k);
+    if (binary.nodes().empty()) return;
+    Collapser collapser(binary, nodes_);
+    rootIndex_ = collapser.collapse(0);
+    nodes_.shrink_to_fit();
+}
+
+template <int Kz, bool AnyHit>
+bool WideBvh::traverse(const Ray& ray, Hit& hit) const {
+    // A subtree waiting to be visited, with the distance at which the ray enters its box.
+    struct Pending {
+        uint32_t index;
+        uint32_t count;
+        float tEntry;
+    };
+    Pending stack[kStackSize];
+    int stackSize = 0;
+
+    const SlabFrame slabs = makeSlabFrame(ray);
+    const ShearFrame shear = makeShearFrame<Kz>(ray);
+    const uint32_t skipped =
+        ray.originTriangle < reorderedIndex_.size() ? reorderedIndex_[ray.originTriangle] : kNoTriangle;
+    double bestT = ray.tMax;
+    uint32_t bestIndex = 0;  // input index of the closest hit; 0 before any, so a tie at tMax never wins
+    bool found = false;
+    EdgeFunctions best{}, e{};
+
+    Pending current{rootIndex_, 0, 0.0f};
+    for (;;) {
+        if (current.count == 0) {
+            const Node& node = nodes_[current.index];
+            float tEntry[kWidth];
+            uint32_t mask = enterChildren(node, slabs, roundUp(bestT), tEntry);
+            if (mask != 0) {
+                // Hit children sorted near to far; the nearest is visited next, the others wait.
+                Pending hits[kWidth];
+                int hitCount = 0;
+                for (; mask != 0; mask &= mask - 1) {
+                    const int c = __builtin_ctz(mask);
+                    const Pending entry{node.child[c], node.count[c], tEntry[c]};
+                    int slot = hitCount++;
+                    while (slot > 0 && hits[slot - 1].tEntry > entry.tEntry) {
+                        hits[slot] = hits[slot - 1];
+                        --slot;
+                    }
+                    hits[slot] = entry;
+                }
+                for (int k = hitCount - 1; k > 0; --k) stack[stackSize++] = hits[k];
+                current = hits[0];
+                continue;
+            }
+        } else {
+            const uint32_t end = current.index + current.count;
+            for (uint32_t i = current.index; i < end; ++i) {
+                if (i == skipped || !hitTriangle<Kz>(shear, triangles_[i], e)) continue;
+                if constexpr (AnyHit) {
+                    if (e.t < bestT) return true;
+                } else if (e.t < bestT || (e.t == bestT && originalIndex_[i] < bestIndex)) {
+                    // Equal t: the lower input index wins, as in the linear scan.
+                    bestT = e.t;
+                    bestIndex = originalIndex_[i];
+                    best = e;
+                    found = true;
+                }
+            }
+        }
+        // Resume with the next waiting subtree that starts before the closest hit so far.
+        while (stackSize > 0 && static_cast<double>(stack[stackSize - 1].tEntry) > bestT) --stackSize;
+        if (stackSize == 0) break;
+        current = stack[--stackSize];
+    }
+    if (found) fillHit(best, bestIndex, hit);
+    return found;
+}
+
+bool WideBvh::intersect(const Ray& ray, Hit& hit) const {
+    if (nodes_.empty()) return false;
+    switch (dominantAxis(ray.direction)) {
+        case 0:
+            return traverse<0, false>(ray, hit);
+        case 1:
+            return traverse<1, false>(ray, hit);
+        default:
+            return traverse<2, false>(ray, hit);
+    }
+}
+
+bool WideBvh::occluded(const Ray& ray) const {
+    if (nodes_.empty()) return false;
+    Hit unused;
+    switch (dominantAxis(ray.direction)) {
+        case 0:
+            return traverse<0, true>(ray, unused);
+        case 1:
+            return traverse<1, true>(ray, unused);
+        default:
+            return traverse<2, true>(ray, unused);
+    }
+}
+
+}  // namespace bdpm
