@@ -1,30 +1,30 @@
-// Ray-casting throughput of the BVH: incoherent diffuse rays in the Cornell box on 1 and 2 threads, and the
-// speed-up over the linear scan on the Cornell box and on a generated mesh of about 10^6 triangles.
+// Ray-casting throughput on the same rays for every caster: the scalar binary BVH (the reference), the flat
+// SIMD scan, the 8-wide BVH, and Embree 3's rtcIntersect1 / rtcIntersect16 when it is installed; the Cornell
+// box (diffuse closest-hit and shadow any-hit rays), a 10^6-triangle height field, and the flat / wide
+// crossover on scenes of growing size.
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <ctime>
+#include <functional>
 #include <thread>
 #include <vector>
 
 #include "bench/bench.h"
+#include "bench/embree_rays.h"
 #include "ref/core/rng.h"
-#include "ref/geometry/bvh.h"
+#include "ref/geometry/ray_caster.h"
+#include "ref/scene/scene_builders.h"
 #include "ref/scene/scene_parser.h"
 
 namespace bdpm::bench {
 namespace {
 
 constexpr uint64_t kSeed = 20210927;
-constexpr size_t kCornellRayCount = size_t(1) << 21;
-constexpr size_t kCornellLinearRayCount = size_t(1) << 18;
+constexpr size_t kCornellRayCount = size_t(1) << 20;
 constexpr int kHeightFieldVertices = 708;  // 2 * 707^2 = 999,698 triangles
-constexpr size_t kMeshBvhRayCount = size_t(1) << 18;
-constexpr size_t kMeshLinearRayCount = 200;
-constexpr double kTargetTwoThreadRaysPerSecond = 14e6;
-constexpr double kTargetMeshSpeedup = 100;
+constexpr size_t kMeshRayCount = size_t(1) << 18;
+constexpr size_t kCrossoverRayCount = size_t(1) << 17;
 
-// Cosine-distributed direction about the unit normal n.
 Vec3 cosineDirection(const Vec3& n, double u0, double u1) {
     Vec3 tangent, bitangent;
     makeBasis(n, tangent, bitangent);
@@ -38,77 +38,34 @@ Vec3 uniformSphere(double u0, double u1) {
     return {r * std::cos(phi), r * std::sin(phi), z};
 }
 
-// Diffuse bounce rays: a photon leaves the light, lands on a surface, and scatters into the cosine lobe on
-// the side it came from (origins on surfaces, incoherent directions, as in the light and camera paths).
-std::vector<Ray> diffuseRays(const Scene& scene, const Bvh& bvh, size_t count) {
-    std::vector<Ray> rays;
-    rays.reserve(count);
+// Diffuse bounce rays as in the light paths: a photon leaves the light, lands on a surface and scatters into
+// the cosine lobe (origins on surfaces, incoherent directions); and, from where each of those lands, the
+// shadow ray back to the light that a camera vertex casts.
+void diffuseAndShadowRays(const std::vector<Triangle>& triangles, const Vec3& light, size_t count,
+                          std::vector<Ray>& diffuse, std::vector<Ray>& shadow) {
+    const Bvh bvh(triangles);
+    auto surfaceRay = [&](const Ray& ray, Hit& hit, Vec3& point, Vec3& normal) {
+        if (!bvh.intersect(ray, hit)) return false;
+        const Triangle& triangle = triangles[hit.triangle];
+        normal = geometricNormal(triangle);
+        if (dot(normal, ray.direction) > 0) normal = -normal;
+        point = hitPoint(triangle, hit);
+        return true;
+    };
     // Bounded, so a scene the light cannot see into gives few rays instead of a hang.
-    for (uint64_t path = 0; rays.size() < count && path < 16 * count; ++path) {
+    for (uint64_t path = 0; diffuse.size() < count && path < 16 * count; ++path) {
         PathRng rng(kSeed, 0, RngRole::Test, path);
-        Ray fromLight;
-        fromLight.origin = scene.light.position;
-        fromLight.direction = uniformSphere(rng.uniform(), rng.uniform());
+        Ray fromLight{light, uniformSphere(rng.uniform(), rng.uniform())};
         Hit hit;
-        if (!bvh.intersect(fromLight, hit)) continue;
-        const Triangle& triangle = scene.triangles[hit.triangle];
-        Vec3 normal = geometricNormal(triangle);
-        if (dot(normal, fromLight.direction) > 0) normal = -normal;
+        Vec3 point, normal;
+        if (!surfaceRay(fromLight, hit, point, normal)) continue;
         const double u0 = rng.uniform(), u1 = rng.uniform();
-        rays.push_back(
-            spawnRay(hitPoint(triangle, hit), normal, cosineDirection(normal, u0, u1), hit.triangle));
+        const Ray bounce = spawnRay(point, normal, cosineDirection(normal, u0, u1), hit.triangle);
+        diffuse.push_back(bounce);
+        Hit next;
+        if (surfaceRay(bounce, next, point, normal))
+            shadow.push_back(spawnRayTo(point, normal, light, next.triangle));
     }
-    return rays;
-}
-
-template <class Cast>
-uint64_t castRange(const std::vector<Ray>& rays, size_t begin, size_t end, const Cast& cast) {
-    uint64_t hits = 0;
-    Hit hit;
-    for (size_t i = begin; i < end; ++i) hits += cast(rays[i], hit) ? 1 : 0;
-    return hits;
-}
-
-struct Throughput {
-    double raysPerSecond = 0;
-    double coresUsed = 0;  // process CPU time over wall time: below threadCount when others load the machine
-};
-
-// One pass over rays on threadCount threads, each taking a contiguous slice.
-template <class Cast>
-Throughput measure(const std::vector<Ray>& rays, int threadCount, const Cast& cast, uint64_t& hits) {
-    std::vector<uint64_t> threadHits(threadCount, 0);
-    const std::clock_t cpuStart = std::clock();
-    const auto start = std::chrono::steady_clock::now();
-    std::vector<std::thread> threads;
-    for (int t = 0; t < threadCount; ++t) {
-        const size_t begin = rays.size() * t / threadCount, end = rays.size() * (t + 1) / threadCount;
-        threads.emplace_back([&, t, begin, end] { threadHits[t] = castRange(rays, begin, end, cast); });
-    }
-    for (std::thread& thread : threads) thread.join();
-    const double seconds = secondsSince(start);
-    const double cpuSeconds = double(std::clock() - cpuStart) / CLOCKS_PER_SEC;
-    hits = 0;
-    for (uint64_t h : threadHits) hits += h;
-    return {rays.size() / seconds, cpuSeconds / seconds};
-}
-
-template <class Cast>
-Throughput medianThroughput(const std::vector<Ray>& rays, int threadCount, int runs, const Cast& cast,
-                            uint64_t& hits) {
-    std::vector<double> rates, cores;
-    for (int run = 0; run < runs; ++run) {
-        const Throughput t = measure(rays, threadCount, cast, hits);
-        rates.push_back(t.raysPerSecond);
-        cores.push_back(t.coresUsed);
-    }
-    return {median(rates), median(cores)};
-}
-
-template <class Cast>
-double medianRaysPerSecond(const std::vector<Ray>& rays, int threadCount, int runs, const Cast& cast,
-                           uint64_t& hits) {
-    return medianThroughput(rays, threadCount, runs, cast, hits).raysPerSecond;
 }
 
 // A noisy height field over [0, 1]^2 in x and z: rolling hills plus hashed per-vertex jitter.
@@ -150,68 +107,206 @@ std::vector<Ray> heightFieldRays(size_t count) {
     return rays;
 }
 
+// Each triangle split into four at its edge midpoints, `levels` times: the same scene with 4^levels as many
+// triangles.
+std::vector<Triangle> subdivided(std::vector<Triangle> triangles, int levels) {
+    for (int level = 0; level < levels; ++level) {
+        std::vector<Triangle> finer;
+        for (const Triangle& t : triangles) {
+            const Vec3 a = (t.p0 + t.p1) * 0.5, b = (t.p1 + t.p2) * 0.5, c = (t.p2 + t.p0) * 0.5;
+            finer.push_back({t.p0, a, c, t.objectIndex});
+            finer.push_back({a, t.p1, b, t.objectIndex});
+            finer.push_back({c, b, t.p2, t.objectIndex});
+            finer.push_back({a, b, c, t.objectIndex});
+        }
+        triangles.swap(finer);
+    }
+    return triangles;
+}
+
+// A caster under test: casts all rays on one thread, returns the number that hit.
+struct Contender {
+    const char* name;
+    std::function<uint64_t(const std::vector<Ray>&)> cast;
+};
+
+// Rays/s of each contender, medians of `runs`; the contenders run back to back within each run, so their
+// ratios (to contenders[reference]) are measured side by side and their median is printed too.
+std::vector<double> compare(const char* title, const std::vector<Ray>& rays,
+                            const std::vector<Contender>& contenders, int reference, int runs) {
+    std::vector<std::vector<double>> rates(contenders.size()), ratios(contenders.size());
+    std::vector<uint64_t> hits(contenders.size());
+    for (int run = 0; run < runs; ++run) {
+        std::vector<double> rate(contenders.size());
+        for (size_t c = 0; c < contenders.size(); ++c) {
+            const auto start = std::chrono::steady_clock::now();
+            hits[c] = contenders[c].cast(rays);
+            rate[c] = rays.size() / secondsSince(start);
+            rates[c].push_back(rate[c]);
+        }
+        for (size_t c = 0; c < contenders.size(); ++c) ratios[c].push_back(rate[c] / rate[reference]);
+    }
+    std::printf("%s (%zu rays, 1 thread):\n", title, rays.size());
+    std::vector<double> medianRatios;
+    for (size_t c = 0; c < contenders.size(); ++c) {
+        medianRatios.push_back(median(ratios[c]));
+        std::printf("  %-28s %8.2f Mrays/s  x%-6.2f vs %-16s (%.1f %% hit)\n", contenders[c].name,
+                    median(rates[c]) * 1e-6, medianRatios.back(), contenders[reference].name,
+                    100.0 * hits[c] / rays.size());
+    }
+    return medianRatios;
+}
+
+template <class Caster>
+Contender closestHit(const char* name, const Caster& caster) {
+    return {name, [&caster](const std::vector<Ray>& rays) {
+                uint64_t hits = 0;
+                Hit hit;
+                for (const Ray& ray : rays) hits += caster.intersect(ray, hit) ? 1 : 0;
+                return hits;
+            }};
+}
+
+template <class Caster>
+Contender anyHit(const char* name, const Caster& caster) {
+    return {name, [&caster](const std::vector<Ray>& rays) {
+                uint64_t hits = 0;
+                for (const Ray& ray : rays) hits += caster.occluded(ray) ? 1 : 0;
+                return hits;
+            }};
+}
+
 const char* verdict(bool pass) { return pass ? "PASS" : "FAIL"; }
+
+// Two threads casting halves of the rays with the given caster: rays/s.
+template <class Caster>
+double twoThreadRate(const Caster& caster, const std::vector<Ray>& rays, int runs) {
+    std::vector<double> rates;
+    for (int run = 0; run < runs; ++run) {
+        const auto start = std::chrono::steady_clock::now();
+        std::vector<std::thread> threads;
+        for (int t = 0; t < 2; ++t)
+            threads.emplace_back([&, t] {
+                Hit hit;
+                for (size_t i = rays.size() * t / 2; i < rays.size() * (t + 1) / 2; ++i)
+                    caster.intersect(rays[i], hit);
+            });
+        for (std::thread& thread : threads) thread.join();
+        rates.push_back(rays.size() / secondsSince(start));
+    }
+    return median(rates);
+}
 
 }  // namespace
 
 void benchBvh(const BenchContext& context) {
     const int runs = std::max(1, context.runs);
     const Scene scene = parseSceneFile(context.sourceDir + "/scenes/cornell_paper.scene");
-    const Bvh cornell(scene.triangles);
-    const std::vector<Ray> rays = diffuseRays(scene, cornell, kCornellRayCount);
-    if (rays.size() < kCornellLinearRayCount) {
-        std::printf("bvh: only %zu diffuse rays: the light sees too little of the scene\n", rays.size());
-        return;
-    }
-    const std::vector<Ray> linearRays(rays.begin(), rays.begin() + kCornellLinearRayCount);
-    auto bvhCast = [&](const Ray& ray, Hit& hit) { return cornell.intersect(ray, hit); };
-    auto linearCast = [&](const Ray& ray, Hit& hit) { return intersectLinear(scene.triangles, ray, hit); };
-
-    uint64_t hits = 0;
-    std::printf("bvh: Cornell box, %zu triangles, %zu nodes, %zu diffuse rays, medians of %d runs\n",
-                scene.triangles.size(), cornell.nodes().size(), rays.size(), runs);
-    const Throughput one = medianThroughput(rays, 1, runs, bvhCast, hits);
-    const double oneThread = one.raysPerSecond;
-    std::printf("bvh: closest hit, 1 thread:  %.2f Mrays/s (%.1f %% of rays hit; %.2f cores used)\n",
-                oneThread * 1e-6, 100.0 * hits / rays.size(), one.coresUsed);
-    const Throughput two = medianThroughput(rays, 2, runs, bvhCast, hits);
-    const double twoThreads = two.raysPerSecond;
-    std::printf("bvh: closest hit, 2 threads: %.2f Mrays/s (%.2f cores used; %.2f Mrays/s per core used)\n",
-                twoThreads * 1e-6, two.coresUsed, twoThreads * 1e-6 / std::max(two.coresUsed, 1e-9));
-    auto occludedCast = [&](const Ray& ray, Hit&) { return cornell.occluded(ray); };
-    const double anyHit = medianRaysPerSecond(rays, 1, runs, occludedCast, hits);
-    std::printf("bvh: any hit, 1 thread:      %.2f Mrays/s\n", anyHit * 1e-6);
-
-    const double bvhSubset = medianRaysPerSecond(linearRays, 1, runs, bvhCast, hits);
-    const double linearSubset = medianRaysPerSecond(linearRays, 1, runs, linearCast, hits);
-    const double cornellSpeedup = bvhSubset / linearSubset;
-    std::printf("bvh: Cornell box, linear scan %.2f Mrays/s, BVH / linear = %.2f\n", linearSubset * 1e-6,
-                cornellSpeedup);
+    std::vector<Ray> diffuse, shadow;
+    diffuseAndShadowRays(scene.triangles, scene.light.position, kCornellRayCount, diffuse, shadow);
+    const Bvh binary(scene.triangles);
+    const FlatTriangles flat(scene.triangles);
+    const WideBvh wide(binary);
+    const RayCaster automatic(scene.triangles);
+    const bool withEmbree = EmbreeScene::available();
+    std::printf("== Ray casting: Cornell box, %zu triangles (the scene uses the %s), medians of %d runs ==\n",
+                scene.triangles.size(), automatic.kind() == RayCasterKind::Flat ? "flat scan" : "wide BVH",
+                runs);
+    if (!withEmbree)
+        std::printf("(Embree 3 not installed: no comparison with it; apt-get install libembree-dev)\n");
+    const EmbreeScene embree(scene.triangles);
+    auto embreeContenders = [&](bool closest) {
+        std::vector<Contender> list;
+        if (!withEmbree) return list;
+        list.push_back({closest ? "Embree rtcIntersect1" : "Embree rtcOccluded1",
+                        [&, closest](const std::vector<Ray>& rays) {
+                            return closest ? embree.intersect(rays, 1) : embree.occluded(rays, 1);
+                        }});
+        list.push_back({closest ? "Embree rtcIntersect16" : "Embree rtcOccluded16",
+                        [&, closest](const std::vector<Ray>& rays) {
+                            return closest ? embree.intersect(rays, 16) : embree.occluded(rays, 16);
+                        }});
+        return list;
+    };
+    std::vector<Contender> closest = embreeContenders(true);
+    closest.push_back(closestHit("flat SIMD scan", flat));
+    closest.push_back(closestHit("8-wide BVH", wide));
+    closest.push_back(closestHit("binary BVH (scalar reference)", binary));
+    const std::vector<double> diffuseRatios = compare("diffuse rays, closest hit", diffuse, closest, 0, runs);
+    std::vector<Contender> any = embreeContenders(false);
+    any.push_back(anyHit("flat SIMD scan", flat));
+    any.push_back(anyHit("8-wide BVH", wide));
+    any.push_back(anyHit("binary BVH (scalar reference)", binary));
+    const std::vector<double> shadowRatios = compare("shadow rays, any hit", shadow, any, 0, runs);
+    const double twoThreads = twoThreadRate(automatic, diffuse, runs);
+    std::printf("diffuse rays, closest hit, 2 threads, the scene's caster: %.2f Mrays/s\n",
+                twoThreads * 1e-6);
 
     const std::vector<Triangle> mesh = heightField(kHeightFieldVertices);
     const auto buildStart = std::chrono::steady_clock::now();
-    const Bvh meshBvh(mesh);
+    const Bvh meshBinary(mesh);
+    const WideBvh meshWide(meshBinary);
     const double buildSeconds = secondsSince(buildStart);
-    const std::vector<Ray> meshRays = heightFieldRays(kMeshBvhRayCount);
-    const std::vector<Ray> meshLinearRays(meshRays.begin(), meshRays.begin() + kMeshLinearRayCount);
-    auto meshBvhCast = [&](const Ray& ray, Hit& hit) { return meshBvh.intersect(ray, hit); };
-    auto meshLinearCast = [&](const Ray& ray, Hit& hit) { return intersectLinear(mesh, ray, hit); };
-    const double meshBvhRate = medianRaysPerSecond(meshRays, 1, runs, meshBvhCast, hits);
-    const double meshLinearRate = medianRaysPerSecond(meshLinearRays, 1, runs, meshLinearCast, hits);
-    const double meshSpeedup = meshBvhRate / meshLinearRate;
-    std::printf(
-        "bvh: height field, %zu triangles (build %.2f s): BVH %.2f Mrays/s, linear %.1f rays/s, "
-        "BVH / linear = %.0f\n",
-        mesh.size(), buildSeconds, meshBvhRate * 1e-6, meshLinearRate, meshSpeedup);
+    const std::vector<Ray> meshRays = heightFieldRays(kMeshRayCount);
+    std::printf("\n== Ray casting: height field, %zu triangles (binary + wide build %.2f s) ==\n",
+                mesh.size(), buildSeconds);
+    const EmbreeScene meshEmbree(mesh);
+    std::vector<Contender> meshContenders;
+    if (withEmbree) {
+        meshContenders.push_back(
+            {"Embree rtcIntersect1", [&](const std::vector<Ray>& r) { return meshEmbree.intersect(r, 1); }});
+        meshContenders.push_back({"Embree rtcIntersect16",
+                                  [&](const std::vector<Ray>& r) { return meshEmbree.intersect(r, 16); }});
+    }
+    meshContenders.push_back(closestHit("8-wide BVH", meshWide));
+    meshContenders.push_back(closestHit("binary BVH (scalar reference)", meshBinary));
+    const std::vector<double> meshRatios =
+        compare("rays onto the field, closest hit", meshRays, meshContenders, 0, runs);
 
-    std::printf("target: >= 14 Mrays/s on 2 threads: %s (%.2f Mrays/s; the machine may be shared)\n",
-                verdict(twoThreads >= kTargetTwoThreadRaysPerSecond), twoThreads * 1e-6);
-    std::printf("target: >= 7 Mrays/s on 1 thread: %s (%.2f Mrays/s)\n",
-                verdict(oneThread >= kTargetTwoThreadRaysPerSecond / 2), oneThread * 1e-6);
-    std::printf("target: BVH not slower than the linear scan on the Cornell box: %s (x%.2f)\n",
-                verdict(cornellSpeedup >= 1), cornellSpeedup);
-    std::printf("target: BVH >= 100x the linear scan on ~10^6 triangles: %s (x%.0f)\n",
-                verdict(meshSpeedup >= kTargetMeshSpeedup), meshSpeedup);
+    // The crossover: the Cornell box subdivided, flat scan against wide BVH on its diffuse rays.
+    std::printf("\n== Flat scan / wide BVH crossover: the Cornell box subdivided, diffuse rays ==\n");
+    for (int split = 0; split <= 2; ++split) {
+        // Halving the box's triangles in one pass and subdividing: 32, 64, 128, 256, 512 triangles.
+        for (int half = 0; half < 2; ++half) {
+            std::vector<Triangle> triangles = subdivided(scene.triangles, split);
+            if (half == 1) {
+                const std::vector<Triangle> finer = subdivided(triangles, 1);
+                triangles.clear();
+                // Subdivide only every other source triangle: twice the count.
+                for (size_t i = 0; i < finer.size(); i += 4) {
+                    if ((i / 4) % 2 == 0) {
+                        triangles.insert(triangles.end(), finer.begin() + i, finer.begin() + i + 4);
+                    } else {
+                        const Triangle& a = finer[i];
+                        const Triangle& b = finer[i + 1];
+                        triangles.push_back({a.p0, b.p1, finer[i + 2].p2, a.objectIndex});
+                        (void)b;
+                    }
+                }
+            }
+            std::vector<Ray> rays, unusedShadow;
+            diffuseAndShadowRays(triangles, scene.light.position, kCrossoverRayCount, rays, unusedShadow);
+            const FlatTriangles flatN(triangles);
+            const Bvh binaryN(triangles);
+            const WideBvh wideN(binaryN);
+            char title[96];
+            std::snprintf(title, sizeof title, "%zu triangles", triangles.size());
+            compare(title, rays, {closestHit("8-wide BVH", wideN), closestHit("flat SIMD scan", flatN)}, 0,
+                    runs);
+        }
+    }
+    std::printf("the scenes use the flat scan up to %zu triangles (RayCaster::kFlatTriangleLimit)\n",
+                RayCaster::kFlatTriangleLimit);
+
+    if (withEmbree) {
+        // Index 2 is the flat scan, the Cornell box's caster; index 2 of the mesh list is the wide BVH.
+        std::printf("target: Cornell box diffuse rays >= 4x rtcIntersect1: %s (x%.2f)\n",
+                    verdict(diffuseRatios[2] >= 4), diffuseRatios[2]);
+        std::printf("target: Cornell box shadow rays >= 4x rtcOccluded1: %s (x%.2f)\n",
+                    verdict(shadowRatios[2] >= 4), shadowRatios[2]);
+        std::printf("target: 10^6 triangles within 2x of rtcIntersect1: %s (x%.2f)\n",
+                    verdict(meshRatios[2] >= 0.5), meshRatios[2]);
+    }
 }
 
 }  // namespace bdpm::bench

@@ -10,7 +10,8 @@ namespace {
 
 constexpr uint32_t kLightPaths = 10000;
 constexpr double kCameraRays = 4;
-constexpr int kIterationsPerRun = 3;  // measured, after one warm-up iteration (first allocations, cold caches)
+constexpr int kIterationsPerRun =
+    3;  // measured, after one warm-up iteration (first allocations, cold caches)
 
 struct RunTotals {
     double wallSeconds = 0;

@@ -1,11 +1,10 @@
 // The flat scan: edge functions of kLanes triangles per step, then the hit distance for the few that pass.
 #include "ref/geometry/flat_triangles.h"
 
-#include "ref/geometry/watertight.h"
+#include <cstring>
+#include <limits>
 
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC optimize("fp-contract=off")
-#endif
+#include "ref/geometry/watertight.h"
 
 namespace bdpm {
 
@@ -25,57 +24,116 @@ FlatTriangles::FlatTriangles(const std::vector<Triangle>& triangles) : triangleC
     }
 }
 
+namespace {
+
+// The doubles one SIMD register holds on the target (GCC/Clang vector extension); a block of kLanes
+// triangles is kLanes / kVectorLanes registers wide.
+#if defined(__AVX512F__)
+constexpr int kVectorLanes = 8;
+#elif defined(__AVX__)
+constexpr int kVectorLanes = 4;
+#else
+constexpr int kVectorLanes = 2;
+#endif
+typedef double DoubleV __attribute__((vector_size(kVectorLanes * sizeof(double))));
+typedef int64_t IntV __attribute__((vector_size(kVectorLanes * sizeof(int64_t))));
+static_assert(FlatTriangles::kLanes % kVectorLanes == 0, "a block is whole registers");
+
+inline DoubleV loadLanes(const double* lanes) {
+    DoubleV v;
+    std::memcpy(&v, lanes, sizeof v);
+    return v;
+}
+
+inline IntV laneOffsets() {
+    IntV offsets;
+    for (int lane = 0; lane < kVectorLanes; ++lane) offsets[lane] = lane;
+    return offsets;
+}
+
+// Branch-free reductions over the lanes.
+inline bool anyLane(IntV v) {
+    int64_t any = 0;
+    for (int lane = 0; lane < kVectorLanes; ++lane) any |= v[lane];
+    return any != 0;
+}
+
+}  // namespace
+
 template <int Kz, bool AnyHit>
 bool FlatTriangles::scan(const Ray& ray, Hit& hit) const {
     constexpr int kx = (Kz + 1) % 3, ky = (Kz + 2) % 3;
     const ShearFrame frame = makeShearFrame<Kz>(ray);
     const double ox = component<kx>(ray.origin), oy = component<ky>(ray.origin),
                  oz = component<Kz>(ray.origin);
-    const double sx = frame.shearX, sy = frame.shearY;
-    double bestT = ray.tMax;
-    EdgeFunctions best{};
-    uint32_t bestIndex = kNoTriangle;
+    const double sx = frame.shearX, sy = frame.shearY, sz = frame.shearZ;
+    const IntV skipped = IntV{} + static_cast<int64_t>(ray.originTriangle);
+    const IntV offsets = laneOffsets();
+    // Per lane: the closest hit among the triangles of that lane (strictly closer, so the earlier one, the
+    // lower index, keeps a tie), and its index.
+    DoubleV laneT = DoubleV{} + ray.tMax;
+    IntV laneIndex = IntV{} + std::numeric_limits<int64_t>::max();
     for (size_t blockIndex = 0; blockIndex < blocks_.size(); ++blockIndex) {
         const Block& block = blocks_[blockIndex];
-        // Step 1, all lanes at once: the sheared vertices and the signs of the edge functions.
-        double u[kLanes], v[kLanes], w[kLanes];
-        bool inside[kLanes];
-        for (int lane = 0; lane < kLanes; ++lane) {
-            const double az = block.coordinate[0][Kz][lane] - oz;
-            const double bz = block.coordinate[1][Kz][lane] - oz;
-            const double cz = block.coordinate[2][Kz][lane] - oz;
-            const double ax = (block.coordinate[0][kx][lane] - ox) - sx * az;
-            const double ay = (block.coordinate[0][ky][lane] - oy) - sy * az;
-            const double bx = (block.coordinate[1][kx][lane] - ox) - sx * bz;
-            const double by = (block.coordinate[1][ky][lane] - oy) - sy * bz;
-            const double cx = (block.coordinate[2][kx][lane] - ox) - sx * cz;
-            const double cy = (block.coordinate[2][ky][lane] - oy) - sy * cz;
-            u[lane] = cx * by - cy * bx;
-            v[lane] = ax * cy - ay * cx;
-            w[lane] = bx * ay - by * ax;
-            const bool negative = (u[lane] < 0) | (v[lane] < 0) | (w[lane] < 0);
-            const bool positive = (u[lane] > 0) | (v[lane] > 0) | (w[lane] > 0);
-            inside[lane] = !(negative & positive) & (u[lane] + v[lane] + w[lane] != 0);
-        }
-        // Step 2, lane by lane for the few inside: the distance, as the scalar test computes it.
-        for (int lane = 0; lane < kLanes; ++lane) {
-            if (!inside[lane]) continue;
-            const uint32_t index = static_cast<uint32_t>(blockIndex * kLanes + lane);
-            if (index == ray.originTriangle) continue;
-            EdgeFunctions e{u[lane], v[lane], w[lane], u[lane] + v[lane] + w[lane], 0};
-            e.t = hitDistance(frame, e, block.coordinate[0][Kz][lane] - oz,
-                              block.coordinate[1][Kz][lane] - oz, block.coordinate[2][Kz][lane] - oz);
-            // Strictly closer: scanning in index order, the lowest index wins among equal t.
-            if (!(e.t > 0) || !(e.t < bestT)) continue;
-            if constexpr (AnyHit) return true;
-            bestT = e.t;
-            best = e;
-            bestIndex = index;
+        for (int first = 0; first < kLanes; first += kVectorLanes) {
+            // The watertight test's arithmetic, operation for operation, on all lanes at once.
+            const DoubleV az = loadLanes(block.coordinate[0][Kz] + first) - oz;
+            const DoubleV bz = loadLanes(block.coordinate[1][Kz] + first) - oz;
+            const DoubleV cz = loadLanes(block.coordinate[2][Kz] + first) - oz;
+            const DoubleV ax = (loadLanes(block.coordinate[0][kx] + first) - ox) - sx * az;
+            const DoubleV ay = (loadLanes(block.coordinate[0][ky] + first) - oy) - sy * az;
+            const DoubleV bx = (loadLanes(block.coordinate[1][kx] + first) - ox) - sx * bz;
+            const DoubleV by = (loadLanes(block.coordinate[1][ky] + first) - oy) - sy * bz;
+            const DoubleV cx = (loadLanes(block.coordinate[2][kx] + first) - ox) - sx * cz;
+            const DoubleV cy = (loadLanes(block.coordinate[2][ky] + first) - oy) - sy * cz;
+            const DoubleV u = cx * by - cy * bx;
+            const DoubleV v = ax * cy - ay * cx;
+            const DoubleV w = bx * ay - by * ax;
+            const IntV negative = (u < 0) | (v < 0) | (w < 0);
+            const IntV positive = (u > 0) | (v > 0) | (w > 0);
+            const DoubleV det = u + v + w;
+            const DoubleV t = (u * (sz * az) + v * (sz * bz) + w * (sz * cz)) / det;
+            const IntV index = offsets + static_cast<int64_t>(blockIndex * kLanes + first);
+            // Inside (edge functions of one sign, zeros count as inside), not edge-on, in front, closer.
+            const IntV closer =
+                ~(negative & positive) & (det != 0) & (t > 0) & (t < laneT) & (index != skipped);
+            if constexpr (AnyHit) {
+                if (anyLane(closer)) return true;
+            } else {
+                laneT = closer ? t : laneT;
+                laneIndex = closer ? index : laneIndex;
+            }
         }
     }
-    if (bestIndex == kNoTriangle) return false;
-    fillHit(best, bestIndex, hit);
-    return true;
+    if constexpr (AnyHit) {
+        return false;
+    } else {
+        // The closest lane; among equal t the lowest index (branch-free: the lanes are unpredictable).
+        double bestT = laneT[0];
+        for (int lane = 1; lane < kVectorLanes; ++lane) bestT = laneT[lane] < bestT ? laneT[lane] : bestT;
+        int64_t bestIndex = std::numeric_limits<int64_t>::max();
+        for (int lane = 0; lane < kVectorLanes; ++lane) {
+            const int64_t candidate =
+                laneT[lane] == bestT ? laneIndex[lane] : std::numeric_limits<int64_t>::max();
+            bestIndex = candidate < bestIndex ? candidate : bestIndex;
+        }
+        if (bestIndex == std::numeric_limits<int64_t>::max()) return false;
+        // The winner's record from the scalar test, which computes the same t.
+        EdgeFunctions e{};
+        hitTriangle<Kz>(frame, triangle(static_cast<size_t>(bestIndex)), e);
+        fillHit(e, static_cast<uint32_t>(bestIndex), hit);
+        return true;
+    }
+}
+
+Triangle FlatTriangles::triangle(size_t index) const {
+    const Block& block = blocks_[index / kLanes];
+    Triangle result;
+    Vec3* vertices[3] = {&result.p0, &result.p1, &result.p2};
+    for (int vertex = 0; vertex < 3; ++vertex)
+        for (int axis = 0; axis < 3; ++axis)
+            (*vertices[vertex])[axis] = block.coordinate[vertex][axis][index % kLanes];
+    return result;
 }
 
 bool FlatTriangles::intersect(const Ray& ray, Hit& hit) const {

@@ -8,11 +8,11 @@
 #include <cstring>
 #include <limits>
 
-#include "ref/geometry/watertight.h"
-
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC optimize("fp-contract=off")
+#ifdef __AVX__
+#include <immintrin.h>
 #endif
+
+#include "ref/geometry/watertight.h"
 
 namespace bdpm {
 namespace {
@@ -115,7 +115,7 @@ struct SlabFrame {
     size_t enterOffset[3], leaveOffset[3];
 };
 
-SlabFrame makeSlabFrame(const Ray& ray) {
+inline SlabFrame makeSlabFrame(const Ray& ray) {
     SlabFrame frame;
     for (int axis = 0; axis < 3; ++axis) {
         const double d = ray.direction[axis];
@@ -132,35 +132,41 @@ SlabFrame makeSlabFrame(const Ray& ray) {
     return frame;
 }
 
+// Eight floats processed together, one per child of a node (GCC/Clang vector extension: one AVX register,
+// or two SSE registers without AVX).
+typedef float Float8 __attribute__((vector_size(32)));
+typedef int32_t Int8 __attribute__((vector_size(32)));
+
+inline Float8 loadChildren(const char* planes) {
+    Float8 v;
+    std::memcpy(&v, planes, sizeof v);
+    return v;
+}
+
 // Entry distances of all children whose box the ray enters within [0, tLimit], as a bit mask; a NaN slab
 // (ray parallel to it, on one of its planes) does not restrict the interval, as in the binary BVH.
-inline uint32_t enterChildren(const WideBvh::Node& node, const SlabFrame& r, float tLimit,
-                              float tEntry[WideBvh::kWidth]) {
+inline uint32_t enterChildren(const WideBvh::Node& node, const SlabFrame& r, float tLimit, Float8& tEntry) {
     const char* base = reinterpret_cast<const char*>(&node);
-    float tNear[WideBvh::kWidth], tFar[WideBvh::kWidth];
-    for (int c = 0; c < WideBvh::kWidth; ++c) {
-        tNear[c] = 0;
-        tFar[c] = kFloatInfinity;
-    }
+    Float8 tNear = Float8{} + 0.0f, tFar = Float8{} + kFloatInfinity;
     for (int axis = 0; axis < 3; ++axis) {
-        float enterPlane[WideBvh::kWidth], leavePlane[WideBvh::kWidth];
-        std::memcpy(enterPlane, base + r.enterOffset[axis], sizeof enterPlane);
-        std::memcpy(leavePlane, base + r.leaveOffset[axis], sizeof leavePlane);
-        for (int c = 0; c < WideBvh::kWidth; ++c) {
-            const float enter = (enterPlane[c] - r.originForEntry[axis]) * r.inverseDirection[axis];
-            const float leave = (leavePlane[c] - r.originForExit[axis]) * r.inverseDirection[axis];
-            tNear[c] = enter > tNear[c] ? enter : tNear[c];
-            tFar[c] = leave < tFar[c] ? leave : tFar[c];
-        }
+        const Float8 enter =
+            (loadChildren(base + r.enterOffset[axis]) - r.originForEntry[axis]) * r.inverseDirection[axis];
+        const Float8 leave =
+            (loadChildren(base + r.leaveOffset[axis]) - r.originForExit[axis]) * r.inverseDirection[axis];
+        tNear = enter > tNear ? enter : tNear;
+        tFar = leave < tFar ? leave : tFar;
     }
+    tEntry = tNear * kSlabEntryScale;
+    const Float8 exit = tFar * kSlabExitScale;
+    const Float8 limit = exit < tLimit ? exit : Float8{} + tLimit;
+    const Int8 entered = tEntry <= limit;
+#ifdef __AVX__
+    return static_cast<uint32_t>(_mm256_movemask_ps(reinterpret_cast<__m256>(entered)));
+#else
     uint32_t mask = 0;
-    for (int c = 0; c < WideBvh::kWidth; ++c) {
-        tEntry[c] = tNear[c] * kSlabEntryScale;
-        const float exit = tFar[c] * kSlabExitScale;
-        const float limit = exit < tLimit ? exit : tLimit;
-        mask |= static_cast<uint32_t>(tEntry[c] <= limit) << c;
-    }
+    for (int c = 0; c < WideBvh::kWidth; ++c) mask |= static_cast<uint32_t>(entered[c] & 1) << c;
     return mask;
+#endif
 }
 
 }  // namespace
@@ -193,6 +199,7 @@ bool WideBvh::traverse(const Ray& ray, Hit& hit) const {
     const uint32_t skipped =
         ray.originTriangle < reorderedIndex_.size() ? reorderedIndex_[ray.originTriangle] : kNoTriangle;
     double bestT = ray.tMax;
+    float boxLimit = roundUp(bestT);  // bestT rounded up: boxes entered up to the closest hit so far
     uint32_t bestIndex = 0;  // input index of the closest hit; 0 before any, so a tie at tMax never wins
     bool found = false;
     EdgeFunctions best{}, e{};
@@ -201,8 +208,8 @@ bool WideBvh::traverse(const Ray& ray, Hit& hit) const {
     for (;;) {
         if (current.count == 0) {
             const Node& node = nodes_[current.index];
-            float tEntry[kWidth];
-            uint32_t mask = enterChildren(node, slabs, roundUp(bestT), tEntry);
+            Float8 tEntry;
+            uint32_t mask = enterChildren(node, slabs, boxLimit, tEntry);
             if (mask != 0) {
                 // Hit children sorted near to far; the nearest is visited next, the others wait.
                 Pending hits[kWidth];
@@ -230,6 +237,7 @@ bool WideBvh::traverse(const Ray& ray, Hit& hit) const {
                 } else if (e.t < bestT || (e.t == bestT && originalIndex_[i] < bestIndex)) {
                     // Equal t: the lower input index wins, as in the linear scan.
                     bestT = e.t;
+                    boxLimit = roundUp(bestT);
                     bestIndex = originalIndex_[i];
                     best = e;
                     found = true;
