@@ -10,6 +10,7 @@ namespace bdpm::bench {
 
 struct BenchContext {
     std::string sourceDir;  // repository root, to find scenes/
+    std::string binaryDir;  // the build folder, to find bdpm
     int runs = 5;           // medians are taken over this many runs
 };
 

@@ -7,6 +7,9 @@
 int main(int argc, char** argv) {
     bdpm::bench::BenchContext context;
     context.sourceDir = argc >= 2 ? argv[1] : ".";
+    // bdpm sits beside bdpm_bench.
+    const std::string self = argv[0];
+    context.binaryDir = self.find('/') == std::string::npos ? "." : self.substr(0, self.rfind('/'));
     const auto wanted = [&](const char* name) {
         if (argc <= 2) return true;
         for (int k = 2; k < argc; ++k)

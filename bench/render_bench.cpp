@@ -1,48 +1,85 @@
-// Whole BDPM iterations on the paper's Cornell box: throughput, phase split, thread scaling.
+// Whole BDPM iterations at the paper-pipeline settings of issue 10 (Cornell box 256x256, N_L = 65536, one
+// camera path per pixel, direct light by shadow rays, R = 0.0026): rays/s, iterations/s, the phase split, the
+// 1 -> 2 thread speed-up, the first iteration against a steady one, the pipeline with each ray caster, and,
+// given a baseline `bdpm` (BDPM_BASELINE=/path/to/old/bdpm), the ratio of iterations/s to it measured in
+// interleaved runs of both binaries.
+#include <time.h>
+
 #include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <stdexcept>
+#include <string>
 
 #include "bench/bench.h"
+#include "ref/io/json.h"
 #include "ref/render/bdpm_renderer.h"
 #include "ref/scene/scene_parser.h"
 
 namespace bdpm::bench {
 namespace {
 
-constexpr uint32_t kLightPaths = 10000;
-constexpr double kCameraRays = 4;
-constexpr int kIterationsPerRun =
-    3;  // measured, after one warm-up iteration (first allocations, cold caches)
+constexpr uint32_t kLightPaths = 65536;
+constexpr double kRadiusFraction = 0.0026;
+constexpr int kSteadyIterations = 8;  // measured after the first
+constexpr int kBaselineIterations = 12;
 
-struct RunTotals {
-    double wallSeconds = 0;
-    IterationRecord sum;
-};
-
-RunTotals renderRun(const SceneGeometry& geometry, int threads, int run) {
+RenderSettings pipelineSettings(const Scene& scene, uint64_t seed) {
     RenderSettings settings;
     settings.lightPathCount = kLightPaths;
-    settings.radiusFraction = 0.0083;
+    settings.radiusFraction = kRadiusFraction;
     settings.diffuseDepth = 1;
-    settings.seed = 100 + static_cast<uint64_t>(run);
-    settings.cameraRays.assign(geometry.scene().pixelCount(), kCameraRays);
+    settings.directLight = DirectLight::NextEvent;
+    settings.seed = seed;
+    settings.cameraRays.assign(scene.pixelCount(), 1.0);
+    return settings;
+}
+
+double processCpuSeconds() {
+    timespec now;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &now);
+    return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
+}
+
+struct RunResult {
+    double firstWall = 0;          // the first iteration of a fresh renderer
+    double steadyWall = 0;         // median wall time of the steady iterations
+    double steadyCpu = 0;          // median process CPU time of the steady iterations
+    IterationRecord steady;        // one steady iteration's record (counters, phase times)
+};
+
+RunResult renderRun(const SceneGeometry& geometry, int threads, uint64_t seed) {
     ThreadPool pool(threads);
-    BdpmRenderer renderer(geometry, settings, pool);
-    RunTotals totals;
-    renderer.renderIteration(kIterationsPerRun);
-    for (int k = 0; k < kIterationsPerRun; ++k) {
-        const IterationRecord record = renderer.renderIteration(k);
-        totals.wallSeconds += record.wallSeconds;
-        totals.sum.lightSeconds += record.lightSeconds;
-        totals.sum.cameraSeconds += record.cameraSeconds;
-        totals.sum.mergeSeconds += record.mergeSeconds;
-        totals.sum.lightRays += record.lightRays;
-        totals.sum.cameraPaths += record.cameraPaths;
-        totals.sum.cameraRays += record.cameraRays;
-        totals.sum.queries += record.queries;
-        totals.sum.photonsTested += record.photonsTested;
-        totals.sum.photonsFound += record.photonsFound;
+    BdpmRenderer renderer(geometry, pipelineSettings(geometry.scene(), seed), pool);
+    RunResult result;
+    result.firstWall = renderer.renderIteration(0).wallSeconds;
+    std::vector<double> walls, cpus;
+    for (int k = 1; k <= kSteadyIterations; ++k) {
+        const double cpuStart = processCpuSeconds();
+        result.steady = renderer.renderIteration(k);
+        cpus.push_back(processCpuSeconds() - cpuStart);
+        walls.push_back(result.steady.wallSeconds);
     }
-    return totals;
+    result.steadyWall = median(walls);
+    result.steadyCpu = median(cpus);
+    return result;
+}
+
+// Median steady iteration wall time of one `bdpm render` run of the given binary (iteration 0 left out).
+double binaryIterationSeconds(const std::string& binary, const std::string& sourceDir, int threads) {
+    const std::string out = "/tmp/bdpm_bench_pipeline";
+    const std::string command = "'" + binary + "' render '" + sourceDir + "/scenes/cornell_paper.scene' --out " +
+                                out + " --iterations " + std::to_string(kBaselineIterations) +
+                                " --light-paths " + std::to_string(kLightPaths) +
+                                " --camera-paths 1 --direct shadow --radius 0.0026 --threads " +
+                                std::to_string(threads) + " > /dev/null 2>&1";
+    const int status = std::system(command.c_str());
+    if (status != 0) throw std::runtime_error("pipeline benchmark: failed: " + command);
+    const Json summary = readJsonFile(out + "/render.json");
+    const Json& iterations = summary.at("iterations");
+    std::vector<double> walls;
+    for (size_t k = 1; k < iterations.size(); ++k) walls.push_back(iterations.at(k).at("wall").number());
+    return median(walls);
 }
 
 }  // namespace
@@ -52,44 +89,72 @@ void benchRender(const BenchContext& context) {
     scene.camera.width = scene.camera.height = 256;
     const SceneGeometry geometry(scene);
     std::printf(
-        "\n== BDPM iteration: Cornell box 256x256, BDD = 1, R = 0.0083, N_L = %u, N_C = %.0f, "
-        "%d iterations per run after a warm-up, median of %d runs ==\n",
-        kLightPaths, kCameraRays, kIterationsPerRun, context.runs);
-    std::vector<double> wall1, wall2, lightRate, cameraRate, rayRate, queryRate, testedPerQuery,
-        foundPerQuery, shareL, shareC, shareM, speedup;
+        "\n== BDPM pipeline: Cornell box 256x256, BDD = 1, --direct shadow, R = %.4f, N_L = %u, N_C = 1; "
+        "first iteration + %d steady per run, medians of %d runs ==\n",
+        kRadiusFraction, kLightPaths, kSteadyIterations, context.runs);
+    std::vector<double> wall1, wall2, cpu1, speedup, firstRatio, rays1, shareL, shareC, shareM, tested, found;
     for (int run = 0; run < context.runs; ++run) {
-        // One run on 1 thread then on 2: the ratio is measured within one run.
-        const RunTotals single = renderRun(geometry, 1, run);
-        const RunTotals dual = renderRun(geometry, 2, run);
-        wall1.push_back(single.wallSeconds);
-        wall2.push_back(dual.wallSeconds);
-        speedup.push_back(single.wallSeconds / dual.wallSeconds);
-        const IterationRecord& s = dual.sum;
-        const double phaseTotal = s.lightSeconds + s.cameraSeconds + s.mergeSeconds;
-        lightRate.push_back(kLightPaths * kIterationsPerRun / dual.wallSeconds);
-        cameraRate.push_back(s.cameraPaths / dual.wallSeconds);
-        rayRate.push_back((s.lightRays + s.cameraRays) / dual.wallSeconds);
-        queryRate.push_back(s.queries / dual.wallSeconds);
-        testedPerQuery.push_back(static_cast<double>(s.photonsTested) / s.queries);
-        foundPerQuery.push_back(static_cast<double>(s.photonsFound) / s.queries);
-        shareL.push_back(s.lightSeconds / phaseTotal);
-        shareC.push_back(s.cameraSeconds / phaseTotal);
-        shareM.push_back(s.mergeSeconds / phaseTotal);
+        // One run on 1 thread then on 2: the speed-up is measured within one run.
+        const RunResult single = renderRun(geometry, 1, 100 + run);
+        const RunResult dual = renderRun(geometry, 2, 100 + run);
+        wall1.push_back(single.steadyWall);
+        wall2.push_back(dual.steadyWall);
+        cpu1.push_back(single.steadyCpu);
+        speedup.push_back(single.steadyWall / dual.steadyWall);
+        firstRatio.push_back(single.firstWall / single.steadyWall);
+        const IterationRecord& s = single.steady;
+        rays1.push_back((s.lightRays + s.cameraRays + s.shadowRays) / single.steadyWall);
+        const double phases = s.lightSeconds + s.cameraSeconds + s.mergeSeconds;
+        shareL.push_back(s.lightSeconds / phases);
+        shareC.push_back(s.cameraSeconds / phases);
+        shareM.push_back(s.mergeSeconds / phases);
+        tested.push_back(static_cast<double>(s.photonsTested) / s.queries);
+        found.push_back(static_cast<double>(s.photonsFound) / s.queries);
     }
-    std::printf("iteration wall time: %.4f s (1 thread), %.4f s (2 threads)\n",
-                median(wall1) / kIterationsPerRun, median(wall2) / kIterationsPerRun);
-    std::printf(
-        "2 threads: light paths/s %.3g, camera paths/s %.3g, rays/s %.3g (light + camera, not counting "
-        "shadow rays: BDPM has none), merge queries/s %.3g\n",
-        median(lightRate), median(cameraRate), median(rayRate), median(queryRate));
-    std::printf("photons tested per query %.2f, found (merged) per query %.2f\n", median(testedPerQuery),
-                median(foundPerQuery));
-    std::printf("phase split T_L / T_C / T_M: %.1f%% / %.1f%% / %.1f%%\n", 100 * median(shareL),
+    std::printf("1 thread:  %.4f s per iteration, %.1f iterations/s (CPU %.4f s per iteration), %.2f Mrays/s "
+                "(light + camera + shadow)\n",
+                median(wall1), 1 / median(wall1), median(cpu1), median(rays1) * 1e-6);
+    std::printf("2 threads: %.4f s per iteration, %.1f iterations/s\n", median(wall2), 1 / median(wall2));
+    std::printf("phase split T_L / T_C / T_M (1 thread): %.1f%% / %.1f%% / %.1f%%\n", 100 * median(shareL),
                 100 * median(shareC), 100 * median(shareM));
-    const double medianSpeedup = median(speedup);
-    std::printf("1 -> 2 thread speedup of a whole iteration: %.2f (median of per-run ratios)\n",
-                medianSpeedup);
-    std::printf("target: speedup >= 1.8: %s\n", medianSpeedup >= 1.8 ? "PASS" : "FAIL");
+    std::printf("photons tested per query %.2f, found per query %.2f\n", median(tested), median(found));
+    std::printf("1 -> 2 thread speed-up: %.2f; first iteration / steady one (1 thread): %.2f\n", median(speedup),
+                median(firstRatio));
+    std::printf("target: 2 threads >= 1.9x one: %s\n", median(speedup) >= 1.9 ? "PASS" : "FAIL");
+    std::printf("target: first iteration <= 1.5x a steady one: %s\n", median(firstRatio) <= 1.5 ? "PASS" : "FAIL");
+
+    // The same pipeline with each ray caster, interleaved: the crossover as the pipeline sees it.
+    std::printf("pipeline CPU time per iteration (1 thread) with each ray caster, interleaved:\n");
+    const RayCasterKind kinds[] = {RayCasterKind::Flat, RayCasterKind::WideBvh, RayCasterKind::BinaryBvh};
+    const char* names[] = {"flat SIMD scan", "8-wide BVH", "binary BVH"};
+    std::vector<std::vector<double>> kindCpu(3);
+    std::vector<std::unique_ptr<SceneGeometry>> geometries;
+    for (RayCasterKind kind : kinds) geometries.emplace_back(new SceneGeometry(scene, kind));
+    for (int run = 0; run < context.runs; ++run)
+        for (int k = 0; k < 3; ++k) kindCpu[k].push_back(renderRun(*geometries[k], 1, 300 + run).steadyCpu);
+    for (int k = 0; k < 3; ++k) std::printf("  %-16s %.4f s\n", names[k], median(kindCpu[k]));
+
+    // Against a baseline binary, interleaved runs of both.
+    const char* baseline = std::getenv("BDPM_BASELINE");
+    const std::string current = context.binaryDir + "/bdpm";
+    if (!baseline) {
+        std::printf("(set BDPM_BASELINE=/path/to/old/bdpm to measure iterations/s against it)\n");
+        return;
+    }
+    for (int threads : {1, 2}) {
+        std::vector<double> ratios, baseWalls, ourWalls;
+        for (int run = 0; run < context.runs; ++run) {
+            const double base = binaryIterationSeconds(baseline, context.sourceDir, threads);
+            const double ours = binaryIterationSeconds(current, context.sourceDir, threads);
+            baseWalls.push_back(base);
+            ourWalls.push_back(ours);
+            ratios.push_back(base / ours);
+        }
+        std::printf("bdpm render vs %s, %d thread(s): %.1f vs %.1f iterations/s, x%.2f (median of per-run ratios)\n",
+                    baseline, threads, 1 / median(ourWalls), 1 / median(baseWalls), median(ratios));
+        std::printf("target: >= 2.5x the baseline's iterations/s on %d thread(s): %s\n", threads,
+                    median(ratios) >= 2.5 ? "PASS" : "FAIL");
+    }
 }
 
 }  // namespace bdpm::bench

@@ -536,3 +536,41 @@ TEST_CASE("photon grid: photons tested per photon found match the 2x2x2 cell vol
 }
 
 }  // namespace bdpm
+
+namespace bdpm {
+
+TEST_CASE("photon grid: the parallel build over chunks equals the serial build bit for bit", "[grid]") {
+    // A stable counting sort has one result, so however the chunks are split into parts and whichever
+    // thread runs a part, the stored order (and hence every query's visiting order) is the serial one.
+    TestRandom random(12);
+    const std::vector<Photon> photons = makeCloud(CloudKind::Clusters, 5000, {0, 0, 0}, 1, 0.01, random);
+    PhotonGrid serial;
+    serial.build(photons, 0.01);
+    // Chunks of uneven sizes, some empty.
+    std::vector<std::vector<Photon>> chunks;
+    for (size_t first = 0, size = 0; first < photons.size(); first += size, ++size)
+        chunks.emplace_back(photons.begin() + first, photons.begin() + std::min(photons.size(), first + size));
+    // Parts run in reverse order, as a worst case of scheduling.
+    const ParallelFor reversed = [](size_t partCount, const std::function<void(size_t)>& body) {
+        for (size_t part = partCount; part-- > 0;) body(part);
+    };
+    for (size_t parts : {size_t(1), size_t(2), size_t(3), size_t(7), size_t(1000)}) {
+        PhotonGrid parallel;
+        parallel.build(chunks, 0.01, parts, reversed);
+        INFO("parts " << parts);
+        REQUIRE(parallel.photons().size() == serial.photons().size());
+        REQUIRE(parallel.tableSize() == serial.tableSize());
+        REQUIRE(parallel.cellSize() == serial.cellSize());
+        for (size_t k = 0; k < photons.size(); ++k) {
+            REQUIRE(parallel.photons()[k].position == serial.photons()[k].position);
+            REQUIRE(parallel.photons()[k].lightPathIndex == serial.photons()[k].lightPathIndex);
+        }
+        for (int query = 0; query < 200; ++query) {
+            const Vec3 centre = photons[random.index(photons.size())].position;
+            const Vec3 frontNormal = random.unitVector();
+            REQUIRE(gridQuery(parallel, centre, frontNormal, 0.01) == gridQuery(serial, centre, frontNormal, 0.01));
+        }
+    }
+}
+
+}  // namespace bdpm

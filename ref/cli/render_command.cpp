@@ -130,6 +130,9 @@ Json iterationRecordsJson(const std::vector<IterationRecord>& records) {
         entry["T_L"] = record.lightSeconds;
         entry["T_C"] = record.cameraSeconds;
         entry["T_M"] = record.mergeSeconds;
+        entry["cpu_L"] = record.lightCpuSeconds;
+        entry["cpu_C"] = record.cameraCpuSeconds;
+        entry["cpu_M"] = record.mergeCpuSeconds;
         entry["wall"] = record.wallSeconds;
         entry["light_rays"] = record.lightRays;
         entry["photons"] = record.photons;

@@ -282,6 +282,27 @@ private:
     std::vector<uint32_t> rightCounts_;
 };
 
+// std::nextafter(v, +-inf) without the library call (pbrt's NextFloatUp / NextFloatDown): the adjacent double.
+double nextUp(double v) {
+    if (std::isinf(v) && v > 0) return v;
+    if (v == 0) v = 0;  // -0 -> +0
+    uint64_t bits;
+    std::memcpy(&bits, &v, sizeof bits);
+    bits = v >= 0 ? bits + 1 : bits - 1;
+    std::memcpy(&v, &bits, sizeof v);
+    return v;
+}
+
+double nextDown(double v) {
+    if (std::isinf(v) && v < 0) return v;
+    if (v == 0) v = -0.0;  // +0 -> -0
+    uint64_t bits;
+    std::memcpy(&bits, &v, sizeof bits);
+    bits = v > 0 ? bits - 1 : bits + 1;
+    std::memcpy(&v, &bits, sizeof v);
+    return v;
+}
+
 double pointErrorBound(const Vec3& point) { return kPointRelativeError * maxComponent(absolute(point)); }
 
 // pbrt-v4's OffsetRayOrigin: push the point along the normal, to the side of direction, past its error box.
@@ -294,9 +315,9 @@ Vec3 offsetRayOrigin(const Vec3& point, const Vec3& normal, const Vec3& directio
     // Round away from the point so that rounding the sum cannot undo the offset.
     for (int axis = 0; axis < 3; ++axis) {
         if (offset[axis] > 0)
-            origin[axis] = std::nextafter(origin[axis], kInfinity);
+            origin[axis] = nextUp(origin[axis]);
         else if (offset[axis] < 0)
-            origin[axis] = std::nextafter(origin[axis], -kInfinity);
+            origin[axis] = nextDown(origin[axis]);
     }
     return origin;
 }

@@ -1,15 +1,19 @@
 // Uniform hash grid over the photons of one iteration, for fixed-radius range queries
-// [METHOD.md section 2, step 2].
+// [paper_notes.md section 1, "Photon grid"]; built in parallel.
 #pragma once
 
 #include <cassert>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "ref/photon/photon.h"
 
 namespace bdpm {
+
+// Runs body(part) for every part in [0, partCount), in any order and on any threads; returns when all are done.
+using ParallelFor = std::function<void(size_t partCount, const std::function<void(size_t part)>& body)>;
 
 class PhotonGrid {
 public:
@@ -19,11 +23,20 @@ public:
     // queries of radius up to queryRadius. The cell edge is at least 2 * queryRadius, so a query touches
     // at most 2x2x2 cells. Throws std::invalid_argument when queryRadius is not finite and positive.
     void build(const std::vector<Photon>& photons, double queryRadius);
+    // The same over the concatenation of chunks (in order), in partCount parts run by parallelFor: each part,
+    // a run of whole chunks, counts and places its photons. The result is that of the serial build whatever
+    // partCount is (a stable counting sort has one result).
+    void build(const std::vector<std::vector<Photon>>& chunks, double queryRadius, size_t partCount,
+               const ParallelFor& parallelFor);
 
     // Calls visit(const Photon&) for every photon with |position - centre| <= radius, where
     // radius <= the build radius, and dot(incidentDirection, frontNormal) < 0 (light arriving
-    // from the front side of the query surface). Order is deterministic: by ascending bucket, then by
-    // input order. Returns the number of photons whose distance was tested. Allocates nothing.
+    // from the front side of the query surface). Order is deterministic: by cell of the 2x2x2 block, then
+    // by input order. Returns the number of photons whose distance was tested. Allocates nothing.
+    // Sizes (and touches) the build's arrays for photonCount photons in partCount parts, so that a first
+    // build of about that size pays no allocation or page faults.
+    void reserve(size_t photonCount, size_t partCount);
+
     template <class Visitor>
     uint64_t query(const Vec3& centre, const Vec3& frontNormal, double radius, Visitor&& visit) const;
 
@@ -33,6 +46,14 @@ public:
     size_t tableSize() const { return cellStart_.empty() ? 0 : cellStart_.size() - 1; }
 
 private:
+    struct Span {
+        const Photon* photons;
+        size_t count;
+        size_t firstIndex;  // index of photons[0] in the concatenation
+    };
+    void buildFromSpans(const std::vector<Span>& spans, double queryRadius, size_t partCount,
+                        const ParallelFor& parallelFor);
+
     // Cell coordinates are clamped to +-2^50, where double holds every integer and int64 cannot overflow.
     static constexpr double kCellCoordinateLimit = 1125899906842624.0;
 
@@ -48,6 +69,9 @@ private:
     double cellSize_ = 1;
     double inverseCellSize_ = 1;
     uint64_t tableMask_ = 0;
+    // Build scratch, kept so that steady iterations allocate nothing.
+    std::vector<uint32_t> photonBucket_;  // bucket of each input photon
+    std::vector<uint32_t> partCounts_;    // per part and bucket: photon count, then the next free slot
 };
 
 // Per-axis multipliers of the cell hash: large odd 64-bit constants, so that neighbouring cells spread.
@@ -73,9 +97,13 @@ inline uint64_t PhotonGrid::mixHash(uint64_t key) {
 }
 
 inline uint64_t PhotonGrid::cellHash(int64_t ix, int64_t iy, int64_t iz) const {
-    const uint64_t key = static_cast<uint64_t>(ix) * kGridHashX + static_cast<uint64_t>(iy) * kGridHashY +
-                         static_cast<uint64_t>(iz) * kGridHashZ;
-    return mixHash(key) & tableMask_;
+    // The 2x2x2 cells of a super-cell (coordinates >> 1) share one hash and take 8 consecutive buckets, so
+    // a query's block, which lies in 1 to 8 super-cells (3.4 on average), reads few cache lines of cellStart_
+    // and few runs of photons_.
+    const uint64_t key = static_cast<uint64_t>(ix >> 1) * kGridHashX + static_cast<uint64_t>(iy >> 1) * kGridHashY +
+                         static_cast<uint64_t>(iz >> 1) * kGridHashZ;
+    const uint64_t subCell = static_cast<uint64_t>(((ix & 1) << 2) | ((iy & 1) << 1) | (iz & 1));
+    return ((mixHash(key) << 3) | subCell) & tableMask_;
 }
 
 inline int64_t PhotonGrid::cellCoordinate(double value, int axis) const {
@@ -93,26 +121,16 @@ uint64_t PhotonGrid::query(const Vec3& centre, const Vec3& frontNormal, double r
     for (int axis = 0; axis < 3; ++axis)
         corner[axis] = floorToCell((centre[axis] - origin_[axis]) * inverseCellSize_ + 0.5);
 
-    // The hash is linear before mixing, so the 8 keys are sums of per-axis terms.
-    uint64_t termX[2], termY[2], termZ[2];
-    for (int side = 0; side < 2; ++side) {
-        termX[side] = static_cast<uint64_t>(corner[0] - 1 + side) * kGridHashX;
-        termY[side] = static_cast<uint64_t>(corner[1] - 1 + side) * kGridHashY;
-        termZ[side] = static_cast<uint64_t>(corner[2] - 1 + side) * kGridHashZ;
-    }
-
-    // Distinct buckets in ascending order (insertion sort with deduplication; at most 8).
+    // The distinct buckets of the 8 cells, in cell order (x slowest); two cells share a bucket only by a
+    // collision of their hashes, and a shared bucket is visited once.
     uint64_t buckets[8];
     int bucketCount = 0;
     for (int cell = 0; cell < 8; ++cell) {
         const uint64_t bucket =
-            mixHash(termX[cell & 1] + termY[(cell >> 1) & 1] + termZ[cell >> 2]) & tableMask_;
-        int slot = bucketCount;
-        while (slot > 0 && buckets[slot - 1] > bucket) --slot;
-        if (slot > 0 && buckets[slot - 1] == bucket) continue;
-        for (int moved = bucketCount; moved > slot; --moved) buckets[moved] = buckets[moved - 1];
-        buckets[slot] = bucket;
-        ++bucketCount;
+            cellHash(corner[0] - 1 + (cell >> 2), corner[1] - 1 + ((cell >> 1) & 1), corner[2] - 1 + (cell & 1));
+        bool seen = false;
+        for (int earlier = 0; earlier < bucketCount; ++earlier) seen |= buckets[earlier] == bucket;
+        if (!seen) buckets[bucketCount++] = bucket;
     }
 
     const double radiusSquared = radius * radius;

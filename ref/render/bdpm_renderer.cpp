@@ -1,6 +1,10 @@
 #include "ref/render/bdpm_renderer.h"
 
+#include <time.h>
+
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 
 namespace bdpm {
@@ -12,14 +16,35 @@ double secondsBetween(Clock::time_point start, Clock::time_point end) {
     return std::chrono::duration<double>(end - start).count();
 }
 
-// Fixed job sizes: the split of work into jobs, unlike their schedule, is part of the result's definition.
-constexpr uint32_t kLightPathsPerJob = 256;
-constexpr int kPixelsPerJob = 32;
+// CPU time of the calling thread (a system call of well under a microsecond: read per job, never per query).
+double threadCpuSeconds() {
+    timespec now;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+    return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
+}
+
+// Job sizes: large enough that the per-job clocks cost nothing, small enough for load balance on a few
+// threads. Results do not depend on them: photons are concatenated in path order and pixels are independent.
+constexpr uint32_t kLightPathsPerJob = 1024;
+constexpr int kPixelsPerJob = 256;
+
+// Wall and thread CPU time of one phase on one thread.
+struct PhaseTimer {
+    double wall = 0, cpu = 0;
+    template <class Work>
+    void time(Work&& work) {
+        const Clock::time_point wallStart = Clock::now();
+        const double cpuStart = threadCpuSeconds();
+        work();
+        cpu += threadCpuSeconds() - cpuStart;
+        wall += secondsBetween(wallStart, Clock::now());
+    }
+};
 
 struct ThreadTally {
-    double lightSeconds = 0, cameraSeconds = 0;
-    LightTraceCounters light;
-    CameraTraceCounters camera;
+    PhaseTimer light, camera, merge;
+    LightTraceCounters lightCounters;
+    CameraTraceCounters cameraCounters;
     uint64_t cameraPaths = 0;
 };
 
@@ -53,6 +78,34 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
     merge_.radius = settings_.radiusFraction * geometry.scene().sceneSize();
     if (!(merge_.radius > 0)) throw std::invalid_argument("merge radius must be positive");
     accumulators_.reset(pixelCount);
+    // The camera buffers' steady size, reserved now so the first iteration does not pay for their growth: a
+    // job's paths (the largest N_C rounds up at most to its ceiling) with up to BDD + 1 merges each.
+    double largestRays = 0;
+    for (double rays : settings_.cameraRays) largestRays = std::max(largestRays, rays);
+    const size_t pathsPerJob = static_cast<size_t>(kPixelsPerJob) * static_cast<size_t>(std::ceil(largestRays));
+    // Likewise the photon buffers: a light path leaves on average at most 1 / (1 - rho_max) photons (every
+    // bounce survives with probability rho); with a margin, so few chunks grow in the first iteration.
+    double largestAlbedo = 0;
+    for (const SceneObject& object : geometry.scene().objects) largestAlbedo = std::max(largestAlbedo, object.albedo);
+    const double photonsPerPath = 1.25 * std::min(8.0, 1.0 / (1.0 - std::min(largestAlbedo, 0.875)));
+    const size_t lightJobs = (settings_.lightPathCount + kLightPathsPerJob - 1) / kLightPathsPerJob;
+    photonChunks_.resize(lightJobs);
+    size_t expectedPhotons = 0;
+    for (size_t job = 0; job < lightJobs; ++job) {
+        const uint32_t paths = std::min(kLightPathsPerJob, settings_.lightPathCount - static_cast<uint32_t>(job) * kLightPathsPerJob);
+        const size_t photons = static_cast<size_t>(paths * photonsPerPath);
+        photonChunks_[job].resize(photons);  // touched now, then emptied: the capacity stays
+        photonChunks_[job].clear();
+        expectedPhotons += photons;
+    }
+    grid_.reserve(expectedPhotons, static_cast<size_t>(pool_.threadCount()));
+    scratch_.resize(pool_.threadCount());
+    for (CameraScratch& scratch : scratch_) {
+        scratch.merges.reserve(pathsPerJob * (settings_.diffuseDepth + 1));
+        scratch.pathMergeEnd.reserve(pathsPerJob);
+        scratch.pathDirect.reserve(pathsPerJob);
+        scratch.pixelPathCount.reserve(kPixelsPerJob);
+    }
 }
 
 int BdpmRenderer::cameraPathsOfPixel(int pixelIndex, int iteration) const {
@@ -66,104 +119,123 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     const Scene& scene = geometry_.scene();
     std::vector<ThreadTally> tallies(pool_.threadCount());
 
-    // Light paths: fixed chunks of paths, photons concatenated in path order.
+    // Light paths: fixed chunks of paths, photons in path order.
     const uint32_t lightPathCount = settings_.lightPathCount;
     const size_t lightJobs = (lightPathCount + kLightPathsPerJob - 1) / kLightPathsPerJob;
     photonChunks_.resize(lightJobs);
     pool_.run(lightJobs, [&](size_t job, int thread) {
-        const Clock::time_point start = Clock::now();
-        const uint32_t first = static_cast<uint32_t>(job) * kLightPathsPerJob;
-        const uint32_t count = std::min(kLightPathsPerJob, lightPathCount - first);
-        photonChunks_[job].clear();
-        traceLightPaths(geometry_, settings_.seed, static_cast<uint64_t>(iteration), first, count,
-                        photonChunks_[job], tallies[thread].light);
-        tallies[thread].lightSeconds += secondsBetween(start, Clock::now());
+        ThreadTally& tally = tallies[thread];
+        tally.light.time([&] {
+            const uint32_t first = static_cast<uint32_t>(job) * kLightPathsPerJob;
+            const uint32_t count = std::min(kLightPathsPerJob, lightPathCount - first);
+            photonChunks_[job].clear();
+            traceLightPaths(geometry_, settings_.seed, static_cast<uint64_t>(iteration), first, count,
+                            photonChunks_[job], tally.lightCounters);
+        });
     });
 
-    // Photon grid over all photons of the iteration.
-    const Clock::time_point gridStart = Clock::now();
-    photons_.clear();
-    for (size_t job = 0; job < lightJobs; ++job)
-        photons_.insert(photons_.end(), photonChunks_[job].begin(), photonChunks_[job].end());
-    grid_.build(photons_, merge_.radius);
-    const double gridSeconds = secondsBetween(gridStart, Clock::now());
+    // Photon grid over all photons of the iteration, one part per thread (part of T_L).
+    const ParallelFor parallelFor = [&](size_t partCount, const std::function<void(size_t)>& body) {
+        pool_.run(partCount, [&](size_t part, int thread) { tallies[thread].light.time([&] { body(part); }); });
+    };
+    grid_.build(photonChunks_, merge_.radius, static_cast<size_t>(pool_.threadCount()), parallelFor);
 
-    // Camera paths and merging, pixel by pixel.
+    // Camera paths and merging, a job of pixels at a time: first every camera path of the job up to its merge
+    // vertices (T_C), then the grid queries in pixel and path order (T_M).
     const int width = scene.camera.width;
     const int pixelCount = scene.pixelCount();
+    const bool timePixels = settings_.timePixels;
     const double inverseLightPaths = 1.0 / static_cast<double>(lightPathCount);
     const size_t cameraJobs = (pixelCount + kPixelsPerJob - 1) / kPixelsPerJob;
     pool_.run(cameraJobs, [&](size_t job, int thread) {
-        const Clock::time_point jobStart = Clock::now();
         ThreadTally& tally = tallies[thread];
-        const double mergeBefore = tally.camera.mergeSeconds;
+        CameraScratch& scratch = scratch_[thread];
         const int firstPixel = static_cast<int>(job) * kPixelsPerJob;
         const int endPixel = std::min(pixelCount, firstPixel + kPixelsPerJob);
-        for (int pixel = firstPixel; pixel < endPixel; ++pixel) {
-            const Clock::time_point pixelStart = settings_.timePixels ? Clock::now() : Clock::time_point();
-            const double pixelMergeBefore = tally.camera.mergeSeconds;
-            const int pathCount = cameraPathsOfPixel(pixel, iteration);
-            if (observer) observer->beginPixel(thread, pixel, pathCount);
-            double pixelSum = 0.0;
-            for (int path = 0; path < pathCount; ++path) {
-                PathRng rng(settings_.seed, static_cast<uint64_t>(iteration), RngRole::CameraPath,
-                            (static_cast<uint64_t>(pixel) << 32) | static_cast<uint64_t>(path));
-                const double jitterX = rng.uniform(), jitterY = rng.uniform();
-                const Ray primary = camera_.generateRay((pixel % width) + jitterX, (pixel / width) + jitterY);
-                double pathSum;
-                if (observer) {
-                    pathSum = traceCameraPath(
-                        geometry_, grid_, merge_, primary, rng, tally.camera, lightPathCount,
-                        [&](uint32_t lightPath, double value) {
-                            observer->addContribution(thread, lightPath, value);
-                        },
-                        [&](double value) { observer->addToCameraPath(thread, value); });
-                    observer->endCameraPath(thread);
-                } else {
-                    pathSum = traceCameraPath(
-                        geometry_, grid_, merge_, primary, rng, tally.camera, lightPathCount,
-                        [](uint32_t, double) {}, [](double) {});
+        scratch.merges.clear();
+        scratch.pathMergeEnd.clear();
+        scratch.pathDirect.clear();
+        scratch.pixelPathCount.clear();
+        tally.camera.time([&] {
+            for (int pixel = firstPixel; pixel < endPixel; ++pixel) {
+                const Clock::time_point pixelStart = timePixels ? Clock::now() : Clock::time_point();
+                const int pathCount = cameraPathsOfPixel(pixel, iteration);
+                scratch.pixelPathCount.push_back(pathCount);
+                for (int path = 0; path < pathCount; ++path) {
+                    PathRng rng(settings_.seed, static_cast<uint64_t>(iteration), RngRole::CameraPath,
+                                (static_cast<uint64_t>(pixel) << 32) | static_cast<uint64_t>(path));
+                    const double jitterX = rng.uniform(), jitterY = rng.uniform();
+                    const Ray primary = camera_.generateRay((pixel % width) + jitterX, (pixel / width) + jitterY);
+                    scratch.pathDirect.push_back(
+                        traceCameraVertices(geometry_, merge_, primary, rng, tally.cameraCounters, scratch.merges));
+                    scratch.pathMergeEnd.push_back(static_cast<uint32_t>(scratch.merges.size()));
                 }
-                // L(c) = (1/N_L) sum_i F(l_i, c).
-                pixelSum += pathSum * inverseLightPaths;
+                if (timePixels) accumulators_.cameraSeconds[pixel] += secondsBetween(pixelStart, Clock::now());
             }
-            if (observer) observer->endPixel(thread, pixel);
-            tally.cameraPaths += pathCount;
-            accumulators_.pathLuminanceSum[pixel] += pixelSum;
-            accumulators_.cameraPathCount[pixel] += pathCount;
-            // I(p) = (1/N_C(p)) sum_j L(c_j), recorded where the pixel had camera paths.
-            if (pathCount > 0) {
-                accumulators_.iterationEstimate[pixel].add(pixelSum / pathCount);
-                accumulators_
-                    .batchEstimate[static_cast<size_t>(iteration % kVarianceBatches) * pixelCount + pixel]
-                    .add(pixelSum / pathCount);
+        });
+        tally.merge.time([&] {
+            const bool directByShadowRay = merge_.directLight == DirectLight::NextEvent;
+            size_t path = 0;
+            uint32_t merge = 0;
+            for (int pixel = firstPixel; pixel < endPixel; ++pixel) {
+                const Clock::time_point pixelStart = timePixels ? Clock::now() : Clock::time_point();
+                const int pathCount = scratch.pixelPathCount[pixel - firstPixel];
+                if (observer) observer->beginPixel(thread, pixel, pathCount);
+                double pixelSum = 0.0;
+                for (int k = 0; k < pathCount; ++k, ++path) {
+                    // sum_i F(l_i, c): the direct light is a part of every F(l_i, c) alike.
+                    const double direct = scratch.pathDirect[path];
+                    double pathSum = lightPathCount * direct;
+                    if (observer && directByShadowRay) observer->addToCameraPath(thread, direct);
+                    for (; merge < scratch.pathMergeEnd[path]; ++merge) {
+                        if (observer) {
+                            pathSum += mergeAtVertex(grid_, merge_, scratch.merges[merge], tally.cameraCounters,
+                                                     [&](uint32_t lightPath, double value) {
+                                                         observer->addContribution(thread, lightPath, value);
+                                                     });
+                        } else {
+                            pathSum += mergeAtVertex(grid_, merge_, scratch.merges[merge], tally.cameraCounters,
+                                                     [](uint32_t, double) {});
+                        }
+                    }
+                    if (observer) observer->endCameraPath(thread);
+                    // L(c) = (1/N_L) sum_i F(l_i, c).
+                    pixelSum += pathSum * inverseLightPaths;
+                }
+                if (observer) observer->endPixel(thread, pixel);
+                tally.cameraPaths += pathCount;
+                accumulators_.pathLuminanceSum[pixel] += pixelSum;
+                accumulators_.cameraPathCount[pixel] += pathCount;
+                // I(p) = (1/N_C(p)) sum_j L(c_j), recorded where the pixel had camera paths.
+                if (pathCount > 0) {
+                    accumulators_.iterationEstimate[pixel].add(pixelSum / pathCount);
+                    accumulators_
+                        .batchEstimate[static_cast<size_t>(iteration % kVarianceBatches) * pixelCount + pixel]
+                        .add(pixelSum / pathCount);
+                }
+                if (timePixels) accumulators_.mergeSeconds[pixel] += secondsBetween(pixelStart, Clock::now());
             }
-            if (settings_.timePixels) {
-                const double pixelMerge = tally.camera.mergeSeconds - pixelMergeBefore;
-                accumulators_.mergeSeconds[pixel] += pixelMerge;
-                accumulators_.cameraSeconds[pixel] += secondsBetween(pixelStart, Clock::now()) - pixelMerge;
-            }
-        }
-        tally.cameraSeconds +=
-            secondsBetween(jobStart, Clock::now()) - (tally.camera.mergeSeconds - mergeBefore);
+        });
     });
 
     // Sum the per-thread timers and counters.
     IterationRecord record;
     record.iteration = iteration;
-    record.lightSeconds = gridSeconds;
     for (const ThreadTally& tally : tallies) {
-        record.lightSeconds += tally.lightSeconds;
-        record.cameraSeconds += tally.cameraSeconds;
-        record.mergeSeconds += tally.camera.mergeSeconds;
-        record.lightRays += tally.light.rays;
-        record.photons += tally.light.photons;
+        record.lightSeconds += tally.light.wall;
+        record.cameraSeconds += tally.camera.wall;
+        record.mergeSeconds += tally.merge.wall;
+        record.lightCpuSeconds += tally.light.cpu;
+        record.cameraCpuSeconds += tally.camera.cpu;
+        record.mergeCpuSeconds += tally.merge.cpu;
+        record.lightRays += tally.lightCounters.rays;
+        record.photons += tally.lightCounters.photons;
         record.cameraPaths += tally.cameraPaths;
-        record.cameraRays += tally.camera.rays;
-        record.shadowRays += tally.camera.shadowRays;
-        record.queries += tally.camera.queries;
-        record.photonsTested += tally.camera.photonsTested;
-        record.photonsFound += tally.camera.photonsFound;
+        record.cameraRays += tally.cameraCounters.rays;
+        record.shadowRays += tally.cameraCounters.shadowRays;
+        record.queries += tally.cameraCounters.queries;
+        record.photonsTested += tally.cameraCounters.photonsTested;
+        record.photonsFound += tally.cameraCounters.photonsFound;
     }
     record.wallSeconds = secondsBetween(wallStart, Clock::now());
     return record;

@@ -1,5 +1,7 @@
 // The BDPM iteration loop: N_L light paths, grid build, N_C(p) camera paths per pixel, merging;
-// per-phase timing and per-pixel accumulation across iterations.
+// per-phase timing and per-pixel accumulation across iterations. Each job of pixels first traces all its
+// camera paths (T_C), recording where they merge, then runs their grid queries (T_M): the phases are timed per
+// job, not per query, and the queries of neighbouring pixels run back to back on a warm cache.
 #pragma once
 
 #include <cstdint>
@@ -34,6 +36,9 @@ struct IterationRecord {
     double lightSeconds = 0;   // T_L: tracing light paths and building the grid
     double cameraSeconds = 0;  // T_C: camera paths without merging
     double mergeSeconds = 0;   // T_M: grid queries and merging
+    // The same phases in thread CPU time (CLOCK_THREAD_CPUTIME_ID), summed over threads: what the phases
+    // cost whatever else the machine runs (the verifier's paired timing).
+    double lightCpuSeconds = 0, cameraCpuSeconds = 0, mergeCpuSeconds = 0;
     double wallSeconds = 0;
     uint64_t lightRays = 0, photons = 0;
     uint64_t cameraPaths = 0, cameraRays = 0, shadowRays = 0, queries = 0, photonsTested = 0,
@@ -82,6 +87,14 @@ public:
     double radius() const { return merge_.radius; }
     int cameraPathsOfPixel(int pixelIndex, int iteration) const;
 
+    // Per-thread buffers of the camera phase: the merge vertices of one job's camera paths, in path order.
+    struct CameraScratch {
+        std::vector<MergeVertex> merges;
+        std::vector<uint32_t> pathMergeEnd;  // per camera path of the job: end of its merges
+        std::vector<double> pathDirect;      // per camera path: its direct light by shadow rays
+        std::vector<int> pixelPathCount;     // per pixel of the job: N_C of this iteration
+    };
+
 private:
     const SceneGeometry& geometry_;
     RenderSettings settings_;
@@ -90,7 +103,7 @@ private:
     MergeSettings merge_;
     PhotonGrid grid_;
     std::vector<std::vector<Photon>> photonChunks_;
-    std::vector<Photon> photons_;
+    std::vector<CameraScratch> scratch_;
     PixelAccumulators accumulators_;
 };
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "ref/core/sampling.h"
+#include "ref/light/direct_light.h"
 
 namespace bdpm {
 namespace {
@@ -15,8 +16,6 @@ constexpr int kPixelsPerJob = 32;
 
 double tracePath(const SceneGeometry& geometry, const PinholeModel& camera, double x, double y, PathRng& rng,
                  ReferenceCounters& counters) {
-    const PointLight& light = geometry.scene().light;
-    const double intensity = light.power / (4.0 * kPi);  // radiant intensity of an isotropic point light
     Ray ray = camera.generateRay(x, y);
     double radiance = 0.0;
     for (int depth = 0; depth < kMaxReferenceDepth; ++depth) {
@@ -24,16 +23,7 @@ double tracePath(const SceneGeometry& geometry, const PinholeModel& camera, doub
         SurfacePoint surface;
         if (!geometry.intersect(ray, surface)) break;
         // Next-event estimation: the point light seen from x, if on the front side and unoccluded.
-        const Vec3 toLight = light.position - surface.position;
-        const double distanceSquared = lengthSquared(toLight);
-        const double cosine = dot(surface.frontNormal, toLight) / std::sqrt(distanceSquared);
-        if (cosine > 0) {
-            ++counters.rays;
-            const Ray shadow =
-                spawnRayTo(surface.position, surface.frontNormal, light.position, surface.triangle);
-            if (!geometry.occluded(shadow))
-                radiance += surface.albedo * kInvPi * intensity * cosine / distanceSquared;
-        }
+        radiance += directRadiance(geometry, surface, counters.rays);
         // Russian roulette with the albedo, then a cosine-weighted bounce: throughput stays 1.
         const double survive = rng.uniform();
         const double u0 = rng.uniform(), u1 = rng.uniform();
