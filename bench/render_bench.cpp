@@ -42,10 +42,10 @@ double processCpuSeconds() {
 }
 
 struct RunResult {
-    double firstWall = 0;          // the first iteration of a fresh renderer
-    double steadyWall = 0;         // median wall time of the steady iterations
-    double steadyCpu = 0;          // median process CPU time of the steady iterations
-    IterationRecord steady;        // one steady iteration's record (counters, phase times)
+    double firstWall = 0;    // the first iteration of a fresh renderer
+    double steadyWall = 0;   // median wall time of the steady iterations
+    double steadyCpu = 0;    // median process CPU time of the steady iterations
+    IterationRecord steady;  // one steady iteration's record (counters, phase times)
 };
 
 RunResult renderRun(const SceneGeometry& geometry, int threads, uint64_t seed) {
@@ -68,11 +68,11 @@ RunResult renderRun(const SceneGeometry& geometry, int threads, uint64_t seed) {
 // Median steady iteration wall time of one `bdpm render` run of the given binary (iteration 0 left out).
 double binaryIterationSeconds(const std::string& binary, const std::string& sourceDir, int threads) {
     const std::string out = "/tmp/bdpm_bench_pipeline";
-    const std::string command = "'" + binary + "' render '" + sourceDir + "/scenes/cornell_paper.scene' --out " +
-                                out + " --iterations " + std::to_string(kBaselineIterations) +
-                                " --light-paths " + std::to_string(kLightPaths) +
-                                " --camera-paths 1 --direct shadow --radius 0.0026 --threads " +
-                                std::to_string(threads) + " > /dev/null 2>&1";
+    const std::string command =
+        "'" + binary + "' render '" + sourceDir + "/scenes/cornell_paper.scene' --out " + out +
+        " --iterations " + std::to_string(kBaselineIterations) + " --light-paths " +
+        std::to_string(kLightPaths) + " --camera-paths 1 --direct shadow --radius 0.0026 --threads " +
+        std::to_string(threads) + " > /dev/null 2>&1";
     const int status = std::system(command.c_str());
     if (status != 0) throw std::runtime_error("pipeline benchmark: failed: " + command);
     const Json summary = readJsonFile(out + "/render.json");
@@ -111,17 +111,19 @@ void benchRender(const BenchContext& context) {
         tested.push_back(static_cast<double>(s.photonsTested) / s.queries);
         found.push_back(static_cast<double>(s.photonsFound) / s.queries);
     }
-    std::printf("1 thread:  %.4f s per iteration, %.1f iterations/s (CPU %.4f s per iteration), %.2f Mrays/s "
-                "(light + camera + shadow)\n",
-                median(wall1), 1 / median(wall1), median(cpu1), median(rays1) * 1e-6);
+    std::printf(
+        "1 thread:  %.4f s per iteration, %.1f iterations/s (CPU %.4f s per iteration), %.2f Mrays/s "
+        "(light + camera + shadow)\n",
+        median(wall1), 1 / median(wall1), median(cpu1), median(rays1) * 1e-6);
     std::printf("2 threads: %.4f s per iteration, %.1f iterations/s\n", median(wall2), 1 / median(wall2));
     std::printf("phase split T_L / T_C / T_M (1 thread): %.1f%% / %.1f%% / %.1f%%\n", 100 * median(shareL),
                 100 * median(shareC), 100 * median(shareM));
     std::printf("photons tested per query %.2f, found per query %.2f\n", median(tested), median(found));
-    std::printf("1 -> 2 thread speed-up: %.2f; first iteration / steady one (1 thread): %.2f\n", median(speedup),
-                median(firstRatio));
+    std::printf("1 -> 2 thread speed-up: %.2f; first iteration / steady one (1 thread): %.2f\n",
+                median(speedup), median(firstRatio));
     std::printf("target: 2 threads >= 1.9x one: %s\n", median(speedup) >= 1.9 ? "PASS" : "FAIL");
-    std::printf("target: first iteration <= 1.5x a steady one: %s\n", median(firstRatio) <= 1.5 ? "PASS" : "FAIL");
+    std::printf("target: first iteration <= 1.5x a steady one: %s\n",
+                median(firstRatio) <= 1.5 ? "PASS" : "FAIL");
 
     // The same pipeline with each ray caster, interleaved: the crossover as the pipeline sees it.
     std::printf("pipeline CPU time per iteration (1 thread) with each ray caster, interleaved:\n");
@@ -150,8 +152,9 @@ void benchRender(const BenchContext& context) {
             ourWalls.push_back(ours);
             ratios.push_back(base / ours);
         }
-        std::printf("bdpm render vs %s, %d thread(s): %.1f vs %.1f iterations/s, x%.2f (median of per-run ratios)\n",
-                    baseline, threads, 1 / median(ourWalls), 1 / median(baseWalls), median(ratios));
+        std::printf(
+            "bdpm render vs %s, %d thread(s): %.1f vs %.1f iterations/s, x%.2f (median of per-run ratios)\n",
+            baseline, threads, 1 / median(ourWalls), 1 / median(baseWalls), median(ratios));
         std::printf("target: >= 2.5x the baseline's iterations/s on %d thread(s): %s\n", threads,
                     median(ratios) >= 2.5 ? "PASS" : "FAIL");
     }

@@ -549,7 +549,8 @@ TEST_CASE("photon grid: the parallel build over chunks equals the serial build b
     // Chunks of uneven sizes, some empty.
     std::vector<std::vector<Photon>> chunks;
     for (size_t first = 0, size = 0; first < photons.size(); first += size, ++size)
-        chunks.emplace_back(photons.begin() + first, photons.begin() + std::min(photons.size(), first + size));
+        chunks.emplace_back(photons.begin() + first,
+                            photons.begin() + std::min(photons.size(), first + size));
     // Parts run in reverse order, as a worst case of scheduling.
     const ParallelFor reversed = [](size_t partCount, const std::function<void(size_t)>& body) {
         for (size_t part = partCount; part-- > 0;) body(part);
@@ -568,7 +569,8 @@ TEST_CASE("photon grid: the parallel build over chunks equals the serial build b
         for (int query = 0; query < 200; ++query) {
             const Vec3 centre = photons[random.index(photons.size())].position;
             const Vec3 frontNormal = random.unitVector();
-            REQUIRE(gridQuery(parallel, centre, frontNormal, 0.01) == gridQuery(serial, centre, frontNormal, 0.01));
+            REQUIRE(gridQuery(parallel, centre, frontNormal, 0.01) ==
+                    gridQuery(serial, centre, frontNormal, 0.01));
         }
     }
 }

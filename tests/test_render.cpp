@@ -48,14 +48,16 @@ TEST_CASE("Inside a closed sphere every BDD converges to the analytic radiance",
     const SphereCase sphere = sphereCase();
     REQUIRE(sphere.allowance < 2e-3);
     const SceneGeometry geometry(sphere.scene);
-    // Both sources of direct light at x_1..x_BDD: first-generation photons (METHOD.md's reading) and shadow rays.
+    // Both sources of direct light at x_1..x_BDD: first-generation photons (the default reading) and shadow
+    // rays.
     for (const auto& [diffuseDepth, directLight] :
          std::vector<std::pair<int, DirectLight>>{{0, DirectLight::Photons},
                                                   {1, DirectLight::Photons},
                                                   {2, DirectLight::Photons},
                                                   {1, DirectLight::NextEvent},
                                                   {2, DirectLight::NextEvent}}) {
-        DYNAMIC_SECTION("BDD = " << diffuseDepth << (directLight == DirectLight::NextEvent ? ", shadow rays" : "")) {
+        DYNAMIC_SECTION("BDD = " << diffuseDepth
+                                 << (directLight == DirectLight::NextEvent ? ", shadow rays" : "")) {
             // A large radius is unbiased here: the photon density is uniform over the sphere, and a ball of
             // radius R centred on a sphere cuts out exactly the area pi R^2 (Archimedes).
             RenderSettings settings = uniformSettings(sphere.scene, 8000, 1, 0.05, diffuseDepth, 7);

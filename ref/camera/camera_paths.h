@@ -15,8 +15,8 @@
 
 namespace bdpm {
 
-// Where the direct light at the camera vertices x_1..x_BDD comes from [paper_notes.md section 1, "Direct light
-// at x_1..x_BDD, the alternative"].
+// Where the direct light at the camera vertices x_1..x_BDD comes from [paper_notes.md section 1, "Direct
+// light at x_1..x_BDD, the alternative"].
 enum class DirectLight {
     Photons,    // first-generation photons in the integration sphere (the default reading)
     NextEvent,  // a shadow ray to the point light; photons are then merged only at x_{BDD+1}
@@ -56,7 +56,8 @@ struct MergeVertex {
 // order to `merges`. Returns the direct light of x_1..x_BDD by shadow rays (DirectLight::NextEvent; 0 with
 // photons): a part of every F(l_i, c) alike, W_k (rho/pi) (Phi/(4 pi)) cos / d^2 summed over k.
 inline double traceCameraVertices(const SceneGeometry& geometry, const MergeSettings& settings, Ray ray,
-                                  PathRng& rng, CameraTraceCounters& counters, std::vector<MergeVertex>& merges) {
+                                  PathRng& rng, CameraTraceCounters& counters,
+                                  std::vector<MergeVertex>& merges) {
     const double kernel = 1.0 / (kPi * settings.radius * settings.radius);
     const bool directByShadowRay = settings.directLight == DirectLight::NextEvent;
     double throughput = 1.0;
@@ -72,15 +73,15 @@ inline double traceCameraVertices(const SceneGeometry& geometry, const MergeSett
             direct += throughput * directRadiance(geometry, surface, counters.shadowRays);
         } else {
             // Merge with the photons in the integration sphere around x_k (later, in mergeAtVertex).
-            merges.push_back({surface.position, surface.frontNormal, throughput * surface.albedo * kInvPi * kernel,
-                              vertex});
+            merges.push_back({surface.position, surface.frontNormal,
+                              throughput * surface.albedo * kInvPi * kernel, vertex});
         }
         if (lastVertex) break;
         // Scatter diffusely: the cosine-weighted Lambert bounce multiplies the throughput by rho.
         const double u0 = rng.uniform(), u1 = rng.uniform();
         throughput *= surface.albedo;
-        ray = spawnRay(surface.position, surface.frontNormal, sampleCosineHemisphere(surface.frontNormal, u0, u1),
-                       surface.triangle);
+        ray = spawnRay(surface.position, surface.frontNormal,
+                       sampleCosineHemisphere(surface.frontNormal, u0, u1), surface.triangle);
     }
     return direct;
 }
@@ -92,13 +93,14 @@ double mergeAtVertex(const PhotonGrid& grid, const MergeSettings& settings, cons
                      CameraTraceCounters& counters, OnContribution&& onContribution) {
     double sum = 0.0;
     ++counters.queries;
-    counters.photonsTested += grid.query(merge.position, merge.frontNormal, settings.radius, [&](const Photon& photon) {
-        if (!mergesWithGeneration(merge.vertex, settings.diffuseDepth, photon.generation)) return;
-        const double value = merge.scale * photon.power;
-        sum += value;
-        ++counters.photonsFound;
-        onContribution(photon.lightPathIndex, value);
-    });
+    counters.photonsTested +=
+        grid.query(merge.position, merge.frontNormal, settings.radius, [&](const Photon& photon) {
+            if (!mergesWithGeneration(merge.vertex, settings.diffuseDepth, photon.generation)) return;
+            const double value = merge.scale * photon.power;
+            sum += value;
+            ++counters.photonsFound;
+            onContribution(photon.lightPathIndex, value);
+        });
     return sum;
 }
 

@@ -282,7 +282,8 @@ private:
     std::vector<uint32_t> rightCounts_;
 };
 
-// std::nextafter(v, +-inf) without the library call (pbrt's NextFloatUp / NextFloatDown): the adjacent double.
+// std::nextafter(v, +-inf) without the library call (pbrt's NextFloatUp / NextFloatDown): the adjacent
+// double.
 double nextUp(double v) {
     if (std::isinf(v) && v > 0) return v;
     if (v == 0) v = 0;  // -0 -> +0

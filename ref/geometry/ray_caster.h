@@ -14,9 +14,9 @@ enum class RayCasterKind { Automatic, Flat, WideBvh, BinaryBvh };
 
 class RayCaster {
 public:
-    // The crossover measured by `bdpm_bench crossover` (paper_notes.md, "Speed"): up to this many
+    // The crossover measured by `bdpm_bench bvh` (paper_notes.md, "Speed"): up to this many
     // triangles testing all of them beats the tree's traversal.
-    static constexpr size_t kFlatTriangleLimit = 64;
+    static constexpr size_t kFlatTriangleLimit = 128;
 
     RayCaster() = default;
     explicit RayCaster(const std::vector<Triangle>& triangles, RayCasterKind kind = RayCasterKind::Automatic);

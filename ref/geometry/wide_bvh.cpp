@@ -29,16 +29,36 @@ constexpr float kSlabExitScale = 1 + 2 * kSlabGamma;
 // Each level pushes at most kWidth - 1 subtrees and the binary tree is at most 64 deep.
 constexpr int kStackSize = 64 * (WideBvh::kWidth - 1) + 1;
 
-float roundDown(double value) {
-    float f = static_cast<float>(value);
-    if (static_cast<double>(f) > value) f = std::nextafter(f, -kFloatInfinity);
+// The float adjacent to f towards -inf / +inf (finite f; inf stays), without the library call.
+float floatBelow(float f) {
+    if (f == -kFloatInfinity) return f;
+    if (f == 0) return -std::numeric_limits<float>::denorm_min();
+    uint32_t bits;
+    std::memcpy(&bits, &f, sizeof bits);
+    bits = f > 0 ? bits - 1 : bits + 1;
+    std::memcpy(&f, &bits, sizeof f);
     return f;
 }
 
-float roundUp(double value) {
-    float f = static_cast<float>(value);
-    if (static_cast<double>(f) < value) f = std::nextafter(f, kFloatInfinity);
+float floatAbove(float f) {
+    if (f == kFloatInfinity) return f;
+    if (f == 0) return std::numeric_limits<float>::denorm_min();
+    uint32_t bits;
+    std::memcpy(&bits, &f, sizeof bits);
+    bits = f > 0 ? bits + 1 : bits - 1;
+    std::memcpy(&f, &bits, sizeof f);
     return f;
+}
+
+// The largest float <= value and the smallest float >= value.
+inline float roundDown(double value) {
+    const float f = static_cast<float>(value);
+    return static_cast<double>(f) > value ? floatBelow(f) : f;
+}
+
+inline float roundUp(double value) {
+    const float f = static_cast<float>(value);
+    return static_cast<double>(f) < value ? floatAbove(f) : f;
 }
 
 // A child of the binary tree as the collapse sees it.

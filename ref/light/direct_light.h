@@ -9,10 +9,11 @@
 
 namespace bdpm {
 
-// Outgoing radiance of a Lambert surface lit by the isotropic point light [paper_notes.md section 1, "Direct light at x_1..x_BDD"]:
-// (rho / pi) (Phi / (4 pi)) cos(theta) / d^2 when the light is on the front side and unoccluded, else 0.
-// Counts the shadow ray it casts (none when the light is behind the surface).
-inline double directRadiance(const SceneGeometry& geometry, const SurfacePoint& surface, uint64_t& shadowRays) {
+// Outgoing radiance of a Lambert surface lit by the isotropic point light [paper_notes.md section 1, "Direct
+// light at x_1..x_BDD"]: (rho / pi) (Phi / (4 pi)) cos(theta) / d^2 when the light is on the front side and
+// unoccluded, else 0. Counts the shadow ray it casts (none when the light is behind the surface).
+inline double directRadiance(const SceneGeometry& geometry, const SurfacePoint& surface,
+                             uint64_t& shadowRays) {
     const PointLight& light = geometry.scene().light;
     const Vec3 toLight = light.position - surface.position;
     const double distanceSquared = lengthSquared(toLight);

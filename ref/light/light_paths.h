@@ -1,4 +1,4 @@
-// Light paths (FMCRT, forward) of METHOD.md section 2 step 1: photons at every surface hit.
+// Light paths (FMCRT, forward) [paper_notes.md section 1, "Light paths"]: photons at every surface hit.
 #pragma once
 
 #include <cstdint>

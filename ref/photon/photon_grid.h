@@ -12,7 +12,8 @@
 
 namespace bdpm {
 
-// Runs body(part) for every part in [0, partCount), in any order and on any threads; returns when all are done.
+// Runs body(part) for every part in [0, partCount), in any order and on any threads; returns when all are
+// done.
 using ParallelFor = std::function<void(size_t partCount, const std::function<void(size_t part)>& body)>;
 
 class PhotonGrid {
@@ -100,7 +101,8 @@ inline uint64_t PhotonGrid::cellHash(int64_t ix, int64_t iy, int64_t iz) const {
     // The 2x2x2 cells of a super-cell (coordinates >> 1) share one hash and take 8 consecutive buckets, so
     // a query's block, which lies in 1 to 8 super-cells (3.4 on average), reads few cache lines of cellStart_
     // and few runs of photons_.
-    const uint64_t key = static_cast<uint64_t>(ix >> 1) * kGridHashX + static_cast<uint64_t>(iy >> 1) * kGridHashY +
+    const uint64_t key = static_cast<uint64_t>(ix >> 1) * kGridHashX +
+                         static_cast<uint64_t>(iy >> 1) * kGridHashY +
                          static_cast<uint64_t>(iz >> 1) * kGridHashZ;
     const uint64_t subCell = static_cast<uint64_t>(((ix & 1) << 2) | ((iy & 1) << 1) | (iz & 1));
     return ((mixHash(key) << 3) | subCell) & tableMask_;
@@ -126,8 +128,8 @@ uint64_t PhotonGrid::query(const Vec3& centre, const Vec3& frontNormal, double r
     uint64_t buckets[8];
     int bucketCount = 0;
     for (int cell = 0; cell < 8; ++cell) {
-        const uint64_t bucket =
-            cellHash(corner[0] - 1 + (cell >> 2), corner[1] - 1 + ((cell >> 1) & 1), corner[2] - 1 + (cell & 1));
+        const uint64_t bucket = cellHash(corner[0] - 1 + (cell >> 2), corner[1] - 1 + ((cell >> 1) & 1),
+                                         corner[2] - 1 + (cell & 1));
         bool seen = false;
         for (int earlier = 0; earlier < bucketCount; ++earlier) seen |= buckets[earlier] == bucket;
         if (!seen) buckets[bucketCount++] = bucket;

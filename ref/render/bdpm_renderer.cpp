@@ -82,17 +82,20 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
     // job's paths (the largest N_C rounds up at most to its ceiling) with up to BDD + 1 merges each.
     double largestRays = 0;
     for (double rays : settings_.cameraRays) largestRays = std::max(largestRays, rays);
-    const size_t pathsPerJob = static_cast<size_t>(kPixelsPerJob) * static_cast<size_t>(std::ceil(largestRays));
+    const size_t pathsPerJob =
+        static_cast<size_t>(kPixelsPerJob) * static_cast<size_t>(std::ceil(largestRays));
     // Likewise the photon buffers: a light path leaves on average at most 1 / (1 - rho_max) photons (every
     // bounce survives with probability rho); with a margin, so few chunks grow in the first iteration.
     double largestAlbedo = 0;
-    for (const SceneObject& object : geometry.scene().objects) largestAlbedo = std::max(largestAlbedo, object.albedo);
+    for (const SceneObject& object : geometry.scene().objects)
+        largestAlbedo = std::max(largestAlbedo, object.albedo);
     const double photonsPerPath = 1.25 * std::min(8.0, 1.0 / (1.0 - std::min(largestAlbedo, 0.875)));
     const size_t lightJobs = (settings_.lightPathCount + kLightPathsPerJob - 1) / kLightPathsPerJob;
     photonChunks_.resize(lightJobs);
     size_t expectedPhotons = 0;
     for (size_t job = 0; job < lightJobs; ++job) {
-        const uint32_t paths = std::min(kLightPathsPerJob, settings_.lightPathCount - static_cast<uint32_t>(job) * kLightPathsPerJob);
+        const uint32_t paths = std::min(
+            kLightPathsPerJob, settings_.lightPathCount - static_cast<uint32_t>(job) * kLightPathsPerJob);
         const size_t photons = static_cast<size_t>(paths * photonsPerPath);
         photonChunks_[job].resize(photons);  // touched now, then emptied: the capacity stays
         photonChunks_[job].clear();
@@ -136,7 +139,8 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
 
     // Photon grid over all photons of the iteration, one part per thread (part of T_L).
     const ParallelFor parallelFor = [&](size_t partCount, const std::function<void(size_t)>& body) {
-        pool_.run(partCount, [&](size_t part, int thread) { tallies[thread].light.time([&] { body(part); }); });
+        pool_.run(partCount,
+                  [&](size_t part, int thread) { tallies[thread].light.time([&] { body(part); }); });
     };
     grid_.build(photonChunks_, merge_.radius, static_cast<size_t>(pool_.threadCount()), parallelFor);
 
@@ -165,12 +169,14 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
                     PathRng rng(settings_.seed, static_cast<uint64_t>(iteration), RngRole::CameraPath,
                                 (static_cast<uint64_t>(pixel) << 32) | static_cast<uint64_t>(path));
                     const double jitterX = rng.uniform(), jitterY = rng.uniform();
-                    const Ray primary = camera_.generateRay((pixel % width) + jitterX, (pixel / width) + jitterY);
-                    scratch.pathDirect.push_back(
-                        traceCameraVertices(geometry_, merge_, primary, rng, tally.cameraCounters, scratch.merges));
+                    const Ray primary =
+                        camera_.generateRay((pixel % width) + jitterX, (pixel / width) + jitterY);
+                    scratch.pathDirect.push_back(traceCameraVertices(geometry_, merge_, primary, rng,
+                                                                     tally.cameraCounters, scratch.merges));
                     scratch.pathMergeEnd.push_back(static_cast<uint32_t>(scratch.merges.size()));
                 }
-                if (timePixels) accumulators_.cameraSeconds[pixel] += secondsBetween(pixelStart, Clock::now());
+                if (timePixels)
+                    accumulators_.cameraSeconds[pixel] += secondsBetween(pixelStart, Clock::now());
             }
         });
         tally.merge.time([&] {
@@ -189,13 +195,14 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
                     if (observer && directByShadowRay) observer->addToCameraPath(thread, direct);
                     for (; merge < scratch.pathMergeEnd[path]; ++merge) {
                         if (observer) {
-                            pathSum += mergeAtVertex(grid_, merge_, scratch.merges[merge], tally.cameraCounters,
-                                                     [&](uint32_t lightPath, double value) {
-                                                         observer->addContribution(thread, lightPath, value);
-                                                     });
+                            pathSum +=
+                                mergeAtVertex(grid_, merge_, scratch.merges[merge], tally.cameraCounters,
+                                              [&](uint32_t lightPath, double value) {
+                                                  observer->addContribution(thread, lightPath, value);
+                                              });
                         } else {
-                            pathSum += mergeAtVertex(grid_, merge_, scratch.merges[merge], tally.cameraCounters,
-                                                     [](uint32_t, double) {});
+                            pathSum += mergeAtVertex(grid_, merge_, scratch.merges[merge],
+                                                     tally.cameraCounters, [](uint32_t, double) {});
                         }
                     }
                     if (observer) observer->endCameraPath(thread);

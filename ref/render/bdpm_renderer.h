@@ -1,7 +1,7 @@
 // The BDPM iteration loop: N_L light paths, grid build, N_C(p) camera paths per pixel, merging;
 // per-phase timing and per-pixel accumulation across iterations. Each job of pixels first traces all its
-// camera paths (T_C), recording where they merge, then runs their grid queries (T_M): the phases are timed per
-// job, not per query, and the queries of neighbouring pixels run back to back on a warm cache.
+// camera paths (T_C), recording where they merge, then runs their grid queries (T_M): the phases are timed
+// per job, not per query, and the queries of neighbouring pixels run back to back on a warm cache.
 #pragma once
 
 #include <cstdint>
@@ -72,7 +72,8 @@ struct PixelAccumulators {
     std::vector<double> mergeSeconds;             // per-pixel T_M when timed
 
     void reset(int pixelCount);
-    // The image: each pixel averaged per camera path [METHOD.md section 8].
+    // The image: each pixel averaged per camera path [paper_notes.md section 1, "The image over K
+    // iterations"].
     std::vector<double> meanLuminance() const;
 };
 
