@@ -73,6 +73,7 @@ bool FlatTriangles::scan(const Ray& ray, Hit& hit) const {
     // lower index, keeps a tie), and its index.
     DoubleV laneT = DoubleV{} + ray.tMax;
     IntV laneIndex = IntV{} + std::numeric_limits<int64_t>::max();
+    DoubleV laneV{}, laneW{}, laneDet{};  // the closest hit's edge functions, for its barycentrics
     for (size_t blockIndex = 0; blockIndex < blocks_.size(); ++blockIndex) {
         const Block& block = blocks_[blockIndex];
         for (int first = 0; first < kLanes; first += kVectorLanes) {
@@ -102,6 +103,9 @@ bool FlatTriangles::scan(const Ray& ray, Hit& hit) const {
             } else {
                 laneT = closer ? t : laneT;
                 laneIndex = closer ? index : laneIndex;
+                laneV = closer ? v : laneV;
+                laneW = closer ? w : laneW;
+                laneDet = closer ? det : laneDet;
             }
         }
     }
@@ -112,28 +116,18 @@ bool FlatTriangles::scan(const Ray& ray, Hit& hit) const {
         double bestT = laneT[0];
         for (int lane = 1; lane < kVectorLanes; ++lane) bestT = laneT[lane] < bestT ? laneT[lane] : bestT;
         int64_t bestIndex = std::numeric_limits<int64_t>::max();
+        int bestLane = 0;
         for (int lane = 0; lane < kVectorLanes; ++lane) {
-            const int64_t candidate =
-                laneT[lane] == bestT ? laneIndex[lane] : std::numeric_limits<int64_t>::max();
-            bestIndex = candidate < bestIndex ? candidate : bestIndex;
+            const bool better = laneT[lane] == bestT && laneIndex[lane] < bestIndex;
+            bestIndex = better ? laneIndex[lane] : bestIndex;
+            bestLane = better ? lane : bestLane;
         }
         if (bestIndex == std::numeric_limits<int64_t>::max()) return false;
-        // The winner's record from the scalar test, which computes the same t.
-        EdgeFunctions e{};
-        hitTriangle<Kz>(frame, triangle(static_cast<size_t>(bestIndex)), e);
+        // The record the scalar test would fill from the same edge functions.
+        const EdgeFunctions e{0, laneV[bestLane], laneW[bestLane], laneDet[bestLane], laneT[bestLane]};
         fillHit(e, static_cast<uint32_t>(bestIndex), hit);
         return true;
     }
-}
-
-Triangle FlatTriangles::triangle(size_t index) const {
-    const Block& block = blocks_[index / kLanes];
-    Triangle result;
-    Vec3* vertices[3] = {&result.p0, &result.p1, &result.p2};
-    for (int vertex = 0; vertex < 3; ++vertex)
-        for (int axis = 0; axis < 3; ++axis)
-            (*vertices[vertex])[axis] = block.coordinate[vertex][axis][index % kLanes];
-    return result;
 }
 
 bool FlatTriangles::intersect(const Ray& ray, Hit& hit) const {

@@ -36,7 +36,6 @@ private:
 
     template <int Kz, bool AnyHit>
     bool scan(const Ray& ray, Hit& hit) const;
-    Triangle triangle(size_t index) const;
 
     std::vector<Block> blocks_;
     size_t triangleCount_ = 0;
