@@ -89,7 +89,7 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
     double largestAlbedo = 0;
     for (const SceneObject& object : geometry.scene().objects)
         largestAlbedo = std::max(largestAlbedo, object.albedo);
-    const double photonsPerPath = 1.25 * std::min(8.0, 1.0 / (1.0 - std::min(largestAlbedo, 0.875)));
+    const double photonsPerPath = 1.1 * std::min(8.0, 1.0 / (1.0 - std::min(largestAlbedo, 0.875)));
     const size_t lightJobs = (settings_.lightPathCount + kLightPathsPerJob - 1) / kLightPathsPerJob;
     photonChunks_.resize(lightJobs);
     size_t expectedPhotons = 0;
