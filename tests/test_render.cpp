@@ -195,3 +195,40 @@ TEST_CASE("Same seed gives identical bits with 1 and 2 threads; other seeds agre
     INFO("seed 11: " << meansA.mean() << ", seed 12: " << meansB.mean() << ", combined SE " << combined);
     CHECK(std::fabs(meansA.mean() - meansB.mean()) < 4.5 * combined);
 }
+
+TEST_CASE("Every ray caster gives the same image bits", "[render][determinism]") {
+    // The flat scan, the wide BVH and the binary BVH return identical hits, so the images are identical too.
+    const Scene scene = loadScene("cornell_paper.scene", 24, 20);
+    const RenderSettings settings = uniformSettings(scene, 3000, 2, 0.02, 1, 13);
+    const SceneGeometry binary(scene, RayCasterKind::BinaryBvh);
+    const PixelAccumulators reference = renderBdpm(binary, settings, 2, 1);
+    const size_t bytes = reference.pathLuminanceSum.size() * sizeof(double);
+    for (RayCasterKind kind : {RayCasterKind::Flat, RayCasterKind::WideBvh}) {
+        const SceneGeometry geometry(scene, kind);
+        const PixelAccumulators pixels = renderBdpm(geometry, settings, 2, 1);
+        CHECK(std::memcmp(reference.pathLuminanceSum.data(), pixels.pathLuminanceSum.data(), bytes) == 0);
+    }
+}
+
+TEST_CASE("Phase CPU times are measured and never exceed the phases' wall times", "[render][timing]") {
+    // On one thread a phase's thread CPU time cannot exceed its wall time (both are read around the same
+    // work); the slack covers the clocks' granularity, at most a few microseconds per read.
+    const Scene scene = loadScene("cornell_paper.scene", 32, 32);
+    const SceneGeometry geometry(scene);
+    RenderSettings settings = uniformSettings(scene, 20000, 2, 0.02, 1, 14);
+    settings.directLight = DirectLight::NextEvent;
+    ThreadPool pool(1);
+    BdpmRenderer renderer(geometry, settings, pool);
+    for (int iteration = 0; iteration < 2; ++iteration) {
+        const IterationRecord record = renderer.renderIteration(iteration);
+        CHECK(record.lightCpuSeconds > 0);
+        CHECK(record.cameraCpuSeconds > 0);
+        CHECK(record.mergeCpuSeconds > 0);
+        constexpr double kSlack = 1e-3;
+        CHECK(record.lightCpuSeconds <= record.lightSeconds + kSlack);
+        CHECK(record.cameraCpuSeconds <= record.cameraSeconds + kSlack);
+        CHECK(record.mergeCpuSeconds <= record.mergeSeconds + kSlack);
+        CHECK(record.lightSeconds + record.cameraSeconds + record.mergeSeconds <=
+              record.wallSeconds + kSlack);
+    }
+}
