@@ -206,7 +206,7 @@ void benchBvh(const BenchContext& context) {
     diffuseAndShadowRays(scene.triangles, scene.light.position, kCornellRayCount, diffuse, shadow);
     const Bvh binary(scene.triangles);
     const FlatTriangles flat(scene.triangles);
-    const WideBvh wide(binary);
+    const WideBvh wide(Bvh(scene.triangles, WideBvh::kLeafOptions));
     const RayCaster automatic(scene.triangles);
     const bool withEmbree = EmbreeScene::available();
     std::printf("== Ray casting: Cornell box, %zu triangles (the scene uses the %s), medians of %d runs ==\n",
@@ -245,7 +245,7 @@ void benchBvh(const BenchContext& context) {
     const std::vector<Triangle> mesh = heightField(kHeightFieldVertices);
     const auto buildStart = std::chrono::steady_clock::now();
     const Bvh meshBinary(mesh);
-    const WideBvh meshWide(meshBinary);
+    const WideBvh meshWide(Bvh(mesh, WideBvh::kLeafOptions));
     const double buildSeconds = secondsSince(buildStart);
     const std::vector<Ray> meshRays = heightFieldRays(kMeshRayCount);
     std::printf("\n== Ray casting: height field, %zu triangles (binary + wide build %.2f s) ==\n",
@@ -288,7 +288,7 @@ void benchBvh(const BenchContext& context) {
             diffuseAndShadowRays(triangles, scene.light.position, kCrossoverRayCount, rays, unusedShadow);
             const FlatTriangles flatN(triangles);
             const Bvh binaryN(triangles);
-            const WideBvh wideN(binaryN);
+            const WideBvh wideN(Bvh(triangles, WideBvh::kLeafOptions));
             char title[96];
             std::snprintf(title, sizeof title, "%zu triangles", triangles.size());
             compare(title, rays, {closestHit("8-wide BVH", wideN), closestHit("flat SIMD scan", flatN)}, 0,

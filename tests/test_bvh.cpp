@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -150,21 +151,26 @@ Vec3 place(const Vec3& p, const Placement& placement) { return p * placement.sca
 // collapsed from it, and the flat SIMD scan.
 struct Casters {
     explicit Casters(const std::vector<Triangle>& triangles, const BvhBuildOptions& options = {})
-        : bvh(triangles, options), wide(bvh), flat(triangles) {}
+        : bvh(triangles, options),
+          wide(bvh),
+          wideOf8(Bvh(triangles, WideBvh::kLeafOptions)),
+          flat(triangles) {}
     Bvh bvh;
-    WideBvh wide;
+    WideBvh wide;     // collapsed from the reference tree itself
+    WideBvh wideOf8;  // as the ray caster builds it: leaves of up to 8 triangles, one block each
     FlatTriangles flat;
 };
 
 // The wide BVH and the flat scan return exactly the binary BVH's hit (triangle, t, barycentrics): the same
 // double-precision triangle test decides, and the float boxes only ever cull what the ray cannot reach.
 void requireCastersAgree(const Casters& casters, const Ray& ray) {
-    Hit bvhHit, wideHit, flatHit;
+    Hit bvhHit, wideHit, wideOf8Hit, flatHit;
     const bool bvhFound = casters.bvh.intersect(ray, bvhHit);
     REQUIRE(casters.wide.intersect(ray, wideHit) == bvhFound);
+    REQUIRE(casters.wideOf8.intersect(ray, wideOf8Hit) == bvhFound);
     REQUIRE(casters.flat.intersect(ray, flatHit) == bvhFound);
     if (bvhFound) {
-        for (const Hit& other : {wideHit, flatHit}) {
+        for (const Hit& other : {wideHit, wideOf8Hit, flatHit}) {
             REQUIRE(other.triangle == bvhHit.triangle);
             REQUIRE(other.t == bvhHit.t);
             REQUIRE(other.b1 == bvhHit.b1);
@@ -173,6 +179,7 @@ void requireCastersAgree(const Casters& casters, const Ray& ray) {
     }
     const bool bvhOccluded = casters.bvh.occluded(ray);
     REQUIRE(casters.wide.occluded(ray) == bvhOccluded);
+    REQUIRE(casters.wideOf8.occluded(ray) == bvhOccluded);
     REQUIRE(casters.flat.occluded(ray) == bvhOccluded);
 }
 
@@ -514,9 +521,9 @@ TEST_CASE("ray caster: the flat scan up to the crossover, the wide BVH above it"
 
 TEST_CASE("wide bvh: every node has 2 to 8 children and leaves cover each triangle once", "[bvh]") {
     const std::vector<Triangle> triangles = randomSoup(3000, 3000);
-    const Bvh binary(triangles);
-    const WideBvh wide(binary);
+    const WideBvh wide(Bvh(triangles, WideBvh::kLeafOptions));
     std::vector<int> covered(triangles.size(), 0);
+    std::vector<int> blockUses(wide.blocks().size(), 0);
     size_t interiorChildren = 0;
     for (const WideBvh::Node& node : wide.nodes()) {
         int children = 0;
@@ -527,13 +534,18 @@ TEST_CASE("wide bvh: every node has 2 to 8 children and leaves cover each triang
                 ++interiorChildren;
                 REQUIRE(node.child[c] < wide.nodes().size());
             }
-            for (uint32_t k = node.child[c]; node.count[c] > 0 && k < node.child[c] + node.count[c]; ++k)
-                ++covered[k];
+            for (uint32_t b = node.child[c]; node.count[c] > 0 && b < node.child[c] + node.count[c]; ++b) {
+                REQUIRE(b < wide.blocks().size());
+                ++blockUses[b];
+                for (int64_t index : wide.blocks()[b].index)
+                    if (index != std::numeric_limits<int64_t>::max()) ++covered[static_cast<size_t>(index)];
+            }
         }
         CHECK(children >= 2);
     }
-    // Every node but the root is some node's child: a tree.
+    // Every node but the root is some node's child: a tree; every block belongs to one leaf.
     CHECK(interiorChildren + 1 == wide.nodes().size());
+    for (int uses : blockUses) REQUIRE(uses == 1);
     for (int count : covered) REQUIRE(count == 1);
 }
 

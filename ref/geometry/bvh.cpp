@@ -151,6 +151,7 @@ public:
           nodes_(nodes),
           binCount_(std::max(2, options.binCount)),
           maxLeafSize_(static_cast<uint32_t>(std::max(1, options.maxLeafSize))),
+          triangleCost_(options.triangleCost),
           bins_(binCount_),
           rightBounds_(binCount_),
           rightCounts_(binCount_) {}
@@ -238,8 +239,9 @@ private:
                 leftSweep.extend(bins_[k - 1].bounds);
                 leftCount += bins_[k - 1].count;
                 if (leftCount == 0 || rightCounts_[k] == 0) continue;
-                const double cost = kTraversalCost + (leftCount * leftSweep.surfaceArea() +
-                                                      rightCounts_[k] * rightBounds_[k].surfaceArea()) *
+                const double cost = kTraversalCost + triangleCost_ *
+                                                         (leftCount * leftSweep.surfaceArea() +
+                                                          rightCounts_[k] * rightBounds_[k].surfaceArea()) *
                                                          inverseArea;
                 if (cost < bestCost) {
                     bestCost = cost;
@@ -249,7 +251,7 @@ private:
             }
         }
         // Leaf when small enough and testing all its triangles is cheaper than splitting.
-        if (count <= maxLeafSize_ && count <= bestCost) return begin;
+        if (count <= maxLeafSize_ && triangleCost_ * count <= bestCost) return begin;
         if (bestAxis < 0) return medianSplit(begin, end, widestAxis);
         const double lower = centroidBounds.lower[bestAxis];
         const double scale = binCount_ / extent[bestAxis];
@@ -277,6 +279,7 @@ private:
     std::vector<BvhNode>& nodes_;
     const int binCount_;
     const uint32_t maxLeafSize_;
+    const double triangleCost_;
     std::vector<Bin> bins_;
     std::vector<Bounds3> rightBounds_;
     std::vector<uint32_t> rightCounts_;

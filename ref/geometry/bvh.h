@@ -33,6 +33,9 @@ struct BvhNode {
 struct BvhBuildOptions {
     int binCount = 16;
     int maxLeafSize = 4;
+    // SAH cost of testing one triangle, relative to testing a node's two child boxes: below 1 where leaves
+    // are tested several triangles at once (the wide BVH's blocks of 8).
+    double triangleCost = 1.0;
 };
 
 class Bvh {

@@ -11,7 +11,7 @@ RayCaster::RayCaster(const std::vector<Triangle>& triangles, RayCasterKind kind)
             flat_ = FlatTriangles(triangles);
             break;
         case RayCasterKind::WideBvh:
-            wide_ = WideBvh(Bvh(triangles));
+            wide_ = WideBvh(Bvh(triangles, WideBvh::kLeafOptions));
             break;
         default:
             binary_ = Bvh(triangles);

@@ -70,7 +70,8 @@ struct BinaryChild {
 
 class Collapser {
 public:
-    Collapser(const Bvh& binary, std::vector<WideBvh::Node>& nodes) : binary_(binary), nodes_(nodes) {}
+    Collapser(const Bvh& binary, std::vector<WideBvh::Node>& nodes, std::vector<TriangleBlock>& blocks)
+        : binary_(binary), nodes_(nodes), blocks_(blocks) {}
 
     // Builds the wide node that replaces binary node `index` and everything below it; returns its index.
     uint32_t collapse(uint32_t index) {
@@ -101,8 +102,20 @@ public:
                 node.lower[axis][c] = roundDown(children[c].bounds.lower[axis]);
                 node.upper[axis][c] = roundUp(children[c].bounds.upper[axis]);
             }
-            node.count[c] = children[c].count;
-            node.child[c] = children[c].count > 0 ? children[c].index : collapse(children[c].index);
+            if (children[c].count > 0) {
+                // A leaf: its triangles packed into blocks of 8.
+                node.child[c] = static_cast<uint32_t>(blocks_.size());
+                for (uint32_t first = 0; first < children[c].count; first += TriangleBlock::kLanes) {
+                    const uint32_t position = children[c].index + first;
+                    blocks_.push_back(packTriangles(
+                        binary_.triangles().data() + position, binary_.originalIndices().data() + position,
+                        std::min<uint32_t>(TriangleBlock::kLanes, children[c].count - first)));
+                }
+                node.count[c] = static_cast<uint32_t>(blocks_.size()) - node.child[c];
+            } else {
+                node.count[c] = 0;
+                node.child[c] = collapse(children[c].index);
+            }
         }
         nodes_[wideIndex] = node;
         return wideIndex;
@@ -123,6 +136,7 @@ private:
 
     const Bvh& binary_;
     std::vector<WideBvh::Node>& nodes_;
+    std::vector<TriangleBlock>& blocks_;
 };
 
 // Per-ray constants of the float slab test.
@@ -191,14 +205,9 @@ inline uint32_t enterChildren(const WideBvh::Node& node, const SlabFrame& r, flo
 
 }  // namespace
 
-WideBvh::WideBvh(const Bvh& binary)
-    : triangles_(binary.triangles()),
-      originalIndex_(binary.originalIndices()),
-      reorderedIndex_(binary.originalIndices().size()) {
-    for (size_t k = 0; k < originalIndex_.size(); ++k)
-        reorderedIndex_[originalIndex_[k]] = static_cast<uint32_t>(k);
+WideBvh::WideBvh(const Bvh& binary) {
     if (binary.nodes().empty()) return;
-    Collapser collapser(binary, nodes_);
+    Collapser collapser(binary, nodes_, blocks_);
     rootIndex_ = collapser.collapse(0);
     nodes_.shrink_to_fit();
 }
@@ -215,14 +224,12 @@ bool WideBvh::traverse(const Ray& ray, Hit& hit) const {
     int stackSize = 0;
 
     const SlabFrame slabs = makeSlabFrame(ray);
-    const ShearFrame shear = makeShearFrame<Kz>(ray);
-    const uint32_t skipped =
-        ray.originTriangle < reorderedIndex_.size() ? reorderedIndex_[ray.originTriangle] : kNoTriangle;
+    const simd::BlockRay<Kz> blockRay(ray);
     double bestT = ray.tMax;
     float boxLimit = roundUp(bestT);  // bestT rounded up: boxes entered up to the closest hit so far
-    uint32_t bestIndex = 0;  // input index of the closest hit; 0 before any, so a tie at tMax never wins
+    int64_t bestIndex = 0;  // input index of the closest hit; 0 before any, so a tie at tMax never wins
     bool found = false;
-    EdgeFunctions best{}, e{};
+    EdgeFunctions best{};
 
     Pending current{rootIndex_, 0, 0.0f};
     for (;;) {
@@ -249,17 +256,26 @@ bool WideBvh::traverse(const Ray& ray, Hit& hit) const {
                 continue;
             }
         } else {
-            const uint32_t end = current.index + current.count;
-            for (uint32_t i = current.index; i < end; ++i) {
-                if (i == skipped || !hitTriangle<Kz>(shear, triangles_[i], e)) continue;
-                if constexpr (AnyHit) {
-                    if (e.t < bestT) return true;
-                } else if (e.t < bestT || (e.t == bestT && originalIndex_[i] < bestIndex)) {
-                    // Equal t: the lower input index wins, as in the linear scan.
-                    bestT = e.t;
+            // A leaf: each block's lanes at once; the few lanes that hit closer update the best one by one.
+            for (uint32_t b = current.index; b < current.index + current.count; ++b) {
+                for (int first = 0; first < TriangleBlock::kLanes; first += simd::kVectorLanes) {
+                    simd::DoubleV t, v, w, det;
+                    simd::IntV index;
+                    const simd::IntV hits =
+                        simd::testLanes<Kz>(blocks_[b], first, blockRay, t, v, w, det, index) &
+                        ((t < bestT) | ((t == bestT) & (index < bestIndex)));
+                    if (!simd::anyLane(hits)) continue;
+                    if constexpr (AnyHit) return true;
+                    for (int lane = 0; lane < simd::kVectorLanes; ++lane) {
+                        // Equal t: the lower input index wins, as in the linear scan.
+                        if (!hits[lane] ||
+                            !(t[lane] < bestT || (t[lane] == bestT && index[lane] < bestIndex)))
+                            continue;
+                        bestT = t[lane];
+                        bestIndex = index[lane];
+                        best = EdgeFunctions{0, v[lane], w[lane], det[lane], t[lane]};
+                    }
                     boxLimit = roundUp(bestT);
-                    bestIndex = originalIndex_[i];
-                    best = e;
                     found = true;
                 }
             }
@@ -269,7 +285,7 @@ bool WideBvh::traverse(const Ray& ray, Hit& hit) const {
         if (stackSize == 0) break;
         current = stack[--stackSize];
     }
-    if (found) fillHit(best, bestIndex, hit);
+    if (found) fillHit(best, static_cast<uint32_t>(bestIndex), hit);
     return found;
 }
 

@@ -1,0 +1,111 @@
+// Eight triangles in structure-of-arrays doubles, and the watertight test of one ray against all of them in
+// SIMD registers of the target's width: the flat scan's whole work and the wide BVH's leaf test. The
+// arithmetic is watertight.h's, operation for operation, so every lane decides as the scalar test does.
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include "ref/geometry/watertight.h"
+
+namespace bdpm {
+
+struct alignas(64) TriangleBlock {
+    static constexpr int kLanes = 8;
+    // coordinate[vertex][axis][lane]. Padding lanes hold a point triangle (det = 0: never hit).
+    double coordinate[3][3][kLanes];
+    int64_t index[kLanes];  // input index of each lane's triangle; padding: the largest int64
+};
+
+// Packs triangles[0, count) (at most kLanes), whose input indices are indices[0, count), into one block.
+inline TriangleBlock packTriangles(const Triangle* triangles, const uint32_t* indices, size_t count) {
+    TriangleBlock block;
+    for (int lane = 0; lane < TriangleBlock::kLanes; ++lane) {
+        const bool real = static_cast<size_t>(lane) < count;
+        // Padding: a point triangle at the first vertex of the first triangle has det = 0 for every ray.
+        const Triangle& source = triangles[real ? lane : 0];
+        const Vec3 vertices[3] = {source.p0, real ? source.p1 : source.p0, real ? source.p2 : source.p0};
+        for (int vertex = 0; vertex < 3; ++vertex)
+            for (int axis = 0; axis < 3; ++axis)
+                block.coordinate[vertex][axis][lane] = vertices[vertex][axis];
+        block.index[lane] = real ? indices[lane] : std::numeric_limits<int64_t>::max();
+    }
+    return block;
+}
+
+namespace simd {
+
+// The doubles one SIMD register holds on the target (GCC/Clang vector extension); a block is
+// kLanes / kVectorLanes registers wide.
+#if defined(__AVX512F__)
+constexpr int kVectorLanes = 8;
+#elif defined(__AVX__)
+constexpr int kVectorLanes = 4;
+#else
+constexpr int kVectorLanes = 2;
+#endif
+typedef double DoubleV __attribute__((vector_size(kVectorLanes * sizeof(double))));
+typedef int64_t IntV __attribute__((vector_size(kVectorLanes * sizeof(int64_t))));
+static_assert(TriangleBlock::kLanes % kVectorLanes == 0, "a block is whole registers");
+
+template <class V, class T>
+inline V load(const T* lanes) {
+    V v;
+    std::memcpy(&v, lanes, sizeof v);
+    return v;
+}
+
+// Branch-free reduction over the lanes.
+inline bool anyLane(IntV v) {
+    int64_t any = 0;
+    for (int lane = 0; lane < kVectorLanes; ++lane) any |= v[lane];
+    return any != 0;
+}
+
+// The per-ray constants of the block test, in the dominant-axis frame Kz.
+template <int Kz>
+struct BlockRay {
+    explicit BlockRay(const Ray& ray) : frame(watertight::makeShearFrame<Kz>(ray)) {
+        constexpr int kx = (Kz + 1) % 3, ky = (Kz + 2) % 3;
+        ox = watertight::component<kx>(ray.origin);
+        oy = watertight::component<ky>(ray.origin);
+        oz = watertight::component<Kz>(ray.origin);
+        skipped = IntV{} + static_cast<int64_t>(ray.originTriangle);
+    }
+    watertight::ShearFrame frame;
+    double ox, oy, oz;
+    IntV skipped;
+};
+
+// One register's worth of a block, lanes [first, first + kVectorLanes): the hit distance t and the edge
+// functions v, w, det of each lane; the result is the mask of lanes the ray hits with t > 0 (inside, edge
+// functions of one sign with zeros inside; not edge-on; not the ray's origin triangle).
+template <int Kz>
+inline IntV testLanes(const TriangleBlock& block, int first, const BlockRay<Kz>& r, DoubleV& t, DoubleV& v,
+                      DoubleV& w, DoubleV& det, IntV& index) {
+    constexpr int kx = (Kz + 1) % 3, ky = (Kz + 2) % 3;
+    const double sx = r.frame.shearX, sy = r.frame.shearY, sz = r.frame.shearZ;
+    const DoubleV az = load<DoubleV>(block.coordinate[0][Kz] + first) - r.oz;
+    const DoubleV bz = load<DoubleV>(block.coordinate[1][Kz] + first) - r.oz;
+    const DoubleV cz = load<DoubleV>(block.coordinate[2][Kz] + first) - r.oz;
+    const DoubleV ax = (load<DoubleV>(block.coordinate[0][kx] + first) - r.ox) - sx * az;
+    const DoubleV ay = (load<DoubleV>(block.coordinate[0][ky] + first) - r.oy) - sy * az;
+    const DoubleV bx = (load<DoubleV>(block.coordinate[1][kx] + first) - r.ox) - sx * bz;
+    const DoubleV by = (load<DoubleV>(block.coordinate[1][ky] + first) - r.oy) - sy * bz;
+    const DoubleV cx = (load<DoubleV>(block.coordinate[2][kx] + first) - r.ox) - sx * cz;
+    const DoubleV cy = (load<DoubleV>(block.coordinate[2][ky] + first) - r.oy) - sy * cz;
+    const DoubleV u = cx * by - cy * bx;
+    v = ax * cy - ay * cx;
+    w = bx * ay - by * ax;
+    const IntV negative = (u < 0) | (v < 0) | (w < 0);
+    const IntV positive = (u > 0) | (v > 0) | (w > 0);
+    det = u + v + w;
+    t = (u * (sz * az) + v * (sz * bz) + w * (sz * cz)) / det;
+    index = load<IntV>(block.index + first);
+    return ~(negative & positive) & (det != 0) & (t > 0) & (index != r.skipped);
+}
+
+}  // namespace simd
+}  // namespace bdpm
