@@ -123,13 +123,34 @@ uint64_t PhotonGrid::query(const Vec3& centre, const Vec3& frontNormal, double r
     for (int axis = 0; axis < 3; ++axis)
         corner[axis] = floorToCell((centre[axis] - origin_[axis]) * inverseCellSize_ + 0.5);
 
+    // Per axis the block's cells corner - 1 and corner lie in one super-cell or in two neighbouring ones, so
+    // the block needs 1 to 8 super-cell hashes (cellHash's, computed once each).
+    const uint64_t multiplier[3] = {kGridHashX, kGridHashY, kGridHashZ};
+    uint64_t term[3][2];
+    int upper[3];  // 1 where corner lies in the next super-cell along the axis
+    for (int axis = 0; axis < 3; ++axis) {
+        const int64_t low = (corner[axis] - 1) >> 1, high = corner[axis] >> 1;
+        term[axis][0] = static_cast<uint64_t>(low) * multiplier[axis];
+        term[axis][1] = static_cast<uint64_t>(high) * multiplier[axis];
+        upper[axis] = high != low ? 1 : 0;
+    }
+    uint64_t superHash[2][2][2];
+    for (int x = 0; x <= upper[0]; ++x)
+        for (int y = 0; y <= upper[1]; ++y)
+            for (int z = 0; z <= upper[2]; ++z)
+                superHash[x][y][z] = mixHash(term[0][x] + term[1][y] + term[2][z]);
+
     // The distinct buckets of the 8 cells, in cell order (x slowest); two cells share a bucket only by a
     // collision of their hashes, and a shared bucket is visited once.
     uint64_t buckets[8];
     int bucketCount = 0;
     for (int cell = 0; cell < 8; ++cell) {
-        const uint64_t bucket = cellHash(corner[0] - 1 + (cell >> 2), corner[1] - 1 + ((cell >> 1) & 1),
-                                         corner[2] - 1 + (cell & 1));
+        const int dx = cell >> 2, dy = (cell >> 1) & 1, dz = cell & 1;
+        const uint64_t subCell =
+            static_cast<uint64_t>((((corner[0] - 1 + dx) & 1) << 2) | (((corner[1] - 1 + dy) & 1) << 1) |
+                                  ((corner[2] - 1 + dz) & 1));
+        const uint64_t bucket =
+            ((superHash[dx & upper[0]][dy & upper[1]][dz & upper[2]] << 3) | subCell) & tableMask_;
         bool seen = false;
         for (int earlier = 0; earlier < bucketCount; ++earlier) seen |= buckets[earlier] == bucket;
         if (!seen) buckets[bucketCount++] = bucket;
