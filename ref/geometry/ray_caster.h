@@ -16,7 +16,7 @@ class RayCaster {
 public:
     // The crossover measured by `bdpm_bench bvh` (paper_notes.md, "Speed"): up to this many
     // triangles testing all of them beats the tree's traversal.
-    static constexpr size_t kFlatTriangleLimit = 128;
+    static constexpr size_t kFlatTriangleLimit = 64;
 
     RayCaster() = default;
     explicit RayCaster(const std::vector<Triangle>& triangles, RayCasterKind kind = RayCasterKind::Automatic);
