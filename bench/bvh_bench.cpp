@@ -210,7 +210,10 @@ void benchBvh(const BenchContext& context) {
     const RayCaster automatic(scene.triangles);
     const bool withEmbree = EmbreeScene::available();
     std::printf("== Ray casting: Cornell box, %zu triangles (the scene uses the %s), medians of %d runs ==\n",
-                scene.triangles.size(), automatic.kind() == RayCasterKind::Flat ? "flat scan" : "wide BVH",
+                scene.triangles.size(),
+                automatic.kind() == RayCasterKind::Flat
+                    ? "flat scan"
+                    : (automatic.kind() == RayCasterKind::WideBvh ? "wide BVH" : "binary BVH"),
                 runs);
     if (!withEmbree)
         std::printf("(Embree 3 not installed: no comparison with it; apt-get install libembree-dev)\n");

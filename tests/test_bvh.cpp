@@ -502,14 +502,16 @@ TEST_CASE("bvh: spawnRayTo reaches surface targets and the light, and is blocked
 
 namespace bdpm {
 
-TEST_CASE("ray caster: the flat scan up to the crossover, the wide BVH above it", "[bvh]") {
+TEST_CASE("ray caster: the flat scan (binary BVH without AVX-512) up to the crossover, the wide BVH above",
+          "[bvh]") {
     std::vector<Triangle> small = randomSoup(RayCaster::kFlatTriangleLimit, 1);
     small.resize(RayCaster::kFlatTriangleLimit);
     std::vector<Triangle> large = small;
     large.push_back(small.front());
-    CHECK(RayCaster(small).kind() == RayCasterKind::Flat);
+    const RayCasterKind smallKind = simd::kVectorLanes >= 8 ? RayCasterKind::Flat : RayCasterKind::BinaryBvh;
+    CHECK(RayCaster(small).kind() == smallKind);
     CHECK(RayCaster(large).kind() == RayCasterKind::WideBvh);
-    CHECK(RayCaster(std::vector<Triangle>{}).kind() == RayCasterKind::Flat);
+    CHECK(RayCaster(std::vector<Triangle>{}).kind() == smallKind);
     // An empty scene hits nothing whichever caster is used.
     for (RayCasterKind kind : {RayCasterKind::Flat, RayCasterKind::WideBvh, RayCasterKind::BinaryBvh}) {
         const RayCaster empty(std::vector<Triangle>{}, kind);

@@ -11,7 +11,7 @@ namespace bdpm {
 
 using namespace watertight;
 
-FlatTriangles::FlatTriangles(const std::vector<Triangle>& triangles) : triangleCount_(triangles.size()) {
+FlatTriangles::FlatTriangles(const std::vector<Triangle>& triangles) {
     std::vector<uint32_t> order(triangles.size());
     for (size_t k = 0; k < order.size(); ++k) order[k] = static_cast<uint32_t>(k);
     for (size_t first = 0; first < triangles.size(); first += TriangleBlock::kLanes)

@@ -23,14 +23,11 @@ public:
     // True when any triangle is hit with t in (0, ray.tMax); ray.originTriangle is skipped.
     bool occluded(const Ray& ray) const;
 
-    size_t triangleCount() const { return triangleCount_; }
-
 private:
     template <int Kz, bool AnyHit>
     bool scan(const Ray& ray, Hit& hit) const;
 
     std::vector<TriangleBlock> blocks_;
-    size_t triangleCount_ = 0;
 };
 
 }  // namespace bdpm

@@ -2,9 +2,15 @@
 
 namespace bdpm {
 
+RayCasterKind RayCaster::automaticKind(size_t triangleCount) {
+    if (triangleCount > kFlatTriangleLimit) return RayCasterKind::WideBvh;
+    // With fewer than 8 double lanes (no AVX-512) the flat scan loses to the binary BVH on small scenes
+    // (measured on the Cornell box, SSE2 build: flat 5.6, wide 6.6, binary 19 Mrays/s).
+    return simd::kVectorLanes >= 8 ? RayCasterKind::Flat : RayCasterKind::BinaryBvh;
+}
+
 RayCaster::RayCaster(const std::vector<Triangle>& triangles, RayCasterKind kind) {
-    if (kind == RayCasterKind::Automatic)
-        kind = triangles.size() <= kFlatTriangleLimit ? RayCasterKind::Flat : RayCasterKind::WideBvh;
+    if (kind == RayCasterKind::Automatic) kind = automaticKind(triangles.size());
     kind_ = kind;
     switch (kind) {
         case RayCasterKind::Flat:

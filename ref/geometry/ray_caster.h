@@ -44,6 +44,8 @@ public:
 
     // The kind in use (never Automatic).
     RayCasterKind kind() const { return kind_; }
+    // What Automatic means for a scene of triangleCount triangles on this build's SIMD width.
+    static RayCasterKind automaticKind(size_t triangleCount);
 
 private:
     RayCasterKind kind_ = RayCasterKind::BinaryBvh;

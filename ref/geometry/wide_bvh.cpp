@@ -171,11 +171,8 @@ inline SlabFrame makeSlabFrame(const Ray& ray) {
 typedef float Float8 __attribute__((vector_size(32)));
 typedef int32_t Int8 __attribute__((vector_size(32)));
 
-inline Float8 loadChildren(const char* planes) {
-    Float8 v;
-    std::memcpy(&v, planes, sizeof v);
-    return v;
-}
+// Through an output parameter: returning a 32-byte vector by value changes the ABI without AVX (-Wpsabi).
+inline void loadChildren(const char* planes, Float8& v) { std::memcpy(&v, planes, sizeof v); }
 
 // Entry distances of all children whose box the ray enters within [0, tLimit], as a bit mask; a NaN slab
 // (ray parallel to it, on one of its planes) does not restrict the interval, as in the binary BVH.
@@ -183,10 +180,11 @@ inline uint32_t enterChildren(const WideBvh::Node& node, const SlabFrame& r, flo
     const char* base = reinterpret_cast<const char*>(&node);
     Float8 tNear = Float8{} + 0.0f, tFar = Float8{} + kFloatInfinity;
     for (int axis = 0; axis < 3; ++axis) {
-        const Float8 enter =
-            (loadChildren(base + r.enterOffset[axis]) - r.originForEntry[axis]) * r.inverseDirection[axis];
-        const Float8 leave =
-            (loadChildren(base + r.leaveOffset[axis]) - r.originForExit[axis]) * r.inverseDirection[axis];
+        Float8 enterPlanes, leavePlanes;
+        loadChildren(base + r.enterOffset[axis], enterPlanes);
+        loadChildren(base + r.leaveOffset[axis], leavePlanes);
+        const Float8 enter = (enterPlanes - r.originForEntry[axis]) * r.inverseDirection[axis];
+        const Float8 leave = (leavePlanes - r.originForExit[axis]) * r.inverseDirection[axis];
         tNear = enter > tNear ? enter : tNear;
         tFar = leave < tFar ? leave : tFar;
     }
