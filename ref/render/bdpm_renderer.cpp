@@ -52,7 +52,9 @@ struct PhaseTimer {
     }
 };
 
-struct ThreadTally {
+// One cache line per thread at least: the threads write their own tallies in the hot loops, and two tallies
+// on one line made an identical render up to 35 % slower, depending on where the allocation fell.
+struct alignas(64) ThreadTally {
     PhaseTimer light, camera, merge;
     LightTraceCounters lightCounters;
     CameraTraceCounters cameraCounters;
@@ -93,10 +95,15 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
     if (settings_.timePixels) cpuClockCost_ = measureCpuClockCost();
     // The camera buffers' steady size, reserved now so the first iteration does not pay for their growth: a
     // job's paths (the largest N_C rounds up at most to its ceiling) with up to BDD + 1 merges each.
-    double largestRays = 0;
-    for (double rays : settings_.cameraRays) largestRays = std::max(largestRays, rays);
-    const size_t pathsPerJob =
-        static_cast<size_t>(kPixelsPerJob) * static_cast<size_t>(std::ceil(largestRays));
+    // The most camera paths any job can have: each pixel rounds up at most to ceil(N_C(p)) (and the paper's
+    // rounding to at least 1).
+    size_t pathsPerJob = 0;
+    for (size_t first = 0; first < settings_.cameraRays.size(); first += kPixelsPerJob) {
+        size_t paths = 0;
+        for (size_t p = first; p < std::min(settings_.cameraRays.size(), first + kPixelsPerJob); ++p)
+            paths += static_cast<size_t>(std::max(1.0, std::ceil(settings_.cameraRays[p])));
+        pathsPerJob = std::max(pathsPerJob, paths);
+    }
     // Likewise the photon buffers: a light path leaves on average at most 1 / (1 - rho_max) photons (every
     // bounce survives with probability rho); with a margin, so few chunks grow in the first iteration.
     double largestAlbedo = 0;

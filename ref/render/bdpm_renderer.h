@@ -92,7 +92,8 @@ public:
     int cameraPathsOfPixel(int pixelIndex, int iteration) const;
 
     // Per-thread buffers of the camera phase: the merge vertices of one job's camera paths, in path order.
-    struct CameraScratch {
+    // A cache line of its own (the threads grow their vectors in the hot loop: no false sharing).
+    struct alignas(64) CameraScratch {
         std::vector<MergeVertex> merges;
         std::vector<uint32_t> pathMergeEnd;  // per camera path of the job: end of its merges
         std::vector<double> pathDirect;      // per camera path: its direct light by shadow rays

@@ -13,7 +13,8 @@
 
 namespace bdpm {
 
-struct ReferenceCounters {
+// A cache line of its own: each thread counts into its own in the hot loop (no false sharing).
+struct alignas(64) ReferenceCounters {
     uint64_t rays = 0;
 };
 

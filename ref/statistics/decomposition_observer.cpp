@@ -6,28 +6,25 @@ namespace bdpm {
 
 DecompositionObserver::DecompositionObserver(VarianceAccumulator& accumulator, int threadCount,
                                              int64_t lightPathCount)
-    : accumulator_(accumulator),
-      collectors_(threadCount),
-      pathCounts_(threadCount, 0),
-      peakContributions_(threadCount, 0),
-      lightPathCount_(lightPathCount) {}
+    : accumulator_(accumulator), threads_(threadCount), lightPathCount_(lightPathCount) {}
 
 void DecompositionObserver::beginPixel(int threadIndex, int, int cameraPathCount) {
-    collectors_[threadIndex].beginPixel();
-    pathCounts_[threadIndex] = cameraPathCount;
+    threads_[threadIndex].collector.beginPixel();
+    threads_[threadIndex].pathCount = cameraPathCount;
 }
 
 void DecompositionObserver::endPixel(int threadIndex, int pixelIndex) {
-    PixelPairCollector& collector = collectors_[threadIndex];
-    peakContributions_[threadIndex] =
-        std::max(peakContributions_[threadIndex], collector.contributionCount());
-    const PixelIterationSums sums = collector.finishPixel(lightPathCount_, pathCounts_[threadIndex]);
+    ThreadState& state = threads_[threadIndex];
+    state.peakContributions = std::max(state.peakContributions, state.collector.contributionCount());
+    const PixelIterationSums sums = state.collector.finishPixel(lightPathCount_, state.pathCount);
     accumulator_.addPixel(pixelIndex % accumulator_.width(), pixelIndex / accumulator_.width(),
                           estimateVarianceTerms(sums));
 }
 
 size_t DecompositionObserver::peakContributionCount() const {
-    return *std::max_element(peakContributions_.begin(), peakContributions_.end());
+    size_t peak = 0;
+    for (const ThreadState& state : threads_) peak = std::max(peak, state.peakContributions);
+    return peak;
 }
 
 }  // namespace bdpm

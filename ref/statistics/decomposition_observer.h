@@ -15,22 +15,26 @@ public:
 
     void beginPixel(int threadIndex, int pixelIndex, int cameraPathCount) override;
     void addContribution(int threadIndex, uint32_t lightPathIndex, double value) override {
-        collectors_[threadIndex].addContribution(lightPathIndex, value);
+        threads_[threadIndex].collector.addContribution(lightPathIndex, value);
     }
     void addToCameraPath(int threadIndex, double value) override {
-        collectors_[threadIndex].addToCameraPath(value);
+        threads_[threadIndex].collector.addToCameraPath(value);
     }
-    void endCameraPath(int threadIndex) override { collectors_[threadIndex].endCameraPath(); }
+    void endCameraPath(int threadIndex) override { threads_[threadIndex].collector.endCameraPath(); }
     void endPixel(int threadIndex, int pixelIndex) override;
 
     // Largest number of (i, F) pairs held for one pixel: the collectors' memory bound.
     size_t peakContributionCount() const;
 
 private:
+    // What one thread holds, on cache lines of its own (it writes them for every contribution).
+    struct alignas(64) ThreadState {
+        PixelPairCollector collector;
+        int pathCount = 0;
+        size_t peakContributions = 0;
+    };
     VarianceAccumulator& accumulator_;
-    std::vector<PixelPairCollector> collectors_;
-    std::vector<int> pathCounts_;
-    std::vector<size_t> peakContributions_;
+    std::vector<ThreadState> threads_;
     int64_t lightPathCount_;
 };
 
