@@ -73,8 +73,8 @@ const std::vector<ClaimSpec>& claimTable() {
          "the time sums are measured in a few iterations of other maps; 25 % is a model 'quite good'"},
         {"5b", "at small n_C the real time exceeds (9) because rounding raises N_C(p)",
          "beta = log(t_paper / t_fractional) measured over the same log ratio of (2) with counted work: the camera "
-         "and merge phases as the camera rays, shadow rays, queries and photons tested each render counted, times "
-         "unit costs fitted over every member of the run",
+         "and merge phases as the camera rays and photons tested each render counted, times unit costs fitted over "
+         "the timing runs and the fractional sweep of the same run",
          "nc5 (paper rounding) and nc5_frac (fractional allocation) of one real map, interleaved",
          {0.5, 1.5}, "0.5 <= beta <= 1.5", "beta = 1 when rounding explains the excess, 0 when it has none"},
         {"5c", "(9) agrees worse at small n_C than at large (Tables 3-4)",

@@ -535,12 +535,12 @@ Judged claimTimeModel(const RadiusRun& d, const Manifest& m, const ReplicatedSum
     return j;
 }
 
-// (2) with counted work: the camera and merge phases per iteration as a linear function of the camera rays,
-// shadow rays, grid queries and photons tested, plus a constant (the fixed cost); the unit costs by least
+// (2) with counted work: the camera and merge phases per iteration as a linear function of the camera rays
+// and the photons tested, plus a constant (the fixed cost); the unit costs by least
 // squares over the section-5 timing runs and the fractional sweep of the same interleaved run (members whose
 // times no other claim compares with a model, so that one render's odd time cannot move the fit).
 struct CountedWorkModel {
-    std::vector<double> unitCosts;  // constant, per camera ray, shadow ray, query, photon tested
+    std::vector<double> unitCosts;  // constant, per camera ray, per photon tested
     double predict(const RenderRun& run) const {
         const std::vector<double> x = run.meanCounters();
         double t = unitCosts[0];

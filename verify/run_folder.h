@@ -54,9 +54,11 @@ struct RenderRun {
 
     // Per iteration, averaged: camera paths, camera rays, shadow rays, grid queries, photons tested.
     std::vector<double> counters;
-    static constexpr size_t kCounters = 4;  // the work counters (all but camera paths)
-    // The work counters: camera rays, shadow rays, queries, photons tested.
-    std::vector<double> meanCounters() const { return {counters.begin() + 1, counters.end()}; }
+    // The work of the camera and merge phases as counted-work models it: camera rays (the shadow rays and
+    // queries go with them, about one each per path, too alike across renders to tell apart) and photons
+    // tested (which grow with N_L).
+    static constexpr size_t kCounters = 2;
+    std::vector<double> meanCounters() const { return {counters[1], counters[4]}; }
 
     bool valid(size_t p) const { return objectId[p] >= 0 && cameraPaths[p] > 0; }
     // The measured variance of one iteration's worth of pixel p: the mean of its batch variances.
