@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 #include <map>
+#include <tuple>
 #include <string>
 
 #include "ref/core/error.h"
@@ -238,6 +239,19 @@ TEST_CASE("verify: a small box noisier than the walls fails 8b alone", "[verify]
     requireVerdicts(judge(run, "break_8b"), {"8b R=0.0083"});
 }
 
+TEST_CASE("verify: beyond the paper, each objective that loses on its own measure fails 9a, 9b, 9c alone",
+          "[verify]") {
+    // rms twice slower: it no longer reaches the RMS target first; likewise relative; rms twice faster: it beats
+    // the paper's rays on the worst region too.
+    const std::vector<std::tuple<const char*, double, const char*>> breaks = {
+        {"rms", 2.0, "9a R=0.0083"}, {"relative", 3.0, "9b R=0.0083"}, {"rms", 0.5, "9c R=0.0083"}};
+    for (const auto& [name, factor, id] : breaks) {
+        Run run = bdpm::fixture::makeRun({});
+        bdpm::fixture::scaleTime(first(run).member(name), factor);
+        requireVerdicts(judge(run, std::string("break_") + id[0] + id[1]), {id});
+    }
+}
+
 namespace {
 
 double sumOf(const std::vector<double>& values) {
@@ -379,6 +393,45 @@ std::vector<EdgeCase> edgeCases() {
              }
              bdpm::fixture::scaleTime(uniform, worstOptimal / worstUniform);
          }},
+        {"9a R=0.0083", plain,
+         [](Run& r) {
+             // rms exactly as fast as the paper's rays in mean sigma.
+             const Member& optimal = first(r).member("optimal");
+             Member& rms = first(r).member("rms");
+             bdpm::fixture::scaleTime(rms, sumOf(optimal.variance) * cpuOf(optimal) / (sumOf(rms.variance) * cpuOf(rms)));
+         }},
+        {"9b R=0.0083", plain,
+         [](Run& r) {
+             // relative exactly as fast as the paper's rays in mean variance over the squared brightness.
+             RadiusData& d = first(r);
+             double mean = 0;
+             for (double l : d.luminance) mean += l / d.luminance.size();
+             auto relative = [&](const Member& m) {
+                 double sum = 0;
+                 for (size_t p = 0; p < m.variance.size(); ++p)
+                     sum += m.variance[p] / std::pow(std::max(d.luminance[p], 0.05 * mean), 2);
+                 return sum * cpuOf(m);
+             };
+             Member& chosen = d.member("relative");
+             bdpm::fixture::scaleTime(chosen, relative(d.member("optimal")) / relative(chosen));
+         }},
+        {"9c R=0.0083", plain,
+         [](Run& r) {
+             // rms as fast as the paper's rays on the worst region.
+             RadiusData& d = first(r);
+             auto worst = [&](const Member& m) {
+                 double w = 0;
+                 for (int region = 0; region < 4; ++region) {
+                     double v = 0, n = 0;
+                     for (size_t p = 0; p < m.variance.size(); ++p)
+                         if (static_cast<int>(d.objectId[p]) == region) v += m.variance[p], n += 1;
+                     w = std::max(w, v / n);
+                 }
+                 return w * cpuOf(m);
+             };
+             Member& rms = d.member("rms");
+             bdpm::fixture::scaleTime(rms, worst(d.member("optimal")) / worst(rms));
+         }},
         {"8a R=0.0083", plain,
          [](Run& r) {
              // The noise of n_C = 50 as inhomogeneous as that of n_C = 5.
@@ -403,15 +456,24 @@ std::vector<EdgeCase> edgeCases() {
 
 }  // namespace
 
-TEST_CASE("verify: every claim with its truth on the edge of its band is undecided, never passed", "[verify]") {
+TEST_CASE("verify: every claim with its truth on the edge of its band is undecided, never failed", "[verify]") {
+    // At the edge a claim PASSes with probability 5 % by design (its 90 % interval inside the band) and FAILs
+    // with probability alpha: over three noise seeds it must be UNDECIDED at least twice and never FAIL.
     for (const EdgeCase& edge : edgeCases()) {
-        Run run = bdpm::fixture::makeRun(edge.options);
-        edge.toEdge(run);
-        std::string name = std::string("edge_") + edge.id;
-        std::replace(name.begin(), name.end(), ' ', '_');
-        const auto verdicts = judge(run, name);
+        int undecided = 0;
+        for (unsigned seed : {1u, 2u, 3u}) {
+            Run run = bdpm::fixture::makeRun(edge.options);
+            run.options.seed = seed;
+            edge.toEdge(run);
+            std::string name = std::string("edge_") + edge.id;
+            std::replace(name.begin(), name.end(), ' ', '_');
+            const Verdict verdict = judge(run, name).at(edge.id);
+            INFO(edge.id << " seed " << seed);
+            CHECK(verdict != Verdict::Fail);
+            undecided += verdict == Verdict::Undecided;
+        }
         INFO(edge.id);
-        CHECK(bdpm::verify::verdictName(verdicts.at(edge.id)) == std::string("UNDECIDED"));
+        CHECK(undecided >= 2);
     }
 }
 

@@ -13,6 +13,7 @@
 #include "ref/io/json.h"
 #include "ref/io/run_schema.h"
 #include "ref/io/timing_sums_json.h"
+#include "ref/optimiser/objectives.h"
 #include "ref/optimiser/optimiser.h"
 #include "ref/optimiser/ray_rounding.h"
 #include "verify/layout.h"
@@ -152,6 +153,21 @@ void addMembers(RadiusData& d, int size) {
             add(lightPathVariant(n, triple), nl, cameraRayMap(d.V, d.B, nl, n).rays, "paper",
                 triple ? "3 N_L*" : "N_L*/3", n);
         }
+    // Beyond the paper: the rays of the other objectives, each with both roundings, and the exact variant.
+    add(fractionalOf(kOptimalMember), double(best.lightPathCount),
+        best.cameraRayMap, "fractional", "the paper's optimum, fractional allocation", best.meanCameraRays);
+    ObjectiveInputs inputs{d.V, d.B, d.C, d.luminance, d.sums, PixelTimes{d.tC, d.tM}};
+    for (const char* name : kObjectives) {
+        ObjectiveSettings settings;
+        settings.objective = parseObjective(name);
+        const OptimalRays chosen = optimiseForObjective(inputs, settings).rays;
+        for (const bool fractional : {false, true})
+            add(fractional ? fractionalOf(name) : name, double(chosen.lightPathCount), chosen.cameraRayMap,
+                fractional ? "fractional" : "paper", std::string("the rays for ") + name, chosen.meanCameraRays);
+    }
+    const OptimalRays exact = optimise(d.V, d.B, d.C, d.sums, 0.1, 5, 50, true);
+    add(kExactMember, double(exact.lightPathCount), exact.cameraRayMap, "paper", "the exact variant",
+        exact.meanCameraRays);
     const double uniformRays = std::max(1.0, std::round(paperMean(best.cameraRayMap)));
     add(kUniformMember, double(best.lightPathCount), std::vector<double>(pixels, uniformRays), "paper",
         "uniform baseline", uniformRays);
@@ -188,7 +204,7 @@ Json objectsJson() {
 
 // A render folder: render.exr, render.json, checkpoints.exr.
 void writeRender(const std::string& dir, const Member& m, const RadiusData& d, const RunOptions& options,
-                 std::mt19937_64& random, double seed) {
+                 std::mt19937_64& random, double seed, bool converged = false) {
     makeDir(dir);
     std::normal_distribution<double> normal;
     const size_t pixels = m.variance.size();
@@ -208,7 +224,9 @@ void writeRender(const std::string& dir, const Member& m, const RadiusData& d, c
     const double cpu = m.cpuLight + m.cpuCamera + m.cpuMerge;
     std::vector<double> mean(pixels);
     for (int n = 1;; n = std::min(2 * n, m.iterations)) {
-        for (size_t p = 0; p < pixels; ++p) mean[p] = d.luminance[p] + std::sqrt(m.variance[p] / n) * normal(random);
+        // The converged reference is taken as converged: its image is the truth.
+        for (size_t p = 0; p < pixels; ++p)
+            mean[p] = d.luminance[p] + (converged ? 0.0 : std::sqrt(m.variance[p] / n) * normal(random));
         put(checkpoints, channel::checkpointMean(n), mean);
         Json entry = Json::object();
         entry[key::kCheckpointIterations] = n;
@@ -361,7 +379,7 @@ void writeRun(const Run& run, const std::string& out) {
         writeFileAtomic(dir + "/" + kSetFile, set.dump());
         Member converged = d.members.front();
         converged.iterations = 512;
-        writeRender(dir + "/" + kConverged, converged, d, run.options, random, 8);
+        writeRender(dir + "/" + kConverged, converged, d, run.options, random, 8, true);
     }
     Json manifest = Json::object();
     manifest["profile"] = "synthetic";

@@ -95,6 +95,19 @@ const std::vector<ClaimSpec>& claimTable() {
          "log(sqrt(mean sigma) of the small box / the same of the walls), at n_C = 5 and 50",
          "nc5 and nc50, regions 'smallbox' and 'walls' (SKIP without them)", {-INFINITY, 0}, "< 0 at both",
          "the paper: 0.22-0.75 against the walls' 1.45-1.8"},
+        {"9a", "beyond the paper: the rays chosen for the RMS error reach an RMS target no later than the paper's",
+         "log(time to a target, rms / the same, optimal): the time to an error e is sigma/e^2, sigma the mean "
+         "measured variance times the CPU time per iteration (the report's checkpoints show the same against the "
+         "converged image)", "rms and optimal (paper rounding), every pixel that sees the scene (SKIP without them)",
+         {-INFINITY, 0}, "<= 0", "an objective must win on its own measure (issue 'beyond the paper')"},
+        {"9b", "beyond the paper: the rays chosen for the relative error reach a relative-RMS target no later",
+         "as 9a with the relative error: each pixel's variance over its squared brightness (the converged "
+         "image's, floored at 5 % of the mean)", "relative and optimal (SKIP without them)", {-INFINITY, 0}, "<= 0",
+         "as 9a"},
+        {"9c", "beyond the paper: the paper's rays reach a worst-region target no later than the others'",
+         "log(time to a target, optimal / the same, rms) and (optimal / relative) for the worst region's mean "
+         "variance", "optimal, rms, relative, regions with >= 16 pixels (SKIP without them)", {-INFINITY, 0},
+         "<= 0 for both", "the paper's optimum is the one for the worst pixel"},
     };
     return table;
 }

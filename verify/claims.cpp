@@ -11,6 +11,7 @@
 #include "ref/io/run_schema.h"
 #include "ref/optimiser/paper_formulas.h"
 #include "verify/claim_table.h"
+#include "verify/error_curves.h"
 #include "verify/layout.h"
 #include "verify/run_folder.h"
 
@@ -721,6 +722,69 @@ Judged claimSmallBoxBelow(const RadiusRun& d, const Manifest& m, double alpha) {
     return j;
 }
 
+// Claims 9a-9c: the time a choice of rays needs to reach an error e is its error measure's sigma over e^2,
+// sigma the mean (over the measure's pixels) of the measured variance, weighted as the measure weighs the
+// pixels, times the CPU time per iteration: the variance maps measure it far more precisely than one
+// checkpoint's error against the reference (whose precision is that of a mean over the image's pixels).
+Replicated measureSigma(const RadiusRun& d, const RenderRun& run, ErrorMeasure measure) {
+    const RenderRun& reference = d.converged;
+    std::vector<char> valid = validIn({&run});
+    double meanLuminance = 0;
+    int seen = 0;
+    for (size_t p = 0; p < valid.size(); ++p)
+        if (valid[p] && reference.objectId[p] >= 0) meanLuminance += reference.mean[p], ++seen;
+    meanLuminance /= std::max(1, seen);
+    const double floor = kRelativeFloor * meanLuminance;
+    std::vector<Replicated> inputs = {cpuPerIteration(run)};
+    if (measure == ErrorMeasure::WorstRegion) {
+        for (size_t region = 0; region < run.objects.size(); ++region) {
+            const std::vector<char> mask = andRegion(valid, run, static_cast<int>(region));
+            if (count(mask) >= kMinRegionPixels) inputs.push_back(maskedVariance(run, mask));
+        }
+        return combine(inputs, [](const std::vector<double>& x) {
+            return x[0] * *std::max_element(x.begin() + 1, x.end());
+        });
+    }
+    // The relative measure weighs each pixel by 1 / max(I, floor)^2: a weighted copy of the variance batches.
+    RenderRun weighted = run;
+    if (measure == ErrorMeasure::RelativeRms)
+        for (std::vector<float>& batch : weighted.batchVariance)
+            for (size_t p = 0; p < batch.size(); ++p)
+                batch[p] = static_cast<float>(batch[p] / std::pow(std::max<double>(reference.mean[p], floor), 2));
+    inputs.push_back(maskedVariance(weighted, valid));
+    return combine(inputs, [](const std::vector<double>& x) { return x[0] * x[1]; });
+}
+
+Judged claimObjectiveWins(const RadiusRun& d, const std::string& id, double alpha) {
+    for (const char* name : {kObjectives[0], kObjectives[1]})
+        if (!d.renders.count(name)) return skipped("the profile has no renders of the other objectives");
+    struct Comparison {
+        std::string faster, slower;
+        ErrorMeasure measure;
+    };
+    std::vector<Comparison> comparisons;
+    if (id == "9a") comparisons = {{"rms", kOptimalMember, ErrorMeasure::Rms}};
+    if (id == "9b") comparisons = {{"relative", kOptimalMember, ErrorMeasure::RelativeRms}};
+    if (id == "9c")
+        comparisons = {{kOptimalMember, "rms", ErrorMeasure::WorstRegion},
+                       {kOptimalMember, "relative", ErrorMeasure::WorstRegion}};
+    std::vector<Estimate> cells;
+    std::string statistic;
+    for (const Comparison& c : comparisons) {
+        const Replicated ratio = combine(
+            {measureSigma(d, d.render(c.faster), c.measure), measureSigma(d, d.render(c.slower), c.measure)},
+            [](const std::vector<double>& x) { return std::log(x[0] / x[1]); });
+        cells.push_back(estimateOf(ratio));
+        statistic += std::string(errorMeasureName(c.measure)) + ": " + c.faster + " / " + c.slower +
+                     fmt(" %.3f; ", std::exp(ratio.value));
+    }
+    Judged j;
+    j.decision = decideEvery(cells, claimSpec(id).band, alpha, nullptr);
+    j.statistic = "time to target " + statistic;
+    j.why = "each objective's own measure, from the measured variance and CPU time";
+    return j;
+}
+
 }  // namespace
 
 CheckResult evaluateClaims(const std::string& out) {
@@ -758,6 +822,7 @@ CheckResult evaluateClaims(const std::string& out) {
         add("7", claimBeatsUniform(d, alpha), true);
         add("8a", claimHomogeneityGrows(d, manifest, alpha), true);
         add("8b", claimSmallBoxBelow(d, manifest, alpha), true);
+        for (const char* id : {"9a", "9b", "9c"}) add(id, claimObjectiveWins(d, id, alpha), true);
     }
     result.claims.push_back(report("6", "", claimSmallRadius(radii, sums, manifest, alpha), true));
     return result;

@@ -40,6 +40,10 @@ struct ErrorCurve {
     bool reached = false;  // a checkpoint already had an error <= the target (else extrapolated)
 };
 
+// The error targets of the time-to-target comparisons: 3 % of the mean luminance (RMS, worst region), 3 %
+// relative.
+constexpr double kErrorTarget = 0.03;
+
 // The brightness floor of the relative error: pixels darker than this fraction of the image mean count as
 // that bright, so that the nearly black pixels do not decide it.
 constexpr double kRelativeFloor = 0.05;

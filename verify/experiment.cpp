@@ -121,8 +121,9 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
     std::vector<double> sweep = profile.paperSweep;
     for (double n : profile.fractionalSweep)
         if (std::find(sweep.begin(), sweep.end(), n) == sweep.end()) sweep.push_back(n);
-    // Two estimates, timing, the optimum, one optimize per n_C, the render set, the converged render.
-    const int stepsPerRadius = 6 + static_cast<int>(sweep.size());
+    // Two estimates, timing, the optimum, rms, relative and exact, one optimize per n_C, the render set, the
+    // converged render.
+    const int stepsPerRadius = 9 + static_cast<int>(sweep.size());
     Runner bdpm(bdpmPath, out + "/bdpm.log", stepsPerRadius * static_cast<int>(profile.radii.size()) + 1);
     const std::string scenePath = out + "/" + kSceneCopy;
     writeScene(scene, scenePath, profile.width, profile.height);
@@ -169,12 +170,20 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
                             "--smooth", std::to_string(profile.smoothRadius), "--smooth-tolerance",
                             number(profile.smoothTolerance), "--seed", seedArg()})))
             return 1;
-        auto optimise = [&](const std::string& folder, double ncMin, double ncMax) {
-            return bdpm.call("optimal rays into " + folder + at,
-                             {"optimize", "--coeffs", coeffs, "--timing", timingJson, "--eps", number(profile.eps),
-                              "--nc-min", number(ncMin), "--nc-max", number(ncMax), "--out", dir + "/" + folder});
+        auto optimise = [&](const std::string& folder, double ncMin, double ncMax,
+                            const std::vector<std::string>& extra = {}) {
+            std::vector<std::string> args = {"optimize", "--coeffs", coeffs, "--timing", timingJson, "--eps",
+                                             number(profile.eps), "--nc-min", number(ncMin), "--nc-max",
+                                             number(ncMax), "--out", dir + "/" + folder};
+            args.insert(args.end(), extra.begin(), extra.end());
+            return bdpm.call("optimal rays into " + folder + at, args);
         };
         if (optimise(kOptimal, profile.ncMin, profile.ncMax)) return 1;
+        // Beyond the paper: the rays for the other errors, and the exact variant that keeps C.
+        for (const char* objective : kObjectives)
+            if (optimise(objectiveFolder(objective), profile.ncMin, profile.ncMax, {"--objective", objective}))
+                return 1;
+        if (optimise(objectiveFolder(kExactMember), profile.ncMin, profile.ncMax, {"--exact"})) return 1;
         for (double n : sweep)
             if (optimise(optimiseFolder(n), n, n)) return 1;
 
@@ -246,6 +255,22 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
             }
         // The uniform baseline with the optimum's N_L and mean rays; the common default of one path per pixel.
         const double uniformRays = std::max(1.0, std::round(optimal.at("mean_N_C_paper_rounding").number()));
+        // Beyond the paper: each choice of rays with the paper's rounding and with fractional allocation.
+        const std::string optimalMap = dir + "/" + kOptimal + "/optimal.exr";
+        addMember(fractionalOf(kOptimalMember), optimal.at("light_paths").number(), optimalMap, "fractional",
+                  "the paper's optimum, fractional allocation", optimal.at("n_C").number());
+        for (const std::string objective : {std::string(kObjectives[0]), std::string(kObjectives[1])}) {
+            const Json chosen = readJsonFile(dir + "/" + objectiveFolder(objective) + "/optimal.json");
+            const std::string map = dir + "/" + objectiveFolder(objective) + "/optimal.exr";
+            for (const bool fractional : {false, true})
+                addMember(fractional ? fractionalOf(objective) : objective, chosen.at("light_paths").number(), map,
+                          fractional ? "fractional" : "paper", "the rays chosen for the " + objective + " error",
+                          chosen.at("n_C").number());
+        }
+        const Json exact = readJsonFile(dir + "/" + objectiveFolder(kExactMember) + "/optimal.json");
+        addMember(kExactMember, exact.at("light_paths").number(),
+                  dir + "/" + objectiveFolder(kExactMember) + "/optimal.exr", "paper",
+                  "the exact variant of (5), with C", exact.at("n_C").number());
         const std::string uniformPath = dir + "/" + kMaps + "/uniform.exr";
         writeMap(uniformPath, profile.width, profile.height, std::vector<double>(pixels, uniformRays));
         addMember(kUniformMember, optimal.at("light_paths").number(), uniformPath, "paper", "uniform baseline",

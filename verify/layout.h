@@ -45,6 +45,12 @@ inline std::string optimiseFolder(double meanRays) { return "opt_nc" + number(me
 constexpr const char* kOptimalMember = "optimal";  // the paper's optimum, paper rounding
 constexpr const char* kUniformMember = "uniform";  // the same N_L and mean rays, uniform
 constexpr const char* kDefaultMember = "default";  // 1 camera path per pixel, N_L = pixels
+// Beyond the paper: the rays bdpm optimize --objective chooses for other errors (and --exact), each also with
+// fractional allocation; "optimal_frac" is the paper's map with fractional allocation.
+const char* const kObjectives[] = {"rms", "relative"};
+constexpr const char* kExactMember = "exact";
+inline std::string objectiveFolder(const std::string& objective) { return "opt_" + objective; }
+inline std::string fractionalOf(const std::string& member) { return member + "_frac"; }
 // The paper's sweep (paper rounding) and the fractional sweep, at N_L*(n_C) with the map (5).
 inline std::string paperMember(double meanRays) { return "nc" + number(meanRays); }
 inline std::string fractionalMember(double meanRays) { return "nc" + number(meanRays) + "_frac"; }

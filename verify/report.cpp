@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <map>
 
 #include "ref/io/exr_io.h"
 #include "ref/io/json.h"
@@ -277,74 +278,106 @@ std::string radiusSection(Report& report, const std::string& out, const Manifest
         if (reference.objectId[p] >= 0) meanLuminance += reference.mean[p], ++count;
     meanLuminance /= std::max(1, count);
     Json radiusJson = Json::object();
-    const std::vector<std::string> compared = {kOptimalMember, kUniformMember, kDefaultMember};
-    std::string timeTable = "<table><tr><th>measure</th><th>target</th>";
-    for (const std::string& name : compared) timeTable += "<th>" + name + ": time to target, CPU s</th>";
-    timeTable += "<th>uniform / optimal</th><th>default / optimal</th></tr>";
-    for (ErrorMeasure measure : {ErrorMeasure::Rms, ErrorMeasure::RelativeRms, ErrorMeasure::WorstRegion}) {
-        const double target = measure == ErrorMeasure::RelativeRms ? 0.03 : 0.03 * meanLuminance;
-        std::vector<PlotSeries> series;
-        std::vector<ErrorCurve> curves;
+    // Plotted: the paper's rays, the two baselines and the rays of the other objectives (paper rounding); the
+    // table adds fractional allocation and the exact variant, where the set has them.
+    std::vector<std::string> plotted = {kOptimalMember, kUniformMember, kDefaultMember};
+    std::vector<std::string> tabled = {kOptimalMember, fractionalOf(kOptimalMember), kExactMember};
+    for (const char* objective : kObjectives) {
+        plotted.push_back(objective);
+        tabled.insert(tabled.end(), {objective, fractionalOf(objective)});
+    }
+    tabled.insert(tabled.end(), {kUniformMember, kDefaultMember});
+    const auto present = [&](std::vector<std::string> names) {
+        names.erase(std::remove_if(names.begin(), names.end(), [&](const std::string& n) { return !d.renders.count(n); }),
+                    names.end());
+        return names;
+    };
+    plotted = present(plotted), tabled = present(tabled);
+    const std::vector<ErrorMeasure> measures = {ErrorMeasure::Rms, ErrorMeasure::RelativeRms, ErrorMeasure::WorstRegion};
+    std::map<std::string, std::vector<ErrorCurve>> curves;  // per member, per measure
+    std::vector<double> targets;
+    for (ErrorMeasure measure : measures) {
+        const double target = measure == ErrorMeasure::RelativeRms ? kErrorTarget : kErrorTarget * meanLuminance;
+        targets.push_back(target);
         Json measureJson = Json::object();
         measureJson["target"] = target;
-        for (size_t c = 0; c < compared.size(); ++c) {
-            const ErrorCurve curve = errorCurve(d.render(compared[c]), reference, measure, target);
-            curves.push_back(curve);
-            PlotSeries points{compared[c] + " (measured)", kColours[c], {}, {}, {}, PlotSeries::Style::Points};
-            PlotSeries extrapolated{compared[c] + ": sqrt(sigma/t) beyond the last checkpoint (extrapolated)", kColours[c],
-                                    {}, {}, {}, PlotSeries::Style::DashedLine};
-            Json points_ = Json::array();
+        std::vector<PlotSeries> series;
+        for (size_t c = 0; c < tabled.size(); ++c) {
+            const ErrorCurve curve = errorCurve(d.render(tabled[c]), reference, measure, target);
+            curves[tabled[c]].push_back(curve);
+            Json points = Json::array();
             for (const ErrorPoint& point : curve.points) {
-                points.x.push_back(point.cpuSeconds), points.y.push_back(point.error), points.yError.push_back(point.errorStderr);
-                Json p = Json::object();
-                p["iterations"] = point.iterations;
-                p["cpu_seconds"] = point.cpuSeconds;
-                p["error"] = point.error;
-                p["error_stderr"] = point.errorStderr;
-                points_.push(p);
+                Json entry = Json::object();
+                entry["iterations"] = point.iterations;
+                entry["cpu_seconds"] = point.cpuSeconds;
+                entry["error"] = point.error;
+                entry["error_stderr"] = point.errorStderr;
+                points.push(entry);
             }
-            if (!curve.points.empty() && !curve.reached && curve.timeToTarget > curve.points.back().cpuSeconds)
-                for (double t = curve.points.back().cpuSeconds; t <= curve.timeToTarget * 1.01; t *= 1.2)
-                    extrapolated.x.push_back(t), extrapolated.y.push_back(std::sqrt(curve.sigma / t));
-            series.push_back(points);
-            if (!extrapolated.x.empty()) series.push_back(extrapolated);
             Json entry = Json::object();
-            entry["points"] = points_;
+            entry["points"] = points;
             entry["sigma"] = curve.sigma;
             entry["time_to_target"] = curve.timeToTarget;
             entry["time_to_target_stderr"] = curve.timeToTargetStderr;
             entry["reached"] = curve.reached;
-            measureJson[compared[c]] = entry;
+            measureJson[tabled[c]] = entry;
+            const auto shown = std::find(plotted.begin(), plotted.end(), tabled[c]);
+            if (shown == plotted.end()) continue;
+            const std::string colour = kColours[(shown - plotted.begin()) % 8];
+            PlotSeries measured{tabled[c] + " (measured)", colour, {}, {}, {}, PlotSeries::Style::Points};
+            PlotSeries extrapolated{tabled[c] + ": sqrt(sigma/t) beyond the last checkpoint (extrapolated)", colour,
+                                    {}, {}, {}, PlotSeries::Style::DashedLine};
+            for (const ErrorPoint& point : curve.points)
+                measured.x.push_back(point.cpuSeconds), measured.y.push_back(point.error),
+                    measured.yError.push_back(point.errorStderr);
+            if (!curve.points.empty() && !curve.reached && curve.timeToTarget > curve.points.back().cpuSeconds)
+                for (double t = curve.points.back().cpuSeconds; t <= curve.timeToTarget * 1.01; t *= 1.2)
+                    extrapolated.x.push_back(t), extrapolated.y.push_back(std::sqrt(curve.sigma / t));
+            series.push_back(measured);
+            if (!extrapolated.x.empty()) series.push_back(extrapolated);
         }
         PlotSeries targetLine{"target", "#bbbbbb", {}, {}, {}, PlotSeries::Style::Line};
         double tMin = INFINITY, tMax = 0;
-        for (const PlotSeries& s : series)
-            for (double x : s.x) tMin = std::min(tMin, x), tMax = std::max(tMax, x);
+        for (const PlotSeries& series_ : series)
+            for (double x : series_.x) tMin = std::min(tMin, x), tMax = std::max(tMax, x);
         targetLine.x = {tMin, tMax}, targetLine.y = {target, target};
         series.push_back(targetLine);
         html += svgPlot(std::string(errorMeasureName(measure)) + " against CPU time", "CPU seconds",
                         errorMeasureName(measure), series, true);
-        auto ratio = [&](size_t a, size_t b) {
-            const double r = curves[a].timeToTarget / curves[b].timeToTarget;
-            const double se = r * std::hypot(curves[a].timeToTargetStderr / curves[a].timeToTarget,
-                                             curves[b].timeToTargetStderr / curves[b].timeToTarget);
-            return fmt("%.2f &plusmn; %.2f", r, se);
-        };
-        timeTable += "<tr><td>" + std::string(errorMeasureName(measure)) + fmt("</td><td>%.3g</td>", target);
-        for (const ErrorCurve& curve : curves)
-            timeTable += fmt("<td>%.3g &plusmn; %.2g%s</td>", curve.timeToTarget, curve.timeToTargetStderr,
-                             curve.reached ? "" : " (extrapolated)");
-        timeTable += "<td>" + ratio(1, 0) + "</td><td>" + ratio(2, 0) + "</td></tr>";
-        measureJson["ratio_uniform_over_optimal"] = curves[1].timeToTarget / curves[0].timeToTarget;
-        measureJson["ratio_default_over_optimal"] = curves[2].timeToTarget / curves[0].timeToTarget;
         radiusJson[errorMeasureName(measure)] = measureJson;
     }
     html += caption("lower is better; each point is a checkpoint of the render (after 1, 2, 4, ... iterations) with its "
                     "error bar, against the converged image of the optimal rays (noise only: BDPM's bias is common to "
                     "both). The errors fall as 1/sqrt(time); dashed lines extrapolate that law to the target where a "
-                    "render stopped before reaching it. The optimal rays are made for the worst pixel, so they should "
-                    "win on the worst region, not necessarily on the RMS.");
-    html += timeTable + "</table>";
+                    "render stopped before reaching it. The paper's rays are made for the worst pixel, so they should "
+                    "win on the worst region; the rms rays on the RMS error, the relative rays on the relative error "
+                    "(claims 9a-9c).");
+    // The time each choice needs to reach each target, and its ratios to the paper's rays and to the default.
+    auto ratio = [&](const ErrorCurve& a, const ErrorCurve& b) {
+        const double r = a.timeToTarget / b.timeToTarget;
+        const double se = r * std::hypot(a.timeToTargetStderr / a.timeToTarget, b.timeToTargetStderr / b.timeToTarget);
+        return fmt("%.2f &plusmn; %.2f", r, se);
+    };
+    std::string table = "<table><tr><th>rays</th>";
+    for (size_t k = 0; k < measures.size(); ++k)
+        table += std::string("<th>") + errorMeasureName(measures[k]) + fmt(" (target %.3g): CPU s", targets[k]) +
+                 "</th><th>/ optimal</th><th>/ default</th>";
+    table += "</tr>";
+    for (const std::string& name : tabled) {
+        table += "<tr><td>" + escapeHtml(name) + "</td>";
+        for (size_t k = 0; k < measures.size(); ++k) {
+            const ErrorCurve& curve = curves[name][k];
+            table += fmt("<td>%.3g &plusmn; %.2g%s</td>", curve.timeToTarget, curve.timeToTargetStderr,
+                         curve.reached ? "" : " (extrapolated)");
+            table += "<td>" + ratio(curve, curves[kOptimalMember][k]) + "</td><td>" +
+                     (curves.count(kDefaultMember) ? ratio(curve, curves[kDefaultMember][k]) : std::string("-")) + "</td>";
+        }
+        table += "</tr>";
+    }
+    html += table + "</table>" +
+            caption("the time to reach each target: measured where a checkpoint got there, else extrapolated from "
+                    "the last checkpoint by the 1/time law (labelled). Ratios below 1 are faster than the paper's rays "
+                    "(or the default of one camera path per pixel).");
     errorJson[fmt("R%.4f", d.radius)] = radiusJson;
     (void)out;
     return html;
