@@ -6,8 +6,8 @@
 #include <cmath>
 #include <functional>
 #include <map>
-#include <tuple>
 #include <string>
+#include <tuple>
 
 #include "ref/core/error.h"
 #include "ref/io/exr_io.h"
@@ -48,8 +48,7 @@ void requireVerdicts(const std::map<std::string, Verdict>& verdicts, const std::
         const bool fails = std::find(failing.begin(), failing.end(), id) != failing.end();
         const bool skips = std::find(skipped.begin(), skipped.end(), id) != skipped.end();
         INFO(id);
-        CHECK(bdpm::verify::verdictName(verdict) ==
-              std::string(fails ? "FAIL" : skips ? "SKIP" : "PASS"));
+        CHECK(bdpm::verify::verdictName(verdict) == std::string(fails ? "FAIL" : skips ? "SKIP" : "PASS"));
     }
 }
 
@@ -99,11 +98,13 @@ TEST_CASE("verify: C twice too large where it matters fails 1c alone", "[verify]
 }
 
 TEST_CASE("verify: a prediction wrong block by block but right on average fails 1d alone", "[verify]") {
-    // A checkerboard of blocks of width/8 with the prediction 40 % high and 40 % low: region sums hardly move.
+    // A checkerboard of blocks of width/8 with the prediction 40 % high and 40 % low: region sums hardly
+    // move.
     Run run = bdpm::fixture::makeRun({});
     const int size = run.options.size, side = size / 8;
     for (int y = 0; y < size; ++y)
-        for (int x = 0; x < size; ++x) first(run).checkScale[y * size + x] = ((x / side + y / side) % 2) ? 1.4 : 0.6;
+        for (int x = 0; x < size; ++x)
+            first(run).checkScale[y * size + x] = ((x / side + y / side) % 2) ? 1.4 : 0.6;
     requireVerdicts(judge(run, "break_1d"), {"1d R=0.0083"});
 }
 
@@ -124,7 +125,8 @@ TEST_CASE("verify: uniform rays labelled optimal fail 2b", "[verify]") {
     Member& optimal = first(run).member("optimal");
     const Member& uniform = first(run).member("uniform");
     double optimalSum = 0, uniformSum = 0;
-    for (size_t p = 0; p < optimal.variance.size(); ++p) optimalSum += optimal.variance[p], uniformSum += uniform.variance[p];
+    for (size_t p = 0; p < optimal.variance.size(); ++p)
+        optimalSum += optimal.variance[p], uniformSum += uniform.variance[p];
     for (size_t p = 0; p < optimal.variance.size(); ++p)
         optimal.variance[p] = uniform.variance[p] * optimalSum / uniformSum;
     // The noise of optimal no longer follows (D) with its rays: 1a, 1b, 1d and 2c read it too.
@@ -146,20 +148,23 @@ TEST_CASE("verify: pixels that rounding served as if it had not fail 2c", "[veri
     const auto verdicts = judge(run, "break_2c");
     CHECK(verdicts.at("2c R=0.0083") == Verdict::Fail);
     for (const auto& [id, verdict] : verdicts)
-        if (id != "2c R=0.0083" && id != "1a R=0.0083" && id != "1d R=0.0083") CHECK(verdict != Verdict::Fail);
+        if (id != "2c R=0.0083" && id != "1a R=0.0083" && id != "1d R=0.0083")
+            CHECK(verdict != Verdict::Fail);
 }
 
 TEST_CASE("verify: a reversed sweep and a flat sweep fail 3 alone", "[verify]") {
     for (const bool flat : {false, true}) {
         Run run = bdpm::fixture::makeRun({});
         RadiusData& d = first(run);
-        // sigma(n_C) made to rise as (S) falls (reversed), or constant (flat), by scaling each member's noise.
+        // sigma(n_C) made to rise as (S) falls (reversed), or constant (flat), by scaling each member's
+        // noise.
         const Member& last = d.member("nc50_frac");
         const double lastSigma = (last.cpuLight + last.cpuCamera + last.cpuMerge);
         for (const char* name : {"nc0.5_frac", "nc1_frac", "nc2_frac", "nc5_frac", "nc50_frac"}) {
             Member& m = d.member(name);
             double mean = 0, lastMean = 0;
-            for (size_t p = 0; p < m.variance.size(); ++p) mean += m.variance[p], lastMean += last.variance[p];
+            for (size_t p = 0; p < m.variance.size(); ++p)
+                mean += m.variance[p], lastMean += last.variance[p];
             const double sigma = mean * (m.cpuLight + m.cpuCamera + m.cpuMerge);
             const double target = lastMean * lastSigma * (flat ? 1.0 : lastMean * lastSigma / sigma);
             bdpm::fixture::scaleVariance(m, target / sigma);
@@ -188,15 +193,17 @@ TEST_CASE("verify: rounding that costs no time fails 5b alone", "[verify]") {
     Run run = bdpm::fixture::makeRun({});
     Member& paper = first(run).member("nc5");
     Member& fractional = first(run).member("nc5_frac");
-    bdpm::fixture::scaleTime(fractional, (paper.cpuLight + paper.cpuCamera + paper.cpuMerge) /
-                                             (fractional.cpuLight + fractional.cpuCamera + fractional.cpuMerge));
+    bdpm::fixture::scaleTime(fractional,
+                             (paper.cpuLight + paper.cpuCamera + paper.cpuMerge) /
+                                 (fractional.cpuLight + fractional.cpuCamera + fractional.cpuMerge));
     requireVerdicts(judge(run, "break_5b"), {"5b R=0.0083"});
 }
 
 TEST_CASE("verify: (9) worse at n_C = 50 than at 5 fails 5c alone", "[verify]") {
     // n_C = 50 and its N_L variants 10 % slower: (9) stays within 25 % there, the ratios of 4b do not move.
     Run run = bdpm::fixture::makeRun({});
-    for (const char* name : {"nc50", "nc50_nl_third", "nc50_nl_triple"}) bdpm::fixture::scaleTime(first(run).member(name), 1.1);
+    for (const char* name : {"nc50", "nc50_nl_third", "nc50_nl_triple"})
+        bdpm::fixture::scaleTime(first(run).member(name), 1.1);
     requireVerdicts(judge(run, "break_5c"), {"5c R=0.0083"});
 }
 
@@ -206,7 +213,8 @@ TEST_CASE("verify: a smaller radius that needs fewer light paths fails 6", "[ver
     Run run = bdpm::fixture::makeRun(options);
     // The small radius's timing runs at N_L,high ten times faster in their merge phase: hat(B t_M) grows
     // relatively at the large radius, and N_L* of the small one falls below.
-    for (const char* name : {"timing_A", "timing_A_low", "timing_A_few"}) bdpm::fixture::scaleTime(run.radii[1].member(name), 0.1);
+    for (const char* name : {"timing_A", "timing_A_low", "timing_A_few"})
+        bdpm::fixture::scaleTime(run.radii[1].member(name), 0.1);
     const auto verdicts = judge(run, "break_6");
     CHECK(verdicts.at("6") == Verdict::Fail);
 }
@@ -225,7 +233,8 @@ TEST_CASE("verify: noise that grows less homogeneous with n_C fails 8a alone", "
     for (const char* name : {"nc50", "nc50_nl_third", "nc50_nl_triple"}) {
         Member& m = first(run).member(name);
         for (int y = 0; y < size; ++y)
-            for (int x = 0; x < size; ++x) m.variance[y * size + x] *= ((x / side + y / side) % 2) ? 3.0 : 0.1;
+            for (int x = 0; x < size; ++x)
+                m.variance[y * size + x] *= ((x / side + y / side) % 2) ? 3.0 : 0.1;
     }
     requireVerdicts(judge(run, "break_8a"), {"8a R=0.0083"});
 }
@@ -241,8 +250,8 @@ TEST_CASE("verify: a small box noisier than the walls fails 8b alone", "[verify]
 
 TEST_CASE("verify: beyond the paper, each objective that loses on its own measure fails 9a, 9b, 9c alone",
           "[verify]") {
-    // rms twice slower: it no longer reaches the RMS target first; likewise relative; rms twice faster: it beats
-    // the paper's rays on the worst region too.
+    // rms twice slower: it no longer reaches the RMS target first; likewise relative; rms twice faster: it
+    // beats the paper's rays on the worst pixels too.
     const std::vector<std::tuple<const char*, double, const char*>> breaks = {
         {"rms", 2.0, "9a R=0.0083"}, {"relative", 3.0, "9b R=0.0083"}, {"rms", 0.5, "9c R=0.0083"}};
     for (const auto& [name, factor, id] : breaks) {
@@ -279,7 +288,8 @@ void scaleDominated(RadiusData& d, const std::vector<std::string>& names, bool b
             double v = 0, b = 0;
             for (size_t p = 0; p < m.variance.size(); ++p)
                 if (static_cast<int>(d.objectId[p]) == region)
-                    v += d.V[p] / (m.lightPaths * m.used[p]), b += (1 - 1 / m.lightPaths) * d.B[p] / m.used[p];
+                    v += d.V[p] / (m.lightPaths * m.used[p]),
+                        b += (1 - 1 / m.lightPaths) * d.B[p] / m.used[p];
             if ((byV ? v : b) < 0.5 * (v + b)) continue;
             for (size_t p = 0; p < m.variance.size(); ++p)
                 if (static_cast<int>(d.objectId[p]) == region) m.variance[p] *= factor;
@@ -304,14 +314,17 @@ std::vector<EdgeCase> edgeCases() {
     RunOptions lightTerm = plain, sameRadii = plain;
     lightTerm.lightTerm = true;
     sameRadii.twoRadii = true;
-    const std::vector<std::string> claim1 = {"optimal", "uniform", "nc5_nl_third", "nc5_nl_triple", "nc10", "nc20"};
+    const std::vector<std::string> claim1 = {"optimal",       "uniform", "nc5_nl_third",
+                                             "nc5_nl_triple", "nc10",    "nc20"};
     return {
-        // The ceiling is every V-dominated cell of the fixture; the floor, walls and small box the B-dominated.
+        // The ceiling is every V-dominated cell of the fixture; the floor, walls and small box the
+        // B-dominated.
         {"1a R=0.0083", plain, [claim1](Run& r) { scaleDominated(first(r), claim1, true, 1.1); }},
         {"1b R=0.0083", plain, [claim1](Run& r) { scaleDominated(first(r), claim1, false, 1.1); }},
         {"1c R=0.0083", lightTerm,
          [](Run& r) {
-             for (const std::string& name : {"optimal", "uniform", "nc5_nl_third", "nc5_nl_triple", "nc10", "nc20"}) {
+             for (const std::string& name :
+                  {"optimal", "uniform", "nc5_nl_third", "nc5_nl_triple", "nc10", "nc20"}) {
                  Member& m = first(r).member(name);
                  for (size_t p = 0; p < m.variance.size(); ++p)
                      if (first(r).C[p] > 0) m.variance[p] *= 1.1;
@@ -323,15 +336,20 @@ std::vector<EdgeCase> edgeCases() {
              const int size = r.options.size, side = size / 8;
              Member& m = first(r).member("optimal");
              for (int y = 0; y < size; ++y)
-                 for (int x = 0; x < size; ++x) m.variance[y * size + x] *= ((x / side + y / side) % 2) ? 1.2 : 0.8;
+                 for (int x = 0; x < size; ++x)
+                     m.variance[y * size + x] *= ((x / side + y / side) % 2) ? 1.2 : 0.8;
          }},
-        {"2a R=0.0083", plain, [](Run& r) { scaleRegion(first(r), {"nc50", "nc50_nl_third", "nc50_nl_triple"}, 1, 2.25); }},
+        {"2a R=0.0083", plain,
+         [](Run& r) {
+             scaleRegion(first(r), {"nc50", "nc50_nl_third", "nc50_nl_triple"}, 1, 2.25);
+         }},
         {"2b R=0.0083", plain,
          [](Run& r) {
              // log sigma of optimal = 0.85 log sigma of uniform: H in the ratio 0.85 exactly.
              Member& optimal = first(r).member("optimal");
              const Member& uniform = first(r).member("uniform");
-             for (size_t p = 0; p < optimal.variance.size(); ++p) optimal.variance[p] = std::pow(uniform.variance[p], 0.85);
+             for (size_t p = 0; p < optimal.variance.size(); ++p)
+                 optimal.variance[p] = std::pow(uniform.variance[p], 0.85);
          }},
         {"2c R=0.0083", plain,
          [](Run& r) {
@@ -342,10 +360,12 @@ std::vector<EdgeCase> edgeCases() {
              for (size_t p = 0; p < m.variance.size(); ++p)
                  if (m.target[p] > 0 && m.target[p] < 3 && m.used[p] > m.target[p]) {
                      atInteger += m.variance[p];
-                     atReal += d.V[p] / (m.lightPaths * m.target[p]) + (1 - 1 / m.lightPaths) * d.B[p] / m.target[p];
+                     atReal += d.V[p] / (m.lightPaths * m.target[p]) +
+                               (1 - 1 / m.lightPaths) * d.B[p] / m.target[p];
                  }
              for (size_t p = 0; p < m.variance.size(); ++p)
-                 if (m.target[p] > 0 && m.target[p] < 3 && m.used[p] > m.target[p]) m.variance[p] *= std::sqrt(atReal / atInteger);
+                 if (m.target[p] > 0 && m.target[p] < 3 && m.used[p] > m.target[p])
+                     m.variance[p] *= std::sqrt(atReal / atInteger);
          }},
         {"3 R=0.0083", plain,
          [](Run& r) {
@@ -358,8 +378,10 @@ std::vector<EdgeCase> edgeCases() {
                  bdpm::fixture::scaleVariance(m, std::pow(sumOf(m.variance) * cpuOf(m) / lastSigma, -0.5));
              }
          }},
-        {"4a R=0.0083", plain, [](Run& r) { bdpm::fixture::scaleTime(first(r).member("nc5_nl_triple"), 1.1); }},
-        {"4b R=0.0083", plain, [](Run& r) { bdpm::fixture::scaleTime(first(r).member("nc50_nl_triple"), 1.1); }},
+        {"4a R=0.0083", plain,
+         [](Run& r) { bdpm::fixture::scaleTime(first(r).member("nc5_nl_triple"), 1.1); }},
+        {"4b R=0.0083", plain,
+         [](Run& r) { bdpm::fixture::scaleTime(first(r).member("nc50_nl_triple"), 1.1); }},
         {"5a R=0.0083", plain, [](Run& r) { bdpm::fixture::scaleTime(first(r).member("nc20"), 1.25); }},
         {"5b R=0.0083", plain,
          [](Run& r) {
@@ -387,7 +409,8 @@ std::vector<EdgeCase> edgeCases() {
              for (int region = 0; region < 4; ++region) {
                  double o = 0, u = 0, n = 0;
                  for (size_t p = 0; p < optimal.variance.size(); ++p)
-                     if (static_cast<int>(d.objectId[p]) == region) o += optimal.variance[p], u += uniform.variance[p], n += 1;
+                     if (static_cast<int>(d.objectId[p]) == region)
+                         o += optimal.variance[p], u += uniform.variance[p], n += 1;
                  worstOptimal = std::max(worstOptimal, o / n * cpuOf(optimal));
                  worstUniform = std::max(worstUniform, u / n * cpuOf(uniform));
              }
@@ -398,7 +421,8 @@ std::vector<EdgeCase> edgeCases() {
              // rms exactly as fast as the paper's rays in mean sigma.
              const Member& optimal = first(r).member("optimal");
              Member& rms = first(r).member("rms");
-             bdpm::fixture::scaleTime(rms, sumOf(optimal.variance) * cpuOf(optimal) / (sumOf(rms.variance) * cpuOf(rms)));
+             bdpm::fixture::scaleTime(
+                 rms, sumOf(optimal.variance) * cpuOf(optimal) / (sumOf(rms.variance) * cpuOf(rms)));
          }},
         {"9b R=0.0083", plain,
          [](Run& r) {
@@ -417,17 +441,16 @@ std::vector<EdgeCase> edgeCases() {
          }},
         {"9c R=0.0083", plain,
          [](Run& r) {
-             // rms as fast as the paper's rays on the worst region.
+             // rms as fast as the paper's rays on the mean variance of the worst 1 % of the pixels.
              RadiusData& d = first(r);
              auto worst = [&](const Member& m) {
-                 double w = 0;
-                 for (int region = 0; region < 4; ++region) {
-                     double v = 0, n = 0;
-                     for (size_t p = 0; p < m.variance.size(); ++p)
-                         if (static_cast<int>(d.objectId[p]) == region) v += m.variance[p], n += 1;
-                     w = std::max(w, v / n);
-                 }
-                 return w * cpuOf(m);
+                 std::vector<double> v = m.variance;
+                 const size_t k = std::max<size_t>(1, v.size() / 100);
+                 std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k - 1), v.end(),
+                                  std::greater<>());
+                 double sum = 0;
+                 for (size_t i = 0; i < k; ++i) sum += v[i];
+                 return sum / k * cpuOf(m);
              };
              Member& rms = d.member("rms");
              bdpm::fixture::scaleTime(rms, worst(d.member("optimal")) / worst(rms));
@@ -456,7 +479,8 @@ std::vector<EdgeCase> edgeCases() {
 
 }  // namespace
 
-TEST_CASE("verify: every claim with its truth on the edge of its band is undecided, never failed", "[verify]") {
+TEST_CASE("verify: every claim with its truth on the edge of its band is undecided, never failed",
+          "[verify]") {
     // At the edge a claim PASSes with probability 5 % by design (its 90 % interval inside the band) and FAILs
     // with probability alpha: over three noise seeds it must be UNDECIDED at least twice and never FAIL.
     for (const EdgeCase& edge : edgeCases()) {
@@ -499,7 +523,8 @@ TEST_CASE("verify: a render that is not what its role says is an input error nam
     bdpm::Json render = bdpm::readJsonFile(json);
     render["parameters"]["light_paths"] = 12345;
     bdpm::writeFileAtomic(json, render.dump());
-    CHECK_THROWS_WITH(bdpm::verify::evaluateClaims(out), Catch::Contains("nc5/render.json") && Catch::Contains("N_L"));
+    CHECK_THROWS_WITH(bdpm::verify::evaluateClaims(out),
+                      Catch::Contains("nc5/render.json") && Catch::Contains("N_L"));
 }
 
 TEST_CASE("verify: folders swapped end for end are an input error", "[verify]") {
@@ -525,8 +550,8 @@ TEST_CASE("verify: a missing file and a NaN are input errors naming the file", "
                                                              Catch::Contains("variance_batch3") &&
                                                              Catch::Contains("(17, 0)"));
     std::remove(exr.c_str());
-    CHECK_THROWS_WITH(bdpm::verify::evaluateClaims(out), Catch::Contains("uniform/render.exr") &&
-                                                             Catch::Contains("missing"));
+    CHECK_THROWS_WITH(bdpm::verify::evaluateClaims(out),
+                      Catch::Contains("uniform/render.exr") && Catch::Contains("missing"));
 }
 
 TEST_CASE("verify: the three verdicts and their power", "[verify]") {

@@ -94,14 +94,15 @@ TEST_CASE("verify: the ci profile passes or skips every claim, and its report op
     CHECK(WEXITSTATUS(status) == 0);
     int verdicts = 0;
     for (const char* verdict : {"PASS  ", "FAIL  ", "UNDECIDED  ", "SKIP  "})
-        for (size_t at = log.find(verdict); at != std::string::npos; at = log.find(verdict, at + 1)) ++verdicts;
-    CHECK(verdicts == 17);  // 16 sub-claims for the one radius, and claim 6 (SKIP)
+        for (size_t at = log.find(verdict); at != std::string::npos; at = log.find(verdict, at + 1))
+            ++verdicts;
+    CHECK(verdicts == 20);  // 19 sub-claims for the one radius, and claim 6 (SKIP)
 
     // The report names every claim and every embedded image decodes.
     const std::string html = readText(out + "/report.html");
     REQUIRE(!html.empty());
-    for (const char* claim : {"1a ", "1b ", "1c ", "1d ", "2a ", "2b ", "2c ", "3 ", "4a ", "4b ", "5a ", "5b ", "5c ",
-                              "6 ", "7 ", "8a ", "8b "}) {
+    for (const char* claim : {"1a ", "1b ", "1c ", "1d ", "2a ", "2b ", "2c ", "3 ",  "4a ", "4b ",
+                              "5a ", "5b ", "5c ", "6 ",  "7 ",  "8a ", "8b ", "9a ", "9b ", "9c "}) {
         INFO(claim);
         CHECK(html.find(std::string("<td>") + claim) != std::string::npos);
     }

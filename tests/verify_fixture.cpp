@@ -36,7 +36,8 @@ const RegionWork kWork[] = {
     {200, 0.30, 0.08, 2.0, 1.0, 1.0, 3.4e-3},   // floor
     {400, 0.01, 0.05, 1.8, 0.7, 0.8, 1.5e-3},   // ceiling: V dominates, few rays from (5)
     {200, 0.40, 0.10, 2.0, 0.95, 1.0, 3.0e-3},  // walls
-    {2, 0.001, 0.03, 1.9, 0.9, 0.95, 2.5e-3},   // small box: little noise, rounded up to 1 ray even at n_C = 50
+    {2, 0.001, 0.03, 1.9, 0.9, 0.95,
+     2.5e-3},  // small box: little noise, rounded up to 1 ray even at n_C = 50
 };
 constexpr double kRayCost = 2.5e-7, kShadowCost = 1e-7, kQueryCost = 1.5e-7, kTestCost = 5e-8;
 
@@ -74,8 +75,9 @@ void evaluate(RadiusData& d, Member& m) {
     std::copy(counters, counters + 5, m.counters);
 }
 
-Member makeMember(RadiusData& d, const std::string& name, double lightPaths, const std::vector<double>& target,
-                  const std::string& rounding, const std::string& role, double meanRays, int iterations) {
+Member makeMember(RadiusData& d, const std::string& name, double lightPaths,
+                  const std::vector<double>& target, const std::string& rounding, const std::string& role,
+                  double meanRays, int iterations) {
     Member m;
     m.name = name;
     m.rounding = rounding;
@@ -97,10 +99,15 @@ RadiusData makeRadius(const RunOptions& options, double radius, double varianceS
     const int n = options.size;
     for (int y = 0; y < n; ++y)
         for (int x = 0; x < n; ++x) {
-            const Region region = y < n / 4 ? kCeiling : y >= 3 * n / 4 ? kFloor : x < 11 * n / 16 ? kWalls : kSmallBox;
+            const Region region = y < n / 4         ? kCeiling
+                                  : y >= 3 * n / 4  ? kFloor
+                                  : x < 11 * n / 16 ? kWalls
+                                                    : kSmallBox;
             const RegionWork& w = kWork[region];
-            // Within each region the coefficients vary by a factor ~4, so that uniform rays are inhomogeneous.
-            const double pattern = 1 + 0.6 * std::sin(0.7 * x) * std::cos(0.5 * y);
+            // Within each region the coefficients vary by a factor ~20, so that uniform rays are
+            // inhomogeneous and the rms rays, which let the hardest pixels be noisier, lose on the worst
+            // pixels (as in the Cornell box, where the coefficients span orders of magnitude).
+            const double pattern = std::exp(1.5 * std::sin(0.7 * x) * std::cos(0.5 * y));
             d.objectId.push_back(static_cast<float>(region));
             d.V.push_back(varianceScale * w.V * pattern);
             d.B.push_back(w.B * pattern);
@@ -131,9 +138,12 @@ void addMembers(RadiusData& d, int size) {
     using namespace verify;
     const int pixels = size * size;
     const std::vector<double> none;
-    auto optimum = [&](double ncMin, double ncMax) { return optimise(d.V, d.B, none, d.sums, 0.1, ncMin, ncMax, false); };
+    auto optimum = [&](double ncMin, double ncMax) {
+        return optimise(d.V, d.B, none, d.sums, 0.1, ncMin, ncMax, false);
+    };
     auto add = [&](const std::string& name, double lightPaths, const std::vector<double>& target,
-                   const std::string& rounding, const std::string& role, double meanRays, int iterations = 256) {
+                   const std::string& rounding, const std::string& role, double meanRays,
+                   int iterations = 256) {
         d.members.push_back(makeMember(d, name, lightPaths, target, rounding, role, meanRays, iterations));
     };
     const OptimalRays best = optimum(5, 50);
@@ -145,17 +155,19 @@ void addMembers(RadiusData& d, int size) {
     }
     for (double n : {0.5, 1.0, 2.0, 5.0, 50.0}) {
         const OptimalRays at = optimum(n, n);
-        add(fractionalMember(n), double(at.lightPathCount), at.cameraRayMap, "fractional", "fractional sweep", n, 1024);
+        add(fractionalMember(n), double(at.lightPathCount), at.cameraRayMap, "fractional", "fractional sweep",
+            n, 1024);
     }
     for (double n : {5.0, 50.0})
         for (bool triple : {false, true}) {
-            const double nl = std::max(1.0, std::round(double(optimum(n, n).lightPathCount) * (triple ? 3.0 : 1.0 / 3.0)));
+            const double nl =
+                std::max(1.0, std::round(double(optimum(n, n).lightPathCount) * (triple ? 3.0 : 1.0 / 3.0)));
             add(lightPathVariant(n, triple), nl, cameraRayMap(d.V, d.B, nl, n).rays, "paper",
                 triple ? "3 N_L*" : "N_L*/3", n);
         }
     // Beyond the paper: the rays of the other objectives, each with both roundings, and the exact variant.
-    add(fractionalOf(kOptimalMember), double(best.lightPathCount),
-        best.cameraRayMap, "fractional", "the paper's optimum, fractional allocation", best.meanCameraRays);
+    add(fractionalOf(kOptimalMember), double(best.lightPathCount), best.cameraRayMap, "fractional",
+        "the paper's optimum, fractional allocation", best.meanCameraRays);
     ObjectiveInputs inputs{d.V, d.B, d.C, d.luminance, d.sums, PixelTimes{d.tC, d.tM}};
     for (const char* name : kObjectives) {
         ObjectiveSettings settings;
@@ -163,7 +175,8 @@ void addMembers(RadiusData& d, int size) {
         const OptimalRays chosen = optimiseForObjective(inputs, settings).rays;
         for (const bool fractional : {false, true})
             add(fractional ? fractionalOf(name) : name, double(chosen.lightPathCount), chosen.cameraRayMap,
-                fractional ? "fractional" : "paper", std::string("the rays for ") + name, chosen.meanCameraRays);
+                fractional ? "fractional" : "paper", std::string("the rays for ") + name,
+                chosen.meanCameraRays);
     }
     const OptimalRays exact = optimise(d.V, d.B, d.C, d.sums, 0.1, 5, 50, true);
     add(kExactMember, double(exact.lightPathCount), exact.cameraRayMap, "paper", "the exact variant",
@@ -215,7 +228,8 @@ void writeRender(const std::string& dir, const Member& m, const RadiusData& d, c
         std::vector<double> batch(pixels);
         // Log-normal noise of mean 1: a batch variance is never negative.
         for (size_t p = 0; p < pixels; ++p)
-            batch[p] = m.variance[p] * std::exp(options.batchNoise * normal(random) - 0.5 * options.batchNoise * options.batchNoise);
+            batch[p] = m.variance[p] * std::exp(options.batchNoise * normal(random) -
+                                                0.5 * options.batchNoise * options.batchNoise);
         put(exr, channel::varianceBatch(b), batch);
     }
     // Checkpoints after 1, 2, 4, ... iterations: the truth plus noise of the variance over the iterations.
@@ -249,7 +263,8 @@ void writeRender(const std::string& dir, const Member& m, const RadiusData& d, c
     for (int k = 0; k < m.iterations; ++k) {
         Json it = Json::object();
         auto noisy = [&](double t) {
-            return t * std::exp(options.timeNoise * normal(random) - 0.5 * options.timeNoise * options.timeNoise);
+            return t *
+                   std::exp(options.timeNoise * normal(random) - 0.5 * options.timeNoise * options.timeNoise);
         };
         const double light = noisy(m.cpuLight), camera = noisy(m.cpuCamera), merge = noisy(m.cpuMerge);
         it[key::kIteration] = k;
@@ -358,7 +373,8 @@ void writeRun(const Run& run, const std::string& out) {
         put(timingMaps, channel::kMergeTime, d.tM);
         writeExr(dir + "/" + kTiming + "/" + file::kTimingExr, timingMaps);
         writeOptimal(dir + "/" + kOptimal, d, 5, 50);
-        for (double n : {0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0}) writeOptimal(dir + "/" + optimiseFolder(n), d, n, n);
+        for (double n : {0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0})
+            writeOptimal(dir + "/" + optimiseFolder(n), d, n, n);
         Json members = Json::array(), roles = Json::object();
         makeDir(dir + "/" + kRenders);
         for (const Member& m : d.members) {

@@ -40,7 +40,8 @@ std::vector<char> validIn(const std::vector<const RenderRun*>& runs) {
 
 std::vector<char> andRegion(const std::vector<char>& mask, const RenderRun& run, int region) {
     std::vector<char> result(mask);
-    for (size_t p = 0; p < result.size(); ++p) result[p] = result[p] && static_cast<int>(run.objectId[p]) == region;
+    for (size_t p = 0; p < result.size(); ++p)
+        result[p] = result[p] && static_cast<int>(run.objectId[p]) == region;
     return result;
 }
 
@@ -91,7 +92,8 @@ Replicated blockLogSpread(const RenderRun& run, const std::vector<char>& mask) {
             noise += std::max(0.0, (s2 - s1 * s1 / used) / (used - 1)) / used / (mean * mean);
         }
         if (logs.size() < 2) return std::nan("");
-        const double variance = std::pow(summarise(logs).stddev, 2) - noise / static_cast<double>(logs.size());
+        const double variance =
+            std::pow(summarise(logs).stddev, 2) - noise / static_cast<double>(logs.size());
         return std::sqrt(std::max(0.0, variance));
     };
     Replicated result;
@@ -113,7 +115,8 @@ PixelPrediction predictPixel(const ExrImage& k, size_t p, double lightPaths, dou
     d.V = at("V") / (nl * nc);
     d.B = (1 - 1 / nl) * at("B") / nc;
     d.C = (1 - 1 / nc) * at("C") / nl;
-    d.error = at("V_stderr") / (nl * nc) + (1 - 1 / nl) * at("B_stderr") / nc + (1 - 1 / nc) * at("C_stderr") / nl;
+    d.error =
+        at("V_stderr") / (nl * nc) + (1 - 1 / nl) * at("B_stderr") / nc + (1 - 1 / nc) * at("C_stderr") / nl;
     return d;
 }
 
@@ -157,12 +160,12 @@ ClaimResult report(const std::string& id, const std::string& where, const Judged
     }
     result.power = "FAILs with 90 % probability when the truth lies beyond the band by " + beyond +
                    fmt("; PASSes with 90 %% probability when it lies inside by %.3g", d.passableWithin);
-    result.statistic += fmt(" [estimate %.4g, se %.3g, fail t %.2f]", d.estimate.value,
-                            d.estimate.standardError, d.failT);
-    result.why = d.verdict == Verdict::Pass   ? "holds: the interval lies inside the band. " + judged.why
-                 : d.verdict == Verdict::Fail ? "does not hold: the interval lies outside the band. " + judged.why
-                                              : "the data cannot tell: the interval straddles the band's edge. " +
-                                                    judged.why;
+    result.statistic +=
+        fmt(" [estimate %.4g, se %.3g, fail t %.2f]", d.estimate.value, d.estimate.standardError, d.failT);
+    result.why = d.verdict == Verdict::Pass ? "holds: the interval lies inside the band. " + judged.why
+                 : d.verdict == Verdict::Fail
+                     ? "does not hold: the interval lies outside the band. " + judged.why
+                     : "the data cannot tell: the interval straddles the band's edge. " + judged.why;
     return result;
 }
 
@@ -185,16 +188,16 @@ Judged skipped(const std::string& why) {
 // The renders of claim 1: the method's, the uniform baseline and the paper's sweep between its ends, across
 // the N_L and n_C of the experiment (the sweep's ends belong to claims 2a, 4 and 8).
 std::vector<std::string> predictionRenders(const Manifest& m) {
-    std::vector<std::string> names = {kOptimalMember, kUniformMember, lightPathVariant(m.paperSweep.front(), false),
+    std::vector<std::string> names = {kOptimalMember, kUniformMember,
+                                      lightPathVariant(m.paperSweep.front(), false),
                                       lightPathVariant(m.paperSweep.front(), true)};
     for (size_t k = 1; k + 1 < m.paperSweep.size(); ++k) names.push_back(paperMember(m.paperSweep[k]));
     return names;
 }
 
-
-
 // Claim 1a/1b: cells (render, region) where term `dominant` (0 = V, 1 = B) is at least half of (D).
-Judged claimPredictionCells(const RadiusRun& d, const Manifest& m, int dominant, const std::string& id, double alpha) {
+Judged claimPredictionCells(const RadiusRun& d, const Manifest& m, int dominant, const std::string& id,
+                            double alpha) {
     std::vector<Replicated> cells;
     std::vector<double> predictionErrors, weights;
     std::string where;
@@ -208,7 +211,8 @@ Judged claimPredictionCells(const RadiusRun& d, const Manifest& m, int dominant,
             double errorSquares = 0;
             for (size_t p = 0; p < mask.size(); ++p) {
                 if (!mask[p]) continue;
-                const PixelPrediction pixel = predictPixel(d.checkCoeffs, p, run.lightPaths, run.cameraPaths[p]);
+                const PixelPrediction pixel =
+                    predictPixel(d.checkCoeffs, p, run.lightPaths, run.cameraPaths[p]);
                 sum.V += pixel.V;
                 sum.B += pixel.B;
                 sum.C += pixel.C;
@@ -217,14 +221,17 @@ Judged claimPredictionCells(const RadiusRun& d, const Manifest& m, int dominant,
             const double share = (dominant == 0 ? sum.V : sum.B) / sum.total();
             if (!(share >= 0.5) || !(sum.total() > 0)) continue;
             const double predicted = sum.total() / count(mask);
-            cells.push_back(combine({maskedVariance(run, mask)},
-                                    [predicted](const std::vector<double>& x) { return std::log(x[0] / predicted); }));
+            cells.push_back(combine({maskedVariance(run, mask)}, [predicted](const std::vector<double>& x) {
+                return std::log(x[0] / predicted);
+            }));
             predictionErrors.push_back(std::sqrt(errorSquares) / sum.total());
-            weights.push_back(1 / (std::pow(cells.back().standardError(), 2) + std::pow(predictionErrors.back(), 2)));
+            weights.push_back(
+                1 / (std::pow(cells.back().standardError(), 2) + std::pow(predictionErrors.back(), 2)));
             where += name + "/" + run.objects[region] + fmt(" %+.3f; ", cells.back().value);
         }
     }
-    if (cells.empty()) return nothingToJudge(dominant == 0 ? "no cell where V dominates" : "no cell where B dominates");
+    if (cells.empty())
+        return nothingToJudge(dominant == 0 ? "no cell where V dominates" : "no cell where B dominates");
     double weightSum = 0;
     for (double w : weights) weightSum += w;
     const Replicated pooled = combine(cells, [&](const std::vector<double>& x) {
@@ -237,8 +244,9 @@ Judged claimPredictionCells(const RadiusRun& d, const Manifest& m, int dominant,
     for (size_t k = 0; k < cells.size(); ++k) predictionError += weights[k] * predictionErrors[k] / weightSum;
     Judged j;
     j.decision = decide(estimateOf(pooled, predictionError * predictionError), claimSpec(id).band, alpha);
-    j.statistic = fmt("weighted mean log(measured/(D)) %+.4f over %d cells (", pooled.value, int(cells.size())) +
-                  where + ")";
+    j.statistic =
+        fmt("weighted mean log(measured/(D)) %+.4f over %d cells (", pooled.value, int(cells.size())) +
+        where + ")";
     j.why = "log(measured/predicted) per cell is listed";
     return j;
 }
@@ -266,15 +274,17 @@ Judged claimPredictionLightTerm(const RadiusRun& d, const Manifest& m, double al
         // C is judged where the light term matters: in at least 1 % of the pixels that see the scene.
         if (n < kMinRegionPixels || 100 * n < validPixels) continue;
         const double mean = predicted / n;
-        const Replicated ratio = combine(
-            {maskedVariance(run, mask)}, [mean](const std::vector<double>& x) { return std::log(x[0] / mean); });
+        const Replicated ratio = combine({maskedVariance(run, mask)}, [mean](const std::vector<double>& x) {
+            return std::log(x[0] / mean);
+        });
         cells.push_back(estimateOf(ratio, errorSquares / (predicted * predicted)));
         where += name + fmt(" %+.3f (%d px); ", ratio.value, n);
     }
     if (cells.empty())
-        return skipped(fmt("C/N_L is at least a tenth of (D) in %d pixels of the six renders, under 1 %% of each: the "
-                           "light term is negligible here, as the paper's (4) assumes",
-                           pixels));
+        return skipped(
+            fmt("C/N_L is at least a tenth of (D) in %d pixels of the six renders, under 1 %% of each: the "
+                "light term is negligible here, as the paper's (4) assumes",
+                pixels));
     Judged j;
     size_t worst = 0;
     j.decision = decideEvery(cells, claimSpec("1c").band, alpha, &worst);
@@ -306,7 +316,8 @@ Judged claimPredictionBlocks(const RadiusRun& d, double alpha) {
             for (int y = by; y < std::min(run.height, by + side) && usable; ++y)
                 for (int x = bx; x < std::min(run.width, bx + side) && usable; ++x) {
                     const size_t p = static_cast<size_t>(y) * run.width + x;
-                    const PixelPrediction pixel = predictPixel(d.checkCoeffs, p, run.lightPaths, run.cameraPaths[p]);
+                    const PixelPrediction pixel =
+                        predictPixel(d.checkCoeffs, p, run.lightPaths, run.cameraPaths[p]);
                     usable = valid[p] && pixel.C < 0.1 * pixel.total();
                     if (!usable) break;
                     const auto at = [&](const char* name) {
@@ -326,7 +337,8 @@ Judged claimPredictionBlocks(const RadiusRun& d, double alpha) {
             double a = 0, b = 0;
             for (size_t k = 0; k < half; ++k) {
                 if (static_cast<int>(k) == leftPair) continue;
-                for (size_t p : block.pixels) a += run.batchVariance[k][p], b += run.batchVariance[k + half][p];
+                for (size_t p : block.pixels)
+                    a += run.batchVariance[k][p], b += run.batchVariance[k + half][p];
             }
             const double used = static_cast<double>(leftPair < 0 ? half : half - 1);
             const double D = block.predicted;
@@ -339,8 +351,8 @@ Judged claimPredictionBlocks(const RadiusRun& d, double alpha) {
     for (size_t k = 0; k < half; ++k) value.leaveOut.push_back(excess(static_cast<int>(k)));
     Judged j;
     j.decision = decide(estimateOf(value), claimSpec("1d").band, alpha);
-    j.statistic = fmt("excess mean square relative error %.4f (RMS %.3f) over %d blocks of %dx%d pixels", value.value,
-                      std::sqrt(std::max(0.0, value.value)), int(blocks.size()), side, side);
+    j.statistic = fmt("excess mean square relative error %.4f (RMS %.3f) over %d blocks of %dx%d pixels",
+                      value.value, std::sqrt(std::max(0.0, value.value)), int(blocks.size()), side, side);
     j.why = "the paper's Figure 3, block by block";
     return j;
 }
@@ -435,7 +447,8 @@ Judged claimSweep(const RadiusRun& d, const Manifest& m, const ReplicatedSums& s
     std::vector<char> mask = validIn(runs);
     for (const RenderRun* run : runs) {
         const double perBatch = static_cast<double>(run->iterations.size()) / run_schema::kVarianceBatches;
-        for (size_t p = 0; p < mask.size(); ++p) mask[p] = mask[p] && run->cameraPathsTarget[p] * perBatch >= 3;
+        for (size_t p = 0; p < mask.size(); ++p)
+            mask[p] = mask[p] && run->cameraPathsTarget[p] * perBatch >= 3;
     }
     if (count(mask) < kMinRegionPixels) return nothingToJudge("fewer than 16 pixels with 3 paths per batch");
     std::vector<Replicated> inputs;
@@ -460,12 +473,13 @@ Judged claimSweep(const RadiusRun& d, const Manifest& m, const ReplicatedSums& s
         }
         return sxy / sxx;
     };
-    const Replicated beta = combineIndexed(inputs, sums.count(), [&](const std::vector<double>& x, int b) {
-        return slope(x, b, true);
-    });
+    const Replicated beta = combineIndexed(
+        inputs, sums.count(), [&](const std::vector<double>& x, int b) { return slope(x, b, true); });
     std::string statistic;
     const double last = inputs[members - 1].value;
-    auto model = [&](size_t k) { return sigmaOfRays(sums.at(-1, m.fractionalSweep[k]), runs[k]->lightPaths, m.fractionalSweep[k]); };
+    auto model = [&](size_t k) {
+        return sigmaOfRays(sums.at(-1, m.fractionalSweep[k]), runs[k]->lightPaths, m.fractionalSweep[k]);
+    };
     for (size_t k = 0; k < members; ++k)
         statistic += fmt("n_C=%g: %.3f vs (S') %.3f; ", m.fractionalSweep[k], inputs[k].value / last,
                          model(k) / model(members - 1));
@@ -489,20 +503,24 @@ Judged claimWideOptimum(const RadiusRun& d, const ReplicatedSums& sums, double n
     const RenderRun& triple = d.render(lightPathVariant(n, true));
     std::vector<char> mask = validIn({&centre, &third, &triple});
     for (size_t p = 0; p < mask.size(); ++p)
-        mask[p] = mask[p] && centre.cameraPaths[p] >= 3 && third.cameraPaths[p] >= 3 && triple.cameraPaths[p] >= 3;
-    if (count(mask) < kMinRegionPixels) return nothingToJudge("fewer than 16 pixels with N_C >= 3 in all three");
+        mask[p] =
+            mask[p] && centre.cameraPaths[p] >= 3 && third.cameraPaths[p] >= 3 && triple.cameraPaths[p] >= 3;
+    if (count(mask) < kMinRegionPixels)
+        return nothingToJudge("fewer than 16 pixels with N_C >= 3 in all three");
     std::vector<Estimate> cells;
     std::string statistic;
     for (const RenderRun* variant : {&third, &triple}) {
         const std::vector<Replicated> inputs = {meanSigma(*variant, mask), meanSigma(centre, mask)};
-        const Replicated departure = combineIndexed(inputs, sums.count(), [&](const std::vector<double>& x, int b) {
-            const TimingSums t = sums.at(b, n);
-            return std::log(x[0] / x[1]) -
-                   std::log(sigmaOfRays(t, variant->lightPaths, n) / sigmaOfRays(t, centre.lightPaths, n));  // [Eq. (S')]
-        });
+        const Replicated departure =
+            combineIndexed(inputs, sums.count(), [&](const std::vector<double>& x, int b) {
+                const TimingSums t = sums.at(b, n);
+                return std::log(x[0] / x[1]) - std::log(sigmaOfRays(t, variant->lightPaths, n) /
+                                                        sigmaOfRays(t, centre.lightPaths, n));  // [Eq. (S')]
+            });
         cells.push_back(estimateOf(departure));
         const TimingSums t = sums.at(-1, n);
-        statistic += fmt("N_L=%g: sigma/sigma* %.3f, (S') %.3f; ", variant->lightPaths, inputs[0].value / inputs[1].value,
+        statistic += fmt("N_L=%g: sigma/sigma* %.3f, (S') %.3f; ", variant->lightPaths,
+                         inputs[0].value / inputs[1].value,
                          sigmaOfRays(t, variant->lightPaths, n) / sigmaOfRays(t, centre.lightPaths, n));
     }
     Judged j;
@@ -569,7 +587,8 @@ CountedWorkModel fitCountedWork(const RadiusRun& d) {
         for (double x : run.meanCounters()) row.push_back(x);
         for (size_t k = 0; k < unknowns; ++k) row[k] /= scale[k];
         double y = 0;
-        for (const IterationTime& it : run.iterations) y += (it.cpuCamera + it.cpuMerge) / run.iterations.size();
+        for (const IterationTime& it : run.iterations)
+            y += (it.cpuCamera + it.cpuMerge) / run.iterations.size();
         for (size_t a = 0; a < unknowns; ++a) {
             for (size_t b = 0; b < unknowns; ++b) normal[a][b] += row[a] * row[b];
             normal[a][unknowns] += row[a] * y;
@@ -589,7 +608,8 @@ CountedWorkModel fitCountedWork(const RadiusRun& d) {
         }
     }
     CountedWorkModel model;
-    for (size_t k = 0; k < unknowns; ++k) model.unitCosts.push_back(normal[k][unknowns] / normal[k][k] / scale[k]);
+    for (size_t k = 0; k < unknowns; ++k)
+        model.unitCosts.push_back(normal[k][unknowns] / normal[k][k] / scale[k]);
     return model;
 }
 
@@ -602,19 +622,22 @@ Judged claimRoundingTime(const RadiusRun& d, const Manifest& m, double alpha) {
     const CountedWorkModel model = fitCountedWork(d);
     const double light = phaseCpuPerIteration(fractional, 0).value;
     const double implied = std::log((light + model.predict(paper)) / (light + model.predict(fractional)));
-    const Replicated beta = combine({cpuPerIteration(paper), cpuPerIteration(fractional)},
-                                    [implied](const std::vector<double>& x) { return std::log(x[0] / x[1]) / implied; });
+    const Replicated beta =
+        combine({cpuPerIteration(paper), cpuPerIteration(fractional)},
+                [implied](const std::vector<double>& x) { return std::log(x[0] / x[1]) / implied; });
     Judged j;
     j.decision = decide(estimateOf(beta), claimSpec("5b").band, alpha);
-    j.statistic = fmt("n_C=%g: camera paths %.0f against %.0f per iteration; t_paper/t_fractional measured %.4f, by "
-                      "(2) with counted work %.4f: beta %.3f",
-                      n, paper.counters[0], fractional.counters[0], std::exp(beta.value * implied),
-                      std::exp(implied), beta.value);
+    j.statistic =
+        fmt("n_C=%g: camera paths %.0f against %.0f per iteration; t_paper/t_fractional measured %.4f, by "
+            "(2) with counted work %.4f: beta %.3f",
+            n, paper.counters[0], fractional.counters[0], std::exp(beta.value * implied), std::exp(implied),
+            beta.value);
     j.why = "paper rounding against fractional allocation of the same real map, interleaved";
     return j;
 }
 
-Judged claimTimeModelWorseAtSmall(const RadiusRun& d, const Manifest& m, const ReplicatedSums& sums, double alpha) {
+Judged claimTimeModelWorseAtSmall(const RadiusRun& d, const Manifest& m, const ReplicatedSums& sums,
+                                  double alpha) {
     const double small = m.paperSweep.front(), large = m.paperSweep.back();
     const Replicated atSmall = timeModelError(d.render(paperMember(small)), sums, small);
     const Replicated atLarge = timeModelError(d.render(paperMember(large)), sums, large);
@@ -638,10 +661,11 @@ Judged claimSmallRadius(const std::vector<RadiusRun>& radii, const std::vector<R
     for (double n : m.paperSweep) {
         // The two radii's batches are independent, so pairing replicate b of one with b of the other is a
         // valid jackknife unit.
-        const Replicated ratio = combineIndexed({}, sums[small].count(), [&](const std::vector<double>&, int b) {
-            return std::log(optimalLightPaths(sums[small].at(b, n), n) /
-                            optimalLightPaths(sums[large].at(b, n), n));  // [Eq. (6')]
-        });
+        const Replicated ratio =
+            combineIndexed({}, sums[small].count(), [&](const std::vector<double>&, int b) {
+                return std::log(optimalLightPaths(sums[small].at(b, n), n) /
+                                optimalLightPaths(sums[large].at(b, n), n));  // [Eq. (6')]
+            });
         cells.push_back(estimateOf(ratio));
         statistic += fmt("n_C=%g: %.3g; ", n, std::exp(ratio.value));
     }
@@ -671,12 +695,12 @@ Judged claimBeatsUniform(const RadiusRun& d, double alpha) {
         for (size_t k = offset; k < x.size(); k += 2) w = std::max(w, x[k]);
         return w;
     };
-    const Replicated ratio = combine(inputs, [&](const std::vector<double>& x) {
-        return std::log(worst(x, 0) / worst(x, 1));
-    });
+    const Replicated ratio =
+        combine(inputs, [&](const std::vector<double>& x) { return std::log(worst(x, 0) / worst(x, 1)); });
     std::string statistic;
     for (size_t r = 0; r < names.size(); ++r)
-        statistic += names[r] + fmt(" uniform %.3g optimal %.3g; ", inputs[2 * r].value, inputs[2 * r + 1].value);
+        statistic +=
+            names[r] + fmt(" uniform %.3g optimal %.3g; ", inputs[2 * r].value, inputs[2 * r + 1].value);
     Judged j;
     j.decision = decide(estimateOf(ratio), claimSpec("7").band, alpha);
     j.statistic = fmt("worst region sigma, uniform / optimal %.3f: ", std::exp(ratio.value)) + statistic;
@@ -690,7 +714,8 @@ Judged claimHomogeneityGrows(const RadiusRun& d, const Manifest& m, double alpha
     if (!std::isfinite(ratio.value)) return nothingToJudge("fewer than two blocks");
     Judged j;
     j.decision = decide(estimateOf(ratio), claimSpec("8a").band, alpha);
-    j.statistic = fmt("H(n_C=%g) / H(n_C=%g) = %.3f", m.paperSweep.back(), m.paperSweep.front(), std::exp(ratio.value));
+    j.statistic =
+        fmt("H(n_C=%g) / H(n_C=%g) = %.3f", m.paperSweep.back(), m.paperSweep.front(), std::exp(ratio.value));
     j.why = "spread of log(block mean sigma) over the same pixels";
     return j;
 }
@@ -709,8 +734,9 @@ Judged claimSmallBoxBelow(const RadiusRun& d, const Manifest& m, double alpha) {
         const std::vector<char> valid = validIn({&run});
         const std::vector<char> box = andRegion(valid, run, smallbox), wall = andRegion(valid, run, walls);
         if (count(box) < kMinRegionPixels || count(wall) < kMinRegionPixels) continue;
-        const Replicated ratio = combine({maskedVariance(run, box), maskedVariance(run, wall)},
-                                         [](const std::vector<double>& x) { return 0.5 * std::log(x[0] / x[1]); });
+        const Replicated ratio =
+            combine({maskedVariance(run, box), maskedVariance(run, wall)},
+                    [](const std::vector<double>& x) { return 0.5 * std::log(x[0] / x[1]); });
         cells.push_back(estimateOf(ratio));
         statistic += fmt("n_C=%g: %.3f; ", n, std::exp(ratio.value));
     }
@@ -722,37 +748,86 @@ Judged claimSmallBoxBelow(const RadiusRun& d, const Manifest& m, double alpha) {
     return j;
 }
 
+// The mean variance of the worst 1 % of the pixels (at least one), the paper's own measure as far as it can
+// be measured: the worst pixels are chosen on the even variance batches and their variance is measured on the
+// odd ones, and the other way round (averaged), since pixels chosen and measured on the same noisy batches
+// would be those whose noise happens to be high. The replicates leave batch b out of the measuring half and
+// keep the choice: the standard error is that of the chosen pixels' variance (a delete-one jackknife through
+// the choice itself is unstable, as for any quantile).
+constexpr double kWorstPixelsFraction = 0.01;
+Replicated worstPixelsVariance(const RenderRun& run, const std::vector<char>& valid) {
+    std::vector<size_t> pixels;
+    for (size_t p = 0; p < valid.size(); ++p)
+        if (valid[p]) pixels.push_back(p);
+    const int batches = static_cast<int>(run.batchVariance.size());
+    if (pixels.empty() || batches < 4) return Replicated::exact(NAN);
+    const size_t worst = std::max<size_t>(1, static_cast<size_t>(kWorstPixelsFraction * pixels.size()));
+    auto halfMean = [&](size_t p, int parity, int without) {
+        double sum = 0;
+        int n = 0;
+        for (int b = parity; b < batches; b += 2)
+            if (b != without) sum += run.batchVariance[b][p], ++n;
+        return sum / n;
+    };
+    // The worst pixels by each half (ties broken by index, so the choice is deterministic).
+    std::vector<size_t> chosen[2];
+    for (int parity = 0; parity < 2; ++parity) {
+        std::vector<std::pair<double, size_t>> ranked;
+        ranked.reserve(pixels.size());
+        for (size_t p : pixels) ranked.push_back({halfMean(p, parity, -1), p});
+        std::nth_element(ranked.begin(), ranked.begin() + static_cast<std::ptrdiff_t>(worst - 1),
+                         ranked.end(), [](const auto& x, const auto& y) {
+                             return x.first > y.first || (x.first == y.first && x.second < y.second);
+                         });
+        for (size_t i = 0; i < worst; ++i) chosen[parity].push_back(ranked[i].second);
+    }
+    // Their variance measured on the other half, averaged over both directions.
+    auto measured = [&](int without) {
+        double total = 0;
+        for (int parity = 0; parity < 2; ++parity) {
+            double sum = 0;
+            for (size_t p : chosen[parity]) sum += halfMean(p, 1 - parity, without);
+            total += sum / static_cast<double>(worst);
+        }
+        return total / 2;
+    };
+    Replicated result = Replicated::exact(measured(-1));
+    for (int b = 0; b < batches; ++b) result.leaveOut.push_back(measured(b));
+    return result;
+}
+
 // Claims 9a-9c: the time a choice of rays needs to reach an error e is its error measure's sigma over e^2,
 // sigma the mean (over the measure's pixels) of the measured variance, weighted as the measure weighs the
 // pixels, times the CPU time per iteration: the variance maps measure it far more precisely than one
 // checkpoint's error against the reference (whose precision is that of a mean over the image's pixels).
-Replicated measureSigma(const RadiusRun& d, const RenderRun& run, ErrorMeasure measure) {
+enum class ClaimMeasure { Rms, RelativeRms, WorstPixels };
+Replicated measureSigma(const RadiusRun& d, const RenderRun& run, ClaimMeasure measure) {
     const RenderRun& reference = d.converged;
-    std::vector<char> valid = validIn({&run});
+    const std::vector<char> valid = validIn({&run});
+    if (measure == ClaimMeasure::WorstPixels)
+        return combine({cpuPerIteration(run), worstPixelsVariance(run, valid)},
+                       [](const std::vector<double>& x) { return x[0] * x[1]; });
     double meanLuminance = 0;
     int seen = 0;
     for (size_t p = 0; p < valid.size(); ++p)
         if (valid[p] && reference.objectId[p] >= 0) meanLuminance += reference.mean[p], ++seen;
     meanLuminance /= std::max(1, seen);
     const double floor = kRelativeFloor * meanLuminance;
-    std::vector<Replicated> inputs = {cpuPerIteration(run)};
-    if (measure == ErrorMeasure::WorstRegion) {
-        for (size_t region = 0; region < run.objects.size(); ++region) {
-            const std::vector<char> mask = andRegion(valid, run, static_cast<int>(region));
-            if (count(mask) >= kMinRegionPixels) inputs.push_back(maskedVariance(run, mask));
-        }
-        return combine(inputs, [](const std::vector<double>& x) {
-            return x[0] * *std::max_element(x.begin() + 1, x.end());
-        });
-    }
     // The relative measure weighs each pixel by 1 / max(I, floor)^2: a weighted copy of the variance batches.
     RenderRun weighted = run;
-    if (measure == ErrorMeasure::RelativeRms)
+    if (measure == ClaimMeasure::RelativeRms)
         for (std::vector<float>& batch : weighted.batchVariance)
             for (size_t p = 0; p < batch.size(); ++p)
-                batch[p] = static_cast<float>(batch[p] / std::pow(std::max<double>(reference.mean[p], floor), 2));
-    inputs.push_back(maskedVariance(weighted, valid));
-    return combine(inputs, [](const std::vector<double>& x) { return x[0] * x[1]; });
+                batch[p] =
+                    static_cast<float>(batch[p] / std::pow(std::max<double>(reference.mean[p], floor), 2));
+    return combine({cpuPerIteration(run), maskedVariance(weighted, valid)},
+                   [](const std::vector<double>& x) { return x[0] * x[1]; });
+}
+
+const char* claimMeasureName(ClaimMeasure measure) {
+    return measure == ClaimMeasure::Rms           ? "RMS error"
+           : measure == ClaimMeasure::RelativeRms ? "relative RMS error"
+                                                  : "worst 1 % of pixels";
 }
 
 Judged claimObjectiveWins(const RadiusRun& d, const std::string& id, double alpha) {
@@ -760,14 +835,14 @@ Judged claimObjectiveWins(const RadiusRun& d, const std::string& id, double alph
         if (!d.renders.count(name)) return skipped("the profile has no renders of the other objectives");
     struct Comparison {
         std::string faster, slower;
-        ErrorMeasure measure;
+        ClaimMeasure measure;
     };
     std::vector<Comparison> comparisons;
-    if (id == "9a") comparisons = {{"rms", kOptimalMember, ErrorMeasure::Rms}};
-    if (id == "9b") comparisons = {{"relative", kOptimalMember, ErrorMeasure::RelativeRms}};
+    if (id == "9a") comparisons = {{"rms", kOptimalMember, ClaimMeasure::Rms}};
+    if (id == "9b") comparisons = {{"relative", kOptimalMember, ClaimMeasure::RelativeRms}};
     if (id == "9c")
-        comparisons = {{kOptimalMember, "rms", ErrorMeasure::WorstRegion},
-                       {kOptimalMember, "relative", ErrorMeasure::WorstRegion}};
+        comparisons = {{kOptimalMember, "rms", ClaimMeasure::WorstPixels},
+                       {kOptimalMember, "relative", ClaimMeasure::WorstPixels}};
     std::vector<Estimate> cells;
     std::string statistic;
     for (const Comparison& c : comparisons) {
@@ -775,7 +850,7 @@ Judged claimObjectiveWins(const RadiusRun& d, const std::string& id, double alph
             {measureSigma(d, d.render(c.faster), c.measure), measureSigma(d, d.render(c.slower), c.measure)},
             [](const std::vector<double>& x) { return std::log(x[0] / x[1]); });
         cells.push_back(estimateOf(ratio));
-        statistic += std::string(errorMeasureName(c.measure)) + ": " + c.faster + " / " + c.slower +
+        statistic += std::string(claimMeasureName(c.measure)) + ": " + c.faster + " / " + c.slower +
                      fmt(" %.3f; ", std::exp(ratio.value));
     }
     Judged j;
@@ -796,7 +871,8 @@ CheckResult evaluateClaims(const std::string& out) {
         sums.push_back(remeasuredSums(radii.back()));
     }
     CheckResult result;
-    // Every sub-claim but 6 per radius, and 6 once with two radii: the count is the profile's, not the data's.
+    // Every sub-claim but 6 per radius, and 6 once with two radii: the count is the profile's, not the
+    // data's.
     const int perRadius = static_cast<int>(claimTable().size()) - 1;
     result.subClaims = perRadius * static_cast<int>(radii.size()) + (radii.size() >= 2 ? 1 : 0);
     const double alpha = result.alphaPerClaim = kFamilyAlpha / result.subClaims;
