@@ -41,9 +41,10 @@ std::map<std::string, Verdict> judge(const Run& run, const std::string& name) {
     return verdicts;
 }
 
-// Every claim of the run is `expected` but those in `failing` (FAIL) and `skipped` (SKIP).
+// Every claim of the run is PASS but those in `failing` (FAIL) and `skipped` (SKIP). By default 1c (no light
+// term), 6 (one radius) and 9c (a 32x32 image has 10 worst pixels, under 9c's 100) are skipped.
 void requireVerdicts(const std::map<std::string, Verdict>& verdicts, const std::vector<std::string>& failing,
-                     const std::vector<std::string>& skipped = {"1c R=0.0083", "6"}) {
+                     const std::vector<std::string>& skipped = {"1c R=0.0083", "6", "9c R=0.0083"}) {
     for (const auto& [id, verdict] : verdicts) {
         const bool fails = std::find(failing.begin(), failing.end(), id) != failing.end();
         const bool skips = std::find(skipped.begin(), skipped.end(), id) != skipped.end();
@@ -70,7 +71,7 @@ TEST_CASE("verify: with two radii and a light term, the small radius and C are j
     RunOptions options;
     options.twoRadii = true;
     options.lightTerm = true;
-    requireVerdicts(judge(bdpm::fixture::makeRun(options), "two_radii"), {}, {});
+    requireVerdicts(judge(bdpm::fixture::makeRun(options), "two_radii"), {}, {"9c R=0.0083", "9c R=0.0015"});
 }
 
 TEST_CASE("verify: V 25 % too large in the prediction fails 1a alone", "[verify]") {
@@ -94,7 +95,7 @@ TEST_CASE("verify: C twice too large where it matters fails 1c alone", "[verify]
     options.lightTerm = true;
     Run run = bdpm::fixture::makeRun(options);
     for (double& s : first(run).checkLightTermScale) s = 2;
-    requireVerdicts(judge(run, "break_1c"), {"1c R=0.0083"}, {"6"});
+    requireVerdicts(judge(run, "break_1c"), {"1c R=0.0083"}, {"6", "9c R=0.0083"});
 }
 
 TEST_CASE("verify: a prediction wrong block by block but right on average fails 1d alone", "[verify]") {
@@ -191,8 +192,8 @@ TEST_CASE("verify: an iteration 40 % slower than (9) at n_C = 20 fails 5a alone"
 TEST_CASE("verify: rounding that costs no time fails 5b alone", "[verify]") {
     // The fractional render as slow as the paper-rounded one, though it traces fewer rays.
     Run run = bdpm::fixture::makeRun({});
-    Member& paper = first(run).member("nc5");
-    Member& fractional = first(run).member("nc5_frac");
+    Member& paper = first(run).member("nc0.5");
+    Member& fractional = first(run).member("nc0.5_frac");
     bdpm::fixture::scaleTime(fractional,
                              (paper.cpuLight + paper.cpuCamera + paper.cpuMerge) /
                                  (fractional.cpuLight + fractional.cpuCamera + fractional.cpuMerge));
@@ -254,11 +255,19 @@ TEST_CASE("verify: beyond the paper, each objective that loses on its own measur
     // beats the paper's rays on the worst pixels too.
     const std::vector<std::tuple<const char*, double, const char*>> breaks = {
         {"rms", 2.0, "9a R=0.0083"}, {"relative", 3.0, "9b R=0.0083"}, {"rms", 0.5, "9c R=0.0083"}};
+    // 9c needs 100 worst pixels: a 112x112 image (125).
+    RunOptions large;
+    large.size = 112;
     for (const auto& [name, factor, id] : breaks) {
-        Run run = bdpm::fixture::makeRun({});
+        Run run = bdpm::fixture::makeRun(id[1] == 'c' ? large : RunOptions{});
         bdpm::fixture::scaleTime(first(run).member(name), factor);
-        requireVerdicts(judge(run, std::string("break_") + id[0] + id[1]), {id});
+        requireVerdicts(judge(run, std::string("break_") + id[0] + id[1]), {id},
+                        id[1] == 'c' ? std::vector<std::string>{"1c R=0.0083", "6"}
+                                     : std::vector<std::string>{"1c R=0.0083", "6", "9c R=0.0083"});
     }
+    // Unbroken and large enough, 9c passes; on a 32x32 image (10 worst pixels) it is skipped.
+    CHECK(judge(bdpm::fixture::makeRun(large), "large").at("9c R=0.0083") == Verdict::Pass);
+    CHECK(judge(bdpm::fixture::makeRun({}), "small").at("9c R=0.0083") == Verdict::Skip);
 }
 
 namespace {
@@ -311,9 +320,18 @@ std::vector<EdgeCase> edgeCases() {
     RunOptions plain;
     plain.batchNoise = 1.0;
     plain.timeNoise = 0.1;
-    RunOptions lightTerm = plain, sameRadii = plain;
+    RunOptions lightTerm = plain, sameRadii = plain, noisyTime = plain;
     lightTerm.lightTerm = true;
     sameRadii.twoRadii = true;
+    // 5b at n_C = 0.5 measures a 30 % time ratio: the times' noise must swamp the counted-work model's 1.4 %
+    // departure from the fixture's (2') (beta 0.986 unbroken).
+    noisyTime.timeNoise = 0.5;
+    // 9c: 100 worst pixels need 112x112; with the batches' noise small the worst pixels chosen are the
+    // truth's, so the edge is where the truth's worst 1 % are equal, and the times' noise makes the standard
+    // error.
+    RunOptions large = noisyTime;
+    large.size = 112;
+    large.batchNoise = 0.02;
     const std::vector<std::string> claim1 = {"optimal",       "uniform", "nc5_nl_third",
                                              "nc5_nl_triple", "nc10",    "nc20"};
     return {
@@ -383,11 +401,11 @@ std::vector<EdgeCase> edgeCases() {
         {"4b R=0.0083", plain,
          [](Run& r) { bdpm::fixture::scaleTime(first(r).member("nc50_nl_triple"), 1.1); }},
         {"5a R=0.0083", plain, [](Run& r) { bdpm::fixture::scaleTime(first(r).member("nc20"), 1.25); }},
-        {"5b R=0.0083", plain,
+        {"5b R=0.0083", noisyTime,
          [](Run& r) {
              // The fractional render's time moved so that the measured log ratio is half the modelled one.
-             Member& paper = first(r).member("nc5");
-             Member& fractional = first(r).member("nc5_frac");
+             Member& paper = first(r).member("nc0.5");
+             Member& fractional = first(r).member("nc0.5_frac");
              bdpm::fixture::scaleTime(fractional, std::sqrt(cpuOf(paper) / cpuOf(fractional)));
          }},
         {"5c R=0.0083", plain,
@@ -439,7 +457,7 @@ std::vector<EdgeCase> edgeCases() {
              Member& chosen = d.member("relative");
              bdpm::fixture::scaleTime(chosen, relative(d.member("optimal")) / relative(chosen));
          }},
-        {"9c R=0.0083", plain,
+        {"9c R=0.0083", large,
          [](Run& r) {
              // rms as fast as the paper's rays on the mean variance of the worst 1 % of the pixels.
              RadiusData& d = first(r);

@@ -157,6 +157,9 @@ void addMembers(RadiusData& d, int size) {
         const OptimalRays at = optimum(n, n);
         add(fractionalMember(n), double(at.lightPathCount), at.cameraRayMap, "fractional", "fractional sweep",
             n, 1024);
+        if (n == 0.5)  // the smallest n_C with the paper's rounding too (claim 5b)
+            add(paperMember(n), double(at.lightPathCount), at.cameraRayMap, "paper",
+                "paper rounding at the smallest n_C", n, 1024);
     }
     for (double n : {5.0, 50.0})
         for (bool triple : {false, true}) {

@@ -118,7 +118,9 @@ const std::vector<ClaimSpec>& claimTable() {
          "and merge phases as the camera rays and photons tested each render counted, times unit costs "
          "fitted over "
          "the timing runs and the fractional sweep of the same run",
-         "nc5 (paper rounding) and nc5_frac (fractional allocation) of one real map, interleaved",
+         "nc0.5 (paper rounding) and nc0.5_frac (fractional allocation) of one real map, the smallest n_C of "
+         "the "
+         "sweeps (where rounding raises the rays most), interleaved",
          {0.5, 1.5},
          "0.5 <= beta <= 1.5",
          "beta = 1 when rounding explains the excess, 0 when it has none"},
@@ -183,7 +185,9 @@ const std::vector<ClaimSpec>& claimTable() {
          "the "
          "worst 1 % of the pixels, chosen on the even variance batches and measured on the odd ones (and the "
          "other way round)",
-         "optimal, rms, relative, all valid pixels (SKIP without them)",
+         "optimal, rms, relative, all valid pixels (SKIP without them, or when the worst 1 % holds fewer "
+         "than 100 "
+         "pixels: the 64x64 ci profile)",
          {-INFINITY, 0},
          "<= 0 for both",
          "the paper's optimum makes the noise homogeneous, which minimises the worst pixel; choosing and "

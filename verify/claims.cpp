@@ -614,7 +614,7 @@ CountedWorkModel fitCountedWork(const RadiusRun& d) {
 }
 
 Judged claimRoundingTime(const RadiusRun& d, const Manifest& m, double alpha) {
-    const double n = m.paperSweep.front();
+    const double n = m.fractionalSweep.front();
     const RenderRun& paper = d.render(paperMember(n));
     const RenderRun& fractional = d.render(fractionalMember(n));
     // [Eq. (2)] with counted work: what the rays paper rounding adds cost at the run's unit costs; the light
@@ -755,6 +755,9 @@ Judged claimSmallBoxBelow(const RadiusRun& d, const Manifest& m, double alpha) {
 // keep the choice: the standard error is that of the chosen pixels' variance (a delete-one jackknife through
 // the choice itself is unstable, as for any quantile).
 constexpr double kWorstPixelsFraction = 0.01;
+// Fewer worst pixels cannot decide: on the 64x64 ci profile (40 pixels) the log ratio's standard error was
+// 0.18-0.22.
+constexpr double kMinWorstPixels = 100;
 Replicated worstPixelsVariance(const RenderRun& run, const std::vector<char>& valid) {
     std::vector<size_t> pixels;
     for (size_t p = 0; p < valid.size(); ++p)
@@ -840,6 +843,8 @@ Judged claimObjectiveWins(const RadiusRun& d, const std::string& id, double alph
     std::vector<Comparison> comparisons;
     if (id == "9a") comparisons = {{"rms", kOptimalMember, ClaimMeasure::Rms}};
     if (id == "9b") comparisons = {{"relative", kOptimalMember, ClaimMeasure::RelativeRms}};
+    if (id == "9c" && kWorstPixelsFraction * count(validIn({&d.render(kOptimalMember)})) < kMinWorstPixels)
+        return skipped("the image is too small: its worst 1 % holds fewer than 100 pixels");
     if (id == "9c")
         comparisons = {{kOptimalMember, "rms", ClaimMeasure::WorstPixels},
                        {kOptimalMember, "relative", ClaimMeasure::WorstPixels}};

@@ -64,7 +64,8 @@ public:
         for (const std::string& a : args) command += " " + quote(a);
         std::ofstream(log_, std::ios::app) << "$ " << command << "\n";
         const int status = std::system((command + " >> " + quote(log_) + " 2>&1").c_str());
-        if (status != 0) std::fprintf(stderr, "bdpm-verify: %s failed (see %s)\n", what.c_str(), log_.c_str());
+        if (status != 0)
+            std::fprintf(stderr, "bdpm-verify: %s failed (see %s)\n", what.c_str(), log_.c_str());
         return status == 0 ? 0 : 1;
     }
 
@@ -164,24 +165,26 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
         const std::string coeffs = dir + "/" + kEstimate + "/coeffs.exr";
         const std::string timingJson = dir + "/" + kTiming + "/timing.json";
         if (bdpm.call("time sums of the paper's section 5" + at,
-                      with({"timing", scenePath, "--coeffs", coeffs, "--out", dir + "/" + kTiming, "--iterations",
-                            std::to_string(profile.timingIterations), "--light-paths",
-                            std::to_string(profile.timingLightPaths), "--mean-rays", number(profile.timingMeanRays),
-                            "--smooth", std::to_string(profile.smoothRadius), "--smooth-tolerance",
-                            number(profile.smoothTolerance), "--seed", seedArg()})))
+                      with({"timing", scenePath, "--coeffs", coeffs, "--out", dir + "/" + kTiming,
+                            "--iterations", std::to_string(profile.timingIterations), "--light-paths",
+                            std::to_string(profile.timingLightPaths), "--mean-rays",
+                            number(profile.timingMeanRays), "--smooth", std::to_string(profile.smoothRadius),
+                            "--smooth-tolerance", number(profile.smoothTolerance), "--seed", seedArg()})))
             return 1;
         auto optimise = [&](const std::string& folder, double ncMin, double ncMax,
                             const std::vector<std::string>& extra = {}) {
-            std::vector<std::string> args = {"optimize", "--coeffs", coeffs, "--timing", timingJson, "--eps",
-                                             number(profile.eps), "--nc-min", number(ncMin), "--nc-max",
-                                             number(ncMax), "--out", dir + "/" + folder};
+            std::vector<std::string> args = {
+                "optimize",          "--coeffs", coeffs,        "--timing", timingJson,    "--eps",
+                number(profile.eps), "--nc-min", number(ncMin), "--nc-max", number(ncMax), "--out",
+                dir + "/" + folder};
             args.insert(args.end(), extra.begin(), extra.end());
             return bdpm.call("optimal rays into " + folder + at, args);
         };
         if (optimise(kOptimal, profile.ncMin, profile.ncMax)) return 1;
         // Beyond the paper: the rays for the other errors, and the exact variant that keeps C.
         for (const char* objective : kObjectives)
-            if (optimise(objectiveFolder(objective), profile.ncMin, profile.ncMax, {"--objective", objective}))
+            if (optimise(objectiveFolder(objective), profile.ncMin, profile.ncMax,
+                         {"--objective", objective}))
                 return 1;
         if (optimise(objectiveFolder(kExactMember), profile.ncMin, profile.ncMax, {"--exact"})) return 1;
         for (double n : sweep)
@@ -190,22 +193,27 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
         // What the renders will cost: (2) with the per-pixel times of timing.exr.
         const TimingSums sums = timingSumsFromJson(readJsonFile(timingJson), timingJson);
         const ExrImage timingMaps = readExr(dir + "/" + kTiming + "/timing.exr");
-        const std::vector<double> tC = toDouble(timingMaps.channel(run_schema::channel::kCameraTime, "timing.exr"));
-        const std::vector<double> tM = toDouble(timingMaps.channel(run_schema::channel::kMergeTime, "timing.exr"));
+        const std::vector<double> tC =
+            toDouble(timingMaps.channel(run_schema::channel::kCameraTime, "timing.exr"));
+        const std::vector<double> tM =
+            toDouble(timingMaps.channel(run_schema::channel::kMergeTime, "timing.exr"));
         auto iterationsFor = [&](double lightPaths, const std::vector<double>& rays, double cpuSeconds) {
             const double tau = std::max(1e-9, partialTimes(sums.tL, lightPaths, tC, tM, rays).total());
             const double batches = std::ceil(cpuSeconds / tau / run_schema::kVarianceBatches);
-            return static_cast<int>(std::clamp(batches * run_schema::kVarianceBatches, double(profile.minIterations),
-                                               double(profile.maxIterations)));
+            return static_cast<int>(std::clamp(batches * run_schema::kVarianceBatches,
+                                               double(profile.minIterations), double(profile.maxIterations)));
         };
 
         // The members of the render set, all with one seed: common random numbers make the differences
         // between them precise, and the batches of one index are independent of the others'.
         Json members = Json::array(), roles = Json::object();
         // Members whose claims need the most precision (the optimum: claims 1, 2c, 7; n_C = 5 and its N_L
-        // variants: claims 4a, 5b, 8) get twice the CPU time of the others.
-        const std::vector<std::string> precise = {kOptimalMember, paperMember(profile.paperSweep.front()),
-                                                  fractionalMember(profile.paperSweep.front()),
+        // variants: claims 4a, 8; both roundings at the smallest n_C: claim 5b) get twice the CPU time of the
+        // others.
+        const std::vector<std::string> precise = {kOptimalMember,
+                                                  paperMember(profile.paperSweep.front()),
+                                                  paperMember(profile.fractionalSweep.front()),
+                                                  fractionalMember(profile.fractionalSweep.front()),
                                                   lightPathVariant(profile.paperSweep.front(), false),
                                                   lightPathVariant(profile.paperSweep.front(), true)};
         auto addMember = [&](const std::string& name, double lightPaths, const std::string& mapPath,
@@ -213,33 +221,42 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
             // The timing runs measure the sums and the fixed cost that every time claim uses: twice too, and
             // the run with few rays, whose intercept is the fixed cost, four times.
             const bool timingRun = name.rfind("timing_", 0) == 0;
-            const double budget = profile.memberCpuSeconds *
-                                  (name == kTimingFewRaysMember || name == kOptimalMember ? 4.0
-                                   : timingRun || std::find(precise.begin(), precise.end(), name) != precise.end()
-                                       ? 2.0
-                                       : 1.0);
+            const double budget =
+                profile.memberCpuSeconds *
+                (name == kTimingFewRaysMember || name == kOptimalMember                          ? 4.0
+                 : timingRun || std::find(precise.begin(), precise.end(), name) != precise.end() ? 2.0
+                                                                                                 : 1.0);
             const ExrImage map = readExr(mapPath);
-            const std::vector<double> real = toDouble(map.channel(run_schema::channel::kCameraRaysReal, mapPath));
+            const std::vector<double> real =
+                toDouble(map.channel(run_schema::channel::kCameraRaysReal, mapPath));
             Json member = Json::object();
             member["name"] = name;
             member["light_paths"] = std::round(lightPaths);
             member["camera_map"] = mapPath;
             member["rounding"] = rounding;
-            member["iterations"] = iterationsFor(std::round(lightPaths), expectedRays(real, rounding), budget);
+            member["iterations"] =
+                iterationsFor(std::round(lightPaths), expectedRays(real, rounding), budget);
             members.push(member);
             roles[name]["role"] = role;
             roles[name]["n_C"] = meanRays;
         };
-        auto optimalOf = [&](double n) { return readJsonFile(dir + "/" + optimiseFolder(n) + "/optimal.json"); };
+        auto optimalOf = [&](double n) {
+            return readJsonFile(dir + "/" + optimiseFolder(n) + "/optimal.json");
+        };
         const Json optimal = readJsonFile(dir + "/" + kOptimal + "/optimal.json");
-        addMember(kOptimalMember, optimal.at("light_paths").number(), dir + "/" + kOptimal + "/optimal.exr", "paper",
-                  "the paper's optimum", optimal.at("n_C").number());
+        addMember(kOptimalMember, optimal.at("light_paths").number(), dir + "/" + kOptimal + "/optimal.exr",
+                  "paper", "the paper's optimum", optimal.at("n_C").number());
         for (double n : profile.paperSweep)
             addMember(paperMember(n), optimalOf(n).at("light_paths").number(),
                       dir + "/" + optimiseFolder(n) + "/optimal.exr", "paper", "paper sweep", n);
         for (double n : profile.fractionalSweep)
             addMember(fractionalMember(n), optimalOf(n).at("light_paths").number(),
                       dir + "/" + optimiseFolder(n) + "/optimal.exr", "fractional", "fractional sweep", n);
+        // The smallest n_C's map with the paper's rounding too (claim 5b: what rounding costs in time).
+        const double smallest = profile.fractionalSweep.front();
+        addMember(paperMember(smallest), optimalOf(smallest).at("light_paths").number(),
+                  dir + "/" + optimiseFolder(smallest) + "/optimal.exr", "paper",
+                  "paper rounding at the smallest n_C", smallest);
         // N_L*/3 and 3 N_L* at the ends of the paper's sweep, each with the map (5) for that N_L.
         const ExrImage coeffImage = readExr(coeffs);
         const SmoothingSettings smoothing = smoothingFromJson(readJsonFile(timingJson), timingJson);
@@ -247,13 +264,15 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
         const std::vector<double> B = smoothedCoefficient(coeffImage, "B", smoothing, coeffs);
         for (double n : {profile.paperSweep.front(), profile.paperSweep.back()})
             for (bool triple : {false, true}) {
-                const double nl = std::max(1.0, std::round(optimalOf(n).at("light_paths").number() * (triple ? 3.0 : 1.0 / 3.0)));
+                const double nl = std::max(
+                    1.0, std::round(optimalOf(n).at("light_paths").number() * (triple ? 3.0 : 1.0 / 3.0)));
                 const std::string name = lightPathVariant(n, triple);
                 const std::string path = dir + "/" + kMaps + "/" + name + ".exr";
                 writeMap(path, profile.width, profile.height, cameraRayMap(A, B, nl, n).rays);
                 addMember(name, nl, path, "paper", triple ? "3 N_L*" : "N_L*/3", n);
             }
-        // The uniform baseline with the optimum's N_L and mean rays; the common default of one path per pixel.
+        // The uniform baseline with the optimum's N_L and mean rays; the common default of one path per
+        // pixel.
         const double uniformRays = std::max(1.0, std::round(optimal.at("mean_N_C_paper_rounding").number()));
         // Beyond the paper: each choice of rays with the paper's rounding and with fractional allocation.
         const std::string optimalMap = dir + "/" + kOptimal + "/optimal.exr";
@@ -263,9 +282,9 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
             const Json chosen = readJsonFile(dir + "/" + objectiveFolder(objective) + "/optimal.json");
             const std::string map = dir + "/" + objectiveFolder(objective) + "/optimal.exr";
             for (const bool fractional : {false, true})
-                addMember(fractional ? fractionalOf(objective) : objective, chosen.at("light_paths").number(), map,
-                          fractional ? "fractional" : "paper", "the rays chosen for the " + objective + " error",
-                          chosen.at("n_C").number());
+                addMember(fractional ? fractionalOf(objective) : objective, chosen.at("light_paths").number(),
+                          map, fractional ? "fractional" : "paper",
+                          "the rays chosen for the " + objective + " error", chosen.at("n_C").number());
         }
         const Json exact = readJsonFile(dir + "/" + objectiveFolder(kExactMember) + "/optimal.json");
         addMember(kExactMember, exact.at("light_paths").number(),
@@ -273,8 +292,8 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
                   "the exact variant of (5), with C", exact.at("n_C").number());
         const std::string uniformPath = dir + "/" + kMaps + "/uniform.exr";
         writeMap(uniformPath, profile.width, profile.height, std::vector<double>(pixels, uniformRays));
-        addMember(kUniformMember, optimal.at("light_paths").number(), uniformPath, "paper", "uniform baseline",
-                  uniformRays);
+        addMember(kUniformMember, optimal.at("light_paths").number(), uniformPath, "paper",
+                  "uniform baseline", uniformRays);
         const std::string defaultPath = dir + "/" + kMaps + "/default.exr";
         writeMap(defaultPath, profile.width, profile.height, std::vector<double>(pixels, 1.0));
         addMember(kDefaultMember, pixels, defaultPath, "paper", "1 path per pixel, N_L = pixels", 1.0);
@@ -299,7 +318,8 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
             const std::string fewPath = dir + "/" + kMaps + "/" + kTimingFewRaysMember + ".exr";
             writeMap(fewPath, profile.width, profile.height, rays);
             addMember(kTimingFewRaysMember, profile.timingLightPaths, fewPath, "stochastic",
-                      "timing run with a quarter of the rays, N_C = k A / 4", profile.timingMeanRays * kFewRaysFraction);
+                      "timing run with a quarter of the rays, N_C = k A / 4",
+                      profile.timingMeanRays * kFewRaysFraction);
         }
         Json set = Json::object();
         set["members"] = members;
@@ -307,13 +327,14 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
         const std::string setPath = dir + "/" + kSetFile;
         writeFileAtomic(setPath, set.dump() + "\n");
         if (bdpm.call("render set of " + std::to_string(members.size()) + " interleaved renders" + at,
-                      with({"render-set", scenePath, "--set", setPath, "--out", dir + "/" + kRenders, "--seed",
-                            seedArg()})))
+                      with({"render-set", scenePath, "--set", setPath, "--out", dir + "/" + kRenders,
+                            "--seed", seedArg()})))
             return 1;
         // The noise reference: a long render of the optimal rays with its own seed.
-        const std::vector<double> optimalRays = expectedRays(
-            toDouble(readExr(dir + "/" + kOptimal + "/optimal.exr").channel(run_schema::channel::kCameraRaysReal, "optimal.exr")),
-            "paper");
+        const std::vector<double> optimalRays =
+            expectedRays(toDouble(readExr(dir + "/" + kOptimal + "/optimal.exr")
+                                      .channel(run_schema::channel::kCameraRaysReal, "optimal.exr")),
+                         "paper");
         if (bdpm.call("converged render of the optimal rays" + at,
                       with({"render", scenePath, "--out", dir + "/" + kConverged, "--camera-map",
                             dir + "/" + kOptimal + "/optimal.exr", "--light-paths",
@@ -323,9 +344,9 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
                             "--seed", seedArg()})))
             return 1;
     }
-    if (bdpm.call("path-traced reference",
-                  {"reference", scenePath, "--out", out + "/" + kReference, "--samples",
-                   std::to_string(profile.referenceSamples), "--seed", std::to_string(seed), "--threads", threads}))
+    if (bdpm.call("path-traced reference", {"reference", scenePath, "--out", out + "/" + kReference,
+                                            "--samples", std::to_string(profile.referenceSamples), "--seed",
+                                            std::to_string(seed), "--threads", threads}))
         return 1;
     writeFileAtomic(out + "/" + kManifest, manifest.dump() + "\n");
     std::printf("bdpm-verify: run complete in %s\n", out.c_str());

@@ -35,8 +35,8 @@ ExrImage loadExrChecked(const std::string& path, const std::vector<std::string>&
             if (!std::isfinite(values[i]))
                 throw InputError(path, 0,
                                  "channel " + name + " has a non-finite value at pixel (" +
-                                     std::to_string(i % image.width) + ", " + std::to_string(i / image.width) +
-                                     ")");
+                                     std::to_string(i % image.width) + ", " +
+                                     std::to_string(i / image.width) + ")");
     }
     return image;
 }
@@ -56,7 +56,8 @@ std::string stringAt(const Json& json, const std::string& key, const std::string
 }
 
 std::vector<double> numbersAt(const Json& json, const std::string& key, const std::string& path) {
-    if (!json.contains(key) || !json.at(key).isArray()) throw InputError(path, 0, "missing array '" + key + "'");
+    if (!json.contains(key) || !json.at(key).isArray())
+        throw InputError(path, 0, "missing array '" + key + "'");
     std::vector<double> values;
     for (const Json& item : json.at(key).items()) {
         if (!item.isNumber() || !std::isfinite(item.number()))
@@ -90,8 +91,8 @@ void requireClose(double actual, double expected, double tolerance, const std::s
                   const std::string& what) {
     if (!(std::fabs(actual - expected) <= tolerance * std::max(1.0, std::fabs(expected))))
         throw InputError(path, 0,
-                         "does not match its role: " + what + " is " + std::to_string(actual) + ", expected " +
-                             std::to_string(expected));
+                         "does not match its role: " + what + " is " + std::to_string(actual) +
+                             ", expected " + std::to_string(expected));
 }
 
 }  // namespace
@@ -123,9 +124,11 @@ RenderRun loadRender(const std::string& folder, bool withCheckpoints) {
     run.folder = folder;
     const std::string exrPath = folder + "/" + run_schema::file::kRenderExr;
     const std::string jsonPath = folder + "/" + run_schema::file::kRenderJson;
-    std::vector<std::string> channels = {run_schema::channel::kMean, run_schema::channel::kMeanStderr, run_schema::channel::kCameraPaths,
-                                         run_schema::channel::kCameraPathsTarget, run_schema::channel::kObjectId};
-    for (int b = 0; b < run_schema::kVarianceBatches; ++b) channels.push_back(run_schema::channel::varianceBatch(b));
+    std::vector<std::string> channels = {
+        run_schema::channel::kMean, run_schema::channel::kMeanStderr, run_schema::channel::kCameraPaths,
+        run_schema::channel::kCameraPathsTarget, run_schema::channel::kObjectId};
+    for (int b = 0; b < run_schema::kVarianceBatches; ++b)
+        channels.push_back(run_schema::channel::varianceBatch(b));
     const ExrImage image = loadExrChecked(exrPath, channels);
     const Json json = loadJsonChecked(jsonPath);
     run.width = image.width;
@@ -138,7 +141,8 @@ RenderRun loadRender(const std::string& folder, bool withCheckpoints) {
     for (int b = 0; b < run_schema::kVarianceBatches; ++b) {
         run.batchVariance.push_back(image.channel(run_schema::channel::varianceBatch(b), exrPath));
         for (float v : run.batchVariance.back())
-            if (v < 0) throw InputError(exrPath, 0, "negative variance in " + run_schema::channel::varianceBatch(b));
+            if (v < 0)
+                throw InputError(exrPath, 0, "negative variance in " + run_schema::channel::varianceBatch(b));
     }
     if (!json.contains("objects") || !json.at("objects").isArray())
         throw InputError(jsonPath, 0, "missing 'objects'");
@@ -170,7 +174,8 @@ RenderRun loadRender(const std::string& folder, bool withCheckpoints) {
         time.cpuCamera = numberAt(it, run_schema::key::kCameraCpuSeconds, jsonPath);
         time.cpuMerge = numberAt(it, run_schema::key::kMergeCpuSeconds, jsonPath);
         time.cpu = time.cpuLight + time.cpuCamera + time.cpuMerge;
-        time.phase = numberAt(it, run_schema::key::kLightSeconds, jsonPath) + numberAt(it, run_schema::key::kCameraSeconds, jsonPath) +
+        time.phase = numberAt(it, run_schema::key::kLightSeconds, jsonPath) +
+                     numberAt(it, run_schema::key::kCameraSeconds, jsonPath) +
                      numberAt(it, run_schema::key::kMergeSeconds, jsonPath);
         time.wall = numberAt(it, run_schema::key::kWallSeconds, jsonPath);
         if (!(time.cpu > 0) || !(time.wall > 0)) throw InputError(jsonPath, 0, "iteration times must be > 0");
@@ -187,14 +192,16 @@ RenderRun loadRender(const std::string& folder, bool withCheckpoints) {
             throw InputError(jsonPath, 0, "missing 'checkpoints'");
         std::vector<std::string> names;
         for (const Json& c : json.at("checkpoints").items())
-            names.push_back(run_schema::channel::checkpointMean(static_cast<int>(numberAt(c, "iterations", jsonPath))));
+            names.push_back(
+                run_schema::channel::checkpointMean(static_cast<int>(numberAt(c, "iterations", jsonPath))));
         const ExrImage checkpoints = loadExrChecked(checkpointsPath, names);
         for (const Json& c : json.at("checkpoints").items()) {
             CheckpointData data;
             data.iterations = static_cast<int>(numberAt(c, "iterations", jsonPath));
             data.cpuSeconds = numberAt(c, "cpu_seconds", jsonPath);
             data.wallSeconds = numberAt(c, "wall_seconds", jsonPath);
-            data.mean = checkpoints.channel(run_schema::channel::checkpointMean(data.iterations), checkpointsPath);
+            data.mean =
+                checkpoints.channel(run_schema::channel::checkpointMean(data.iterations), checkpointsPath);
             run.checkpoints.push_back(std::move(data));
         }
     }
@@ -215,7 +222,8 @@ Replicated maskedVariance(const RenderRun& run, const std::vector<char>& mask) {
     double total = 0;
     for (double s : batchSums) total += s;
     result.value = total / (batches * count);
-    for (int b = 0; b < batches; ++b) result.leaveOut.push_back((total - batchSums[b]) / ((batches - 1) * count));
+    for (int b = 0; b < batches; ++b)
+        result.leaveOut.push_back((total - batchSums[b]) / ((batches - 1) * count));
     return result;
 }
 
@@ -240,7 +248,8 @@ RadiusRun loadRadius(const std::string& out, const Manifest& manifest, double ra
     data.radius = radius;
     data.dir = radiusFolder(out, radius);
     const std::string coeffsPath = data.dir + "/" + kEstimate + "/coeffs.exr";
-    data.coeffs = loadExrChecked(coeffsPath, {"V", "B", "C", "V_stderr", "B_stderr", "C_stderr", run_schema::channel::kObjectId});
+    data.coeffs = loadExrChecked(
+        coeffsPath, {"V", "B", "C", "V_stderr", "B_stderr", "C_stderr", run_schema::channel::kObjectId});
     data.checkCoeffs = loadExrChecked(data.dir + "/" + kEstimateCheck + "/coeffs.exr",
                                       {"V", "B", "C", "V_stderr", "B_stderr", "C_stderr"});
     const std::string timingPath = data.dir + "/" + kTiming + "/timing.json";
@@ -251,13 +260,15 @@ RadiusRun loadRadius(const std::string& out, const Manifest& manifest, double ra
     data.A = smoothedCoefficient(data.coeffs, "V", smoothing, coeffsPath);
     data.B = smoothedCoefficient(data.coeffs, "B", smoothing, coeffsPath);
     const std::string timingExr = data.dir + "/" + kTiming + "/timing.exr";
-    const ExrImage timingMaps = loadExrChecked(timingExr, {run_schema::channel::kCameraTime, run_schema::channel::kMergeTime});
+    const ExrImage timingMaps =
+        loadExrChecked(timingExr, {run_schema::channel::kCameraTime, run_schema::channel::kMergeTime});
     data.tC = toDouble(timingMaps.channel(run_schema::channel::kCameraTime, timingExr));
     data.tM = toDouble(timingMaps.channel(run_schema::channel::kMergeTime, timingExr));
     data.optimal = loadJsonChecked(data.dir + "/" + kOptimal + "/optimal.json");
     std::vector<double> sweep = manifest.paperSweep;
     sweep.insert(sweep.end(), manifest.fractionalSweep.begin(), manifest.fractionalSweep.end());
-    for (double n : sweep) data.optimalAt[n] = loadJsonChecked(data.dir + "/" + optimiseFolder(n) + "/optimal.json");
+    for (double n : sweep)
+        data.optimalAt[n] = loadJsonChecked(data.dir + "/" + optimiseFolder(n) + "/optimal.json");
 
     // Every member of the set, checked against the role the set gives it.
     const std::string setPath = data.dir + "/" + kSetFile;
@@ -271,7 +282,8 @@ RadiusRun loadRadius(const std::string& out, const Manifest& manifest, double ra
         const std::string jsonPath = folder + "/" + run_schema::file::kRenderJson;
         RenderRun run = loadRender(folder, true);
         if (run.width != data.coeffs.width || run.height != data.coeffs.height)
-            throw InputError(folder + "/" + run_schema::file::kRenderExr, 0, "size differs from the coefficients");
+            throw InputError(folder + "/" + run_schema::file::kRenderExr, 0,
+                             "size differs from the coefficients");
         requireClose(run.lightPaths, numberAt(member, "light_paths", setPath), 0, jsonPath, "N_L");
         requireClose(run.radiusFraction, radius, 1e-12, jsonPath, "the radius");
         if (run.rounding != stringAt(member, "rounding", setPath))
@@ -279,7 +291,8 @@ RadiusRun loadRadius(const std::string& out, const Manifest& manifest, double ra
         if (run.cameraMap != stringAt(member, "camera_map", setPath))
             throw InputError(jsonPath, 0, "does not match its role: camera map is '" + run.cameraMap + "'");
         if (run.scene.size() < std::string(kSceneCopy).size() ||
-            run.scene.compare(run.scene.size() - std::string(kSceneCopy).size(), std::string::npos, kSceneCopy) != 0)
+            run.scene.compare(run.scene.size() - std::string(kSceneCopy).size(), std::string::npos,
+                              kSceneCopy) != 0)
             throw InputError(jsonPath, 0, "does not match its role: scene is " + run.scene);
         if (std::isnan(sharedSeed)) sharedSeed = run.seed;
         requireClose(run.seed, sharedSeed, 0, jsonPath, "the seed (shared by the set)");
@@ -296,7 +309,8 @@ RadiusRun loadRadius(const std::string& out, const Manifest& manifest, double ra
         requireClose(run.lightPaths, lightPaths, 0, jsonPath, "N_L");
         const CameraRayMap expected = cameraRayMap(data.A, data.B, run.lightPaths, meanRays);  // [Eq. (5)]
         for (size_t p = 0; p < expected.rays.size(); ++p)
-            if (std::fabs(run.cameraPathsTarget[p] - expected.rays[p]) > 1e-3 * std::max(1.0, expected.rays[p]))
+            if (std::fabs(run.cameraPathsTarget[p] - expected.rays[p]) >
+                1e-3 * std::max(1.0, expected.rays[p]))
                 throw InputError(run.folder + "/" + run_schema::file::kRenderExr, 0,
                                  "N_C_target at pixel " + std::to_string(p) + " is " +
                                      std::to_string(run.cameraPathsTarget[p]) + ", not the map (5) of " +
@@ -304,9 +318,12 @@ RadiusRun loadRadius(const std::string& out, const Manifest& manifest, double ra
     };
     requireMap(kOptimalMember, numberAt(data.optimal, "light_paths", "optimal.json"),
                numberAt(data.optimal, "n_C", "optimal.json"));
-    for (double n : manifest.paperSweep) requireMap(paperMember(n), data.optimalAt.at(n).at("light_paths").number(), n);
+    for (double n : manifest.paperSweep)
+        requireMap(paperMember(n), data.optimalAt.at(n).at("light_paths").number(), n);
     for (double n : manifest.fractionalSweep)
         requireMap(fractionalMember(n), data.optimalAt.at(n).at("light_paths").number(), n);
+    const double smallest = manifest.fractionalSweep.front();
+    requireMap(paperMember(smallest), data.optimalAt.at(smallest).at("light_paths").number(), smallest);
     for (double n : {manifest.paperSweep.front(), manifest.paperSweep.back()})
         for (bool triple : {false, true}) {
             const double nl = std::max(1.0, std::round(data.optimalAt.at(n).at("light_paths").number() *
@@ -338,13 +355,15 @@ ReplicatedSums remeasuredSums(const RadiusRun& run) {
         return sum / static_cast<double>(X.size());
     };
     const double Abar = clampedMean(run.A), Bbar = clampedMean(run.B);
-    const std::vector<std::string> names = {timingMember('A', false), timingMember('A', true), kTimingFewRaysMember,
-                                            timingMember('B', false), timingMember('B', true)};
+    const std::vector<std::string> names = {timingMember('A', false), timingMember('A', true),
+                                            kTimingFewRaysMember, timingMember('B', false),
+                                            timingMember('B', true)};
     std::vector<const RenderRun*> members;
     std::vector<Replicated> phases;
     for (const std::string& name : names) {
         members.push_back(&run.render(name));
-        for (int phase = 0; phase < 3; ++phase) phases.push_back(phaseCpuPerIteration(*members.back(), phase));
+        for (int phase = 0; phase < 3; ++phase)
+            phases.push_back(phaseCpuPerIteration(*members.back(), phase));
     }
     // One replicate of the five runs' mean phase times -> the sums, as `bdpm timing` recovers them.
     auto sumsOf = [&](int replicate) {
@@ -364,7 +383,8 @@ ReplicatedSums remeasuredSums(const RadiusRun& run) {
     };
     ReplicatedSums sums;
     sums.value = sumsOf(-1);
-    for (size_t b = 0; b < phases.front().leaveOut.size(); ++b) sums.replicates.push_back(sumsOf(static_cast<int>(b)));
+    for (size_t b = 0; b < phases.front().leaveOut.size(); ++b)
+        sums.replicates.push_back(sumsOf(static_cast<int>(b)));
     return sums;
 }
 
