@@ -44,12 +44,15 @@ pipeline: all
 bench: all
 	$(BUILD_DIR)/bdpm_bench $(CURDIR)
 
-# The verifier's ci profile (about a minute), and the same with five seeds.
+# The verifier's ci profile (about 4 minutes), and the same on SEED_COUNT seeds from FIRST_SEED (LOADED=1:
+# beside a busy neighbour), tallied in runs/verify-seeds/summary.tsv.
+FIRST_SEED ?= 3001
+SEED_COUNT ?= 20
 verify-ci: all
 	scripts/run_experiment.sh $(BUILD_DIR) $(SCENE) runs/verify-ci ci
 
 verify-seeds: all
-	for seed in 1 2 3 4 5; do scripts/run_experiment.sh $(BUILD_DIR) $(SCENE) runs/verify-seed$$seed ci $$seed; done
+	scripts/verify_seeds.sh $(BUILD_DIR) $(SCENE) runs/verify-seeds $(FIRST_SEED) $(SEED_COUNT) $(if $(LOADED),loaded,)
 
 clean:
 	rm -rf $(BUILD_DIR) $(SANITIZE_DIR) $(FUZZ_DIR)

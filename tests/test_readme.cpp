@@ -112,7 +112,7 @@ TEST_CASE("readme: every command shown runs with --help and knows every option s
     // Every command of `bdpm --help` is shown.
     const std::string overview = runBdpm("--help", folder).out;
     for (const char* command :
-         {"render", "reference", "estimate", "merge", "predict", "timing", "optimize", "query"}) {
+         {"render", "render-set", "reference", "estimate", "merge", "predict", "timing", "optimize", "query"}) {
         INFO("command " << command);
         CHECK(commands.count(command) == 1);
         CHECK(overview.find(std::string("\n  ") + command + " ") != std::string::npos);

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdarg>
 #include <cstdio>
 #include <functional>
 #include <map>
@@ -14,18 +13,10 @@
 #include "verify/error_curves.h"
 #include "verify/layout.h"
 #include "verify/run_folder.h"
+#include "verify/text_format.h"
 
 namespace bdpm::verify {
 namespace {
-
-std::string fmt(const char* format, ...) {
-    char text[1024];
-    va_list args;
-    va_start(args, format);
-    std::vsnprintf(text, sizeof text, format, args);
-    va_end(args);
-    return text;
-}
 
 // Regions need this many pixels to be judged: fewer give no stable region mean.
 constexpr int kMinRegionPixels = 16;

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdarg>
 #include <cstdio>
 #include <map>
 
@@ -19,18 +18,10 @@
 #include "verify/html_plot.h"
 #include "verify/layout.h"
 #include "verify/run_folder.h"
+#include "verify/text_format.h"
 
 namespace bdpm::verify {
 namespace {
-
-std::string fmt(const char* format, ...) {
-    char text[1024];
-    va_list args;
-    va_start(args, format);
-    std::vsnprintf(text, sizeof text, format, args);
-    va_end(args);
-    return text;
-}
 
 const char* kColours[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6ab02", "#a6761d", "#666666"};
 // Maps are shown at least 320 pixels wide whatever the profile's resolution.

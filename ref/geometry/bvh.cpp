@@ -122,14 +122,8 @@ bool scanLinear(const std::vector<Triangle>& triangles, const Ray& ray, Hit& hit
 
 template <bool AnyHit>
 bool dispatchLinear(const std::vector<Triangle>& triangles, const Ray& ray, Hit& hit) {
-    switch (dominantAxis(ray.direction)) {
-        case 0:
-            return scanLinear<0, AnyHit>(triangles, ray, hit);
-        case 1:
-            return scanLinear<1, AnyHit>(triangles, ray, hit);
-        default:
-            return scanLinear<2, AnyHit>(triangles, ray, hit);
-    }
+    return withDominantAxis(ray.direction,
+                            [&](auto axis) { return scanLinear<decltype(axis)::value, AnyHit>(triangles, ray, hit); });
 }
 
 struct BuildPrimitive {
@@ -434,43 +428,21 @@ bool Bvh::traverse(const Ray& ray, Hit& hit) const {
 
 bool Bvh::intersect(const Ray& ray, Hit& hit) const {
     if (nodes_.empty()) return false;
-    switch (dominantAxis(ray.direction)) {
-        case 0:
-            return traverse<0, false>(ray, hit);
-        case 1:
-            return traverse<1, false>(ray, hit);
-        default:
-            return traverse<2, false>(ray, hit);
-    }
+    return withDominantAxis(ray.direction, [&](auto axis) { return traverse<decltype(axis)::value, false>(ray, hit); });
 }
 
 bool Bvh::occluded(const Ray& ray) const {
     if (nodes_.empty()) return false;
     Hit unused;
-    switch (dominantAxis(ray.direction)) {
-        case 0:
-            return traverse<0, true>(ray, unused);
-        case 1:
-            return traverse<1, true>(ray, unused);
-        default:
-            return traverse<2, true>(ray, unused);
-    }
+    return withDominantAxis(ray.direction, [&](auto axis) { return traverse<decltype(axis)::value, true>(ray, unused); });
 }
 
 bool intersectTriangle(const Ray& ray, const Triangle& triangle, double& t, double& b1, double& b2) {
     EdgeFunctions e{};
-    bool hit = false;
-    switch (dominantAxis(ray.direction)) {
-        case 0:
-            hit = hitTriangle<0>(makeShearFrame<0>(ray), triangle, e);
-            break;
-        case 1:
-            hit = hitTriangle<1>(makeShearFrame<1>(ray), triangle, e);
-            break;
-        default:
-            hit = hitTriangle<2>(makeShearFrame<2>(ray), triangle, e);
-            break;
-    }
+    const bool hit = withDominantAxis(ray.direction, [&](auto axis) {
+        constexpr int Kz = decltype(axis)::value;
+        return hitTriangle<Kz>(makeShearFrame<Kz>(ray), triangle, e);
+    });
     if (!hit || !(e.t < ray.tMax)) return false;
     Hit result;
     fillHit(e, 0, result);

@@ -67,27 +67,13 @@ bool FlatTriangles::scan(const Ray& ray, Hit& hit) const {
 
 bool FlatTriangles::intersect(const Ray& ray, Hit& hit) const {
     if (blocks_.empty()) return false;
-    switch (dominantAxis(ray.direction)) {
-        case 0:
-            return scan<0, false>(ray, hit);
-        case 1:
-            return scan<1, false>(ray, hit);
-        default:
-            return scan<2, false>(ray, hit);
-    }
+    return withDominantAxis(ray.direction, [&](auto axis) { return scan<decltype(axis)::value, false>(ray, hit); });
 }
 
 bool FlatTriangles::occluded(const Ray& ray) const {
     if (blocks_.empty()) return false;
     Hit unused;
-    switch (dominantAxis(ray.direction)) {
-        case 0:
-            return scan<0, true>(ray, unused);
-        case 1:
-            return scan<1, true>(ray, unused);
-        default:
-            return scan<2, true>(ray, unused);
-    }
+    return withDominantAxis(ray.direction, [&](auto axis) { return scan<decltype(axis)::value, true>(ray, unused); });
 }
 
 }  // namespace bdpm

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cmath>
+#include <type_traits>
 
 #include "ref/geometry/ray.h"
 #include "ref/scene/scene.h"
@@ -30,6 +31,20 @@ inline int dominantAxis(const Vec3& d) {
     const double ax = std::fabs(d.x), ay = std::fabs(d.y), az = std::fabs(d.z);
     if (ax >= ay) return ax >= az ? 0 : 2;
     return ay >= az ? 1 : 2;
+}
+
+// Calls f(std::integral_constant<int, Kz>{}) with Kz the ray's dominant axis: the one switch from a run-time
+// axis to the test's compile-time one, for every caster.
+template <typename F>
+inline auto withDominantAxis(const Vec3& direction, F&& f) {
+    switch (dominantAxis(direction)) {
+        case 0:
+            return f(std::integral_constant<int, 0>{});
+        case 1:
+            return f(std::integral_constant<int, 1>{});
+        default:
+            return f(std::integral_constant<int, 2>{});
+    }
 }
 
 // Per-ray constants of the test for dominant axis Kz: Woop et al.'s shear S_x, S_y, S_z.

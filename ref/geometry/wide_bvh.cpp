@@ -289,27 +289,13 @@ bool WideBvh::traverse(const Ray& ray, Hit& hit) const {
 
 bool WideBvh::intersect(const Ray& ray, Hit& hit) const {
     if (nodes_.empty()) return false;
-    switch (dominantAxis(ray.direction)) {
-        case 0:
-            return traverse<0, false>(ray, hit);
-        case 1:
-            return traverse<1, false>(ray, hit);
-        default:
-            return traverse<2, false>(ray, hit);
-    }
+    return withDominantAxis(ray.direction, [&](auto axis) { return traverse<decltype(axis)::value, false>(ray, hit); });
 }
 
 bool WideBvh::occluded(const Ray& ray) const {
     if (nodes_.empty()) return false;
     Hit unused;
-    switch (dominantAxis(ray.direction)) {
-        case 0:
-            return traverse<0, true>(ray, unused);
-        case 1:
-            return traverse<1, true>(ray, unused);
-        default:
-            return traverse<2, true>(ray, unused);
-    }
+    return withDominantAxis(ray.direction, [&](auto axis) { return traverse<decltype(axis)::value, true>(ray, unused); });
 }
 
 }  // namespace bdpm
