@@ -150,8 +150,8 @@ TEST_CASE("timing runs: sums from runs without per-pixel timers, maps from the s
     std::set<std::string> expected;
     for (const std::string& name : run_schema::timingJsonKeys()) expected.insert(name);
     namespace key = run_schema::key;
-    for (const char* name :
-         {key::kCommand, key::kCoeffs, key::kScene, key::kADefinition, key::kSmooth, key::kSmoothTolerance})
+    for (const char* name : {key::kCommand, key::kCoeffs, key::kScene, key::kADefinition, key::kSmooth,
+                             key::kSmoothTolerance, key::kMemory})
         expected.erase(name);
     std::set<std::string> written;
     for (const auto& entry : summary.members()) written.insert(entry.first);

@@ -28,6 +28,9 @@ public:
     void requireSceneAndOut() const;
     std::string helpText() const;
     bool helpRequested() const { return helpRequested_; }
+    const std::string& command() const { return command_; }
+    // Whether the command has the option (given or not).
+    bool hasOption(const std::string& name) const { return find(name) != nullptr; }
 
     const std::vector<std::string>& positional() const { return positional_; }
     bool given(const std::string& name) const { return values_.count(name) != 0; }

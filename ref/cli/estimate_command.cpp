@@ -35,6 +35,8 @@ int estimateCommand(const std::vector<std::string>& argv) {
     if (settings.lightPathCount < 2)
         throw InputError("command line: --light-paths must be >= 2 for the estimators");
     const int iterations = static_cast<int>(args.integer("iterations", 1));
+    const MemoryEstimate memory = estimateMemory(scene, settings, threadCountFrom(args), iterations);
+    checkMemoryFor(args, memory, "bdpm estimate");
     SceneRun run(args, scene);
 
     Json parameters = renderParametersJson(scene, settings, run.threads);
@@ -53,10 +55,11 @@ int estimateCommand(const std::vector<std::string>& argv) {
     const Json newRecords = iterationRecordsJson(records);
     for (const Json& record : newRecords.items()) estimate.iterationRecords.push(record);
 
-    writeCoefficientOutputs(
-        run.outDir, estimate.accumulator,
+    CoefficientOutputs outputs =
         coefficientOutputs(estimate.accumulator, scene.objectNames(), firstHitObjects(run.geometry),
-                           parameters, estimate.iterationRecords, interrupted()));
+                           parameters, estimate.iterationRecords, interrupted());
+    outputs.summary[key::kMemory] = memoryEstimateJson(memory);
+    writeCoefficientOutputs(run.outDir, estimate.accumulator, outputs);
     std::fprintf(stderr, "estimate: %lld iterations in %s/%s, %s, %s\n",
                  static_cast<long long>(estimate.accumulator.iterationCount()), run.outDir.c_str(),
                  file::kCoeffsExr, file::kCoeffsJson, file::kCoeffsState);
@@ -75,10 +78,11 @@ int mergeCommand(const std::vector<std::string>& argv) {
     const SceneGeometry geometry(scene);
     const std::string outDir = args.text("out");
     prepareOutputFolder(outDir);
-    writeCoefficientOutputs(
-        outDir, merged.accumulator,
+    CoefficientOutputs outputs =
         coefficientOutputs(merged.accumulator, scene.objectNames(), firstHitObjects(geometry),
-                           merged.parameters, merged.iterationRecords, false));
+                           merged.parameters, merged.iterationRecords, false);
+    outputs.summary[key::kMemory] = Json::object();  // no estimate: only the peak
+    writeCoefficientOutputs(outDir, merged.accumulator, outputs);
     std::fprintf(stderr, "merge: %lld iterations in %s/%s\n",
                  static_cast<long long>(merged.accumulator.iterationCount()), outDir.c_str(),
                  file::kCoeffsExr);

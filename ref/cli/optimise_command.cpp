@@ -66,6 +66,9 @@ int timingCommand(const std::vector<std::string>& argv) {
         throw InputError("command line: --light-paths-low '" + std::to_string(lowLightPaths) +
                          "' must be below --light-paths");
     settings.lowLightPaths = static_cast<uint32_t>(lowLightPaths);
+    const MemoryEstimate memory = timingMemory(scene, timingRunSettings(maps.A, maps.B, settings),
+                                               threadCountFrom(args), settings.iterations);
+    checkMemoryFor(args, memory, "bdpm timing");
     SceneRun run(args, scene);
 
     ProgressMonitor monitor;
@@ -86,8 +89,9 @@ int timingCommand(const std::vector<std::string>& argv) {
     summary[key::kScene] = scene.sourcePath;
     summary[key::kADefinition] = aDefinition;
     addSmoothing(summary, smoothing);
+    summary[key::kMemory] = memoryEstimateJson(memory);
     writeExr(run.outDir + "/" + file::kTimingExr, image);
-    writeFileAtomic(run.outDir + "/" + file::kTimingJson, summary.dump() + "\n");
+    writeSummary(run.outDir + "/" + file::kTimingJson, summary);
     const TimingSums& sums = measurement.sums;
     std::fprintf(stderr,
                  "timing: t_L %.3g s, hat(A t_C) %.3g, hat(A t_M) %.3g, hat(B t_C) %.3g, hat(B t_M) %.3g\n",

@@ -22,7 +22,7 @@ namespace {
 
 // Writes member m of a render set into dir: render.exr/.png/.json and checkpoints.exr.
 void writeRenderFolder(const std::string& dir, const Scene& scene, const std::vector<int>& objectOfPixel,
-                       const RenderSet& set, size_t m, int threads, const Json& options) {
+                       const RenderSet& set, size_t m, int threads, const Json& options, const Json& memory) {
     const RenderSettings& settings = set.member(m).settings;
     ExrImage image = renderImage(scene, settings, set.renderer(m).accumulators(), set.iterationsDone(m), objectOfPixel);
     const auto values = [&](const char* name) {
@@ -45,14 +45,17 @@ void writeRenderFolder(const std::string& dir, const Scene& scene, const std::ve
     summary[key::kMeanCameraRaysUsed] = imageMean(values(channel::kCameraPaths));
     summary[key::kRegionMeanLuminance] = regionMeans(scene.objectNames(), objectOfPixel, mean);
     summary[key::kRegionMeanVariance] = regionMeans(scene.objectNames(), objectOfPixel, variance);
+    summary[key::kMemory] = memory;
     addRegionLabels(image, summary, scene.objectNames(), objectOfPixel);
     writeRunOutputs(dir, file::kRenderExr, file::kRenderPng, file::kRenderJson, image, channel::kMean, summary);
     writeExr(dir + "/" + file::kCheckpointsExr, checkpointImage(scene, set.checkpoints(m)));
 }
 
-// Renders the set with progress on stderr and Ctrl-C between rotations, then writes member m into folder(m).
+// Renders the set with progress on stderr and Ctrl-C between rotations, then writes member m into folder(m);
+// memory is the set's memory estimate for the summaries.
 int renderAndWrite(SceneRun& run, std::vector<RenderSetMember> members, const Json& options,
-                   const std::string& label, const std::function<std::string(size_t)>& folder) {
+                   const Json& memory, const std::string& label,
+                   const std::function<std::string(size_t)>& folder) {
     RenderSet set(run.geometry, std::move(members), run.pool);
     Progress progress(label, set.rotations());
     int rotationsDone = 0;
@@ -65,7 +68,7 @@ int renderAndWrite(SceneRun& run, std::vector<RenderSetMember> members, const Js
     const std::vector<int> objectOfPixel = firstHitObjects(run.geometry);
     for (size_t m = 0; m < set.size(); ++m) {
         prepareOutputFolder(folder(m));
-        writeRenderFolder(folder(m), run.scene, objectOfPixel, set, m, run.threads, options);
+        writeRenderFolder(folder(m), run.scene, objectOfPixel, set, m, run.threads, options, memory);
         std::fprintf(stderr, "%s: wrote %s/%s, %s, %s, %s\n", label.c_str(), folder(m).c_str(), file::kRenderExr,
                      file::kRenderPng, file::kRenderJson, file::kCheckpointsExr);
     }
@@ -86,8 +89,11 @@ int renderCommand(const std::vector<std::string>& argv) {
     const Scene scene = sceneFrom(args);
     RenderSetMember member{"render", renderSettingsFrom(args, scene), static_cast<int>(args.integer("iterations", 1)),
                            args.given("camera-map") ? args.text("camera-map") : ""};
+    const MemoryEstimate memory = renderSetMemory(scene, {member}, threadCountFrom(args));
+    checkMemoryFor(args, memory, "bdpm render");
     SceneRun run(args, scene);
-    return renderAndWrite(run, {member}, optionsJson(args), "render", [&](size_t) { return run.outDir; });
+    return renderAndWrite(run, {member}, optionsJson(args), memoryEstimateJson(memory), "render",
+                          [&](size_t) { return run.outDir; });
 }
 
 int renderSetCommand(const std::vector<std::string>& argv) {
@@ -109,11 +115,13 @@ int renderSetCommand(const std::vector<std::string>& argv) {
         readRenderSetFile(args.text("set"), scene, renderSettingsFrom(args, scene),
                           static_cast<int>(args.integer("iterations", 1)),
                           args.given("camera-map") ? args.text("camera-map") : "");
+    const MemoryEstimate memory = renderSetMemory(scene, members, threadCountFrom(args));
+    checkMemoryFor(args, memory, "bdpm render-set");
     SceneRun run(args, scene);
     std::vector<std::string> names;
     for (const RenderSetMember& member : members) names.push_back(member.name);
-    return renderAndWrite(run, std::move(members), optionsJson(args), "render-set",
-                          [&](size_t m) { return run.outDir + "/" + names[m]; });
+    return renderAndWrite(run, std::move(members), optionsJson(args), memoryEstimateJson(memory),
+                          "render-set", [&](size_t m) { return run.outDir + "/" + names[m]; });
 }
 
 int referenceCommand(const std::vector<std::string>& argv) {
@@ -121,11 +129,14 @@ int referenceCommand(const std::vector<std::string>& argv) {
                    {{"out", "", "output folder (required)"},
                     {"samples", "256", "paths per pixel"},
                     {"seed", "1", "random seed"},
-                    {"threads", "0", "worker threads (0 = all cores)"}});
+                    {"threads", "0", "worker threads (0 = all cores)"},
+                    maxMemoryOption()});
     if (!args.parseOrPrintHelp(argv)) return 0;
     const Scene scene = sceneFrom(args);
     const int samples = static_cast<int>(args.integer("samples", 1));
     const uint64_t seed = static_cast<uint64_t>(args.integer("seed", 0));
+    const MemoryEstimate memory = referenceMemory(scene, threadCountFrom(args));
+    checkMemoryFor(args, memory, "bdpm reference");
     SceneRun run(args, scene);
 
     // Path-trace in passes so that progress and Ctrl-C are responsive.
@@ -168,6 +179,7 @@ int referenceCommand(const std::vector<std::string>& argv) {
     summary[key::kMeanLuminance] = imageMean(mean);
     const std::vector<int> objectOfPixel = firstHitObjects(run.geometry);
     summary[key::kRegionMeanLuminance] = regionMeans(scene.objectNames(), objectOfPixel, mean);
+    summary[key::kMemory] = memoryEstimateJson(memory);
     addRegionLabels(image, summary, scene.objectNames(), objectOfPixel);
     writeRunOutputs(run.outDir, file::kReferenceExr, file::kReferencePng, file::kReferenceJson, image,
                     channel::kMean, summary);

@@ -32,6 +32,16 @@ std::string formatSeconds(double seconds) {
     return text;
 }
 
+// --progress-after of the commands that have it.
+std::optional<double> progressAfterFrom(const Arguments& args) {
+    if (!args.hasOption("progress-after")) return std::nullopt;
+    const double after = args.real("progress-after");
+    if (after < 0)
+        throw InputError("command line: --progress-after '" + args.text("progress-after") +
+                         "': must be >= 0");
+    return after;
+}
+
 std::string preparedOutputFolder(const std::string& dir) {
     prepareOutputFolder(dir);
     return dir;
@@ -61,7 +71,27 @@ std::vector<OptionSpec> bdpmRenderOptions(const std::string& defaultIterations,
          "integer N_C(p): paper = max(1, round(x)); fractional = floor/ceil averaging x over iterations; "
          "stochastic"},
         {"time-pixels", "", "also time each pixel's camera paths and merges (t_C, t_M channels)", true},
+        maxMemoryOption(),
+        {"progress-after", "1",
+         "seconds an iteration runs before progress within it is printed (phase and jobs done)"},
     };
+}
+
+OptionSpec maxMemoryOption() {
+    return {"max-memory", "",
+            "refuse to start when the run's estimated memory exceeds this: bytes or NNK, NNM, NNG, NNT "
+            "(default: what the machine has available)"};
+}
+
+std::optional<MemoryLimit> memoryLimitFrom(const Arguments& args) {
+    if (!args.given("max-memory")) return machineMemoryLimit();
+    const double bytes = parseMemorySize(args.text("max-memory"), "--max-memory");
+    return MemoryLimit{bytes, "allowed by --max-memory"};
+}
+
+void checkMemoryFor(const Arguments& args, const MemoryEstimate& estimate, const std::string& command) {
+    const std::optional<MemoryLimit> limit = memoryLimitFrom(args);
+    if (limit) checkMemory(estimate, *limit, command);
 }
 
 int threadCountFrom(const Arguments& args) {
@@ -109,10 +139,17 @@ Scene sceneFrom(const Arguments& args) {
 SceneRun::SceneRun(const Arguments& args, const Scene& runScene)
     : scene(runScene),
       threads(threadCountFrom(args)),
+      progressAfter(progressAfterFrom(args)),
       outDir(preparedOutputFolder(args.text("out"))),
       geometry(runScene),
       pool(threads) {
     installInterruptHandler();
+    if (progressAfter) {
+        const std::string label = args.command();
+        iterationReporter.emplace(pool.iterationProgress(), *progressAfter, [label](const std::string& line) {
+            std::fprintf(stderr, "%s: %s\n", label.c_str(), line.c_str());
+        });
+    }
 }
 
 void prepareOutputFolder(const std::string& dir) {

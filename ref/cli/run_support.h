@@ -11,6 +11,7 @@
 #include "ref/cli/arguments.h"
 #include "ref/io/json.h"
 #include "ref/render/bdpm_renderer.h"
+#include "ref/render/memory_estimate.h"
 #include "ref/render/render_loop.h"
 #include "ref/render/thread_pool.h"
 #include "ref/scene/scene.h"
@@ -20,7 +21,7 @@ namespace bdpm::cli {
 
 // Options shared by every command that renders with BDPM (render, estimate, timing): --out, --iterations,
 // --light-paths, --camera-paths, --camera-map and --camera-map-channel, --radius, --bdd, --direct, --seed,
-// --threads, --rounding, --time-pixels.
+// --threads, --rounding, --time-pixels, --max-memory.
 std::vector<OptionSpec> bdpmRenderOptions(const std::string& defaultIterations,
                                           const std::string& defaultLightPaths,
                                           const std::string& defaultCameraPaths);
@@ -34,21 +35,34 @@ int threadCountFrom(const Arguments& args);
 // Every option as given or defaulted, as text: the "options" of a summary's parameters.
 Json optionsJson(const Arguments& args);
 
+// --max-memory: the memory a run may use, as bdpm reference also takes it.
+OptionSpec maxMemoryOption();
+// --max-memory if given, else what the machine has (machineMemoryLimit); empty when neither is known.
+std::optional<MemoryLimit> memoryLimitFrom(const Arguments& args);
+// Refuses a run whose estimate exceeds memoryLimitFrom(args) with an InputError (exit status 2) that names
+// the estimate, its largest parts and the limit. Called before the output folder is made and before anything
+// the estimate counts is allocated.
+void checkMemoryFor(const Arguments& args, const MemoryEstimate& estimate, const std::string& command);
+
 // The one positional SCENE (with --out required), parsed.
 Scene sceneFrom(const Arguments& args);
 
 // The start of every command that renders `scene`, once its options are checked (so that a bad option
 // leaves no output folder): reads --threads, creates --out and checks it is writable, builds the geometry,
-// starts the workers and installs the Ctrl-C handler. scene must outlive the SceneRun.
+// starts the workers, installs the Ctrl-C handler and, for commands with --progress-after, the progress
+// reporter within iterations. scene must outlive the SceneRun.
 class SceneRun {
 public:
     SceneRun(const Arguments& args, const Scene& scene);
 
     const Scene& scene;
     const int threads;
+    const std::optional<double> progressAfter;  // --progress-after, for the commands that have it
     const std::string outDir;
     const SceneGeometry geometry;
     ThreadPool pool;
+    // Progress lines within long iterations (commands with --progress-after).
+    std::optional<IterationProgressReporter> iterationReporter;
 };
 
 // Creates dir if needed, checks a file can be written there and locks it for this process

@@ -1,5 +1,6 @@
 #include "ref/io/run_outputs.h"
 
+#include "ref/core/process_memory.h"
 #include "ref/io/png_writer.h"
 #include "ref/io/run_schema.h"
 
@@ -39,13 +40,24 @@ void addRegionLabels(ExrImage& image, Json& summary, const std::vector<std::stri
     image.attributes["bdpm.objects"] = names.dump(0);
 }
 
+void writeSummary(const std::string& path, const Json& summary) {
+    using namespace run_schema::key;
+    if (!summary.contains(kMemory)) {
+        writeFileAtomic(path, summary.dump() + "\n");
+        return;
+    }
+    Json withPeak = summary;
+    withPeak[kMemory][kPeakResidentBytes] = peakResidentBytes();
+    writeFileAtomic(path, withPeak.dump() + "\n");
+}
+
 void writeRunOutputs(const std::string& dir, const std::string& exrName, const std::string& pngName,
                      const std::string& jsonName, const ExrImage& image, const std::string& previewChannel,
                      const Json& summary) {
     writeExr(dir + "/" + exrName, image);
     writePng(dir + "/" + pngName, image.width, image.height, 1,
              toneMapPreview(image.channels.at(previewChannel)));
-    writeFileAtomic(dir + "/" + jsonName, summary.dump() + "\n");
+    writeSummary(dir + "/" + jsonName, summary);
 }
 
 }  // namespace bdpm

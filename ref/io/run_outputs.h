@@ -24,8 +24,11 @@ void addChannel(ExrImage& image, const std::string& name, const std::vector<doub
 void addRegionLabels(ExrImage& image, Json& summary, const std::vector<std::string>& objectNames,
                      const std::vector<int>& objectOfPixel);
 
-// Writes dir/exrName, dir/pngName (a tone-mapped preview of previewChannel) and dir/jsonName, each
-// atomically.
+// Writes the summary to path atomically; a summary with a "memory" entry gets the process's peak resident
+// bytes so far in it (run_schema::key::kPeakResidentBytes).
+void writeSummary(const std::string& path, const Json& summary);
+// Writes dir/exrName, dir/pngName (a tone-mapped preview of previewChannel) and dir/jsonName (writeSummary),
+// each atomically.
 void writeRunOutputs(const std::string& dir, const std::string& exrName, const std::string& pngName,
                      const std::string& jsonName, const ExrImage& image, const std::string& previewChannel,
                      const Json& summary);

@@ -61,13 +61,14 @@ std::vector<std::string> renderJsonKeys() {
             kMeanCameraRaysUsed,
             kRegionMeanLuminance,
             kRegionMeanVariance,
-            kObjects};
+            kObjects,
+            kMemory};
 }
 
 std::vector<std::string> referenceJsonKeys() {
     using namespace key;
-    return {kCommand,  kScene,       kSamplesRequested, kSamplesDone,         kSeed,   kThreads,
-            kRayCount, kInterrupted, kMeanLuminance,    kRegionMeanLuminance, kObjects};
+    return {kCommand,  kScene,       kSamplesRequested, kSamplesDone,         kSeed,    kThreads,
+            kRayCount, kInterrupted, kMeanLuminance,    kRegionMeanLuminance, kObjects, kMemory};
 }
 
 std::vector<std::string> coefficientJsonKeys() {
@@ -76,7 +77,7 @@ std::vector<std::string> coefficientJsonKeys() {
         kCommand, kParameters, kIterationsDone, kInterrupted,         kIterationRecords, kVbar,
         kBbar,    kCbar,       kAbarExact,      kMeanLuminance,       kMeanVariance,     kRegionV,
         kRegionB, kRegionC,    kRegionAExact,   kRegionMeanLuminance, kRegionVariance,   kNegativeEstimates,
-        kObjects};
+        kObjects, kMemory};
 }
 
 std::vector<std::string> timingJsonKeys() {
@@ -84,7 +85,7 @@ std::vector<std::string> timingJsonKeys() {
     return {kCommand,    kCoeffs,           kScene,     kADefinition,    kSmooth,        kSmoothTolerance,
             kLightPaths, kIterationsPerRun, kRayScaleA, kRayScaleB,      kLightPathTime, kAbar,
             kBbar,       kHatAtC,           kHatAtM,    kHatBtC,         kHatBtM,        kLightPathsLow,
-            kQueryTime,  kPaperSingleLevel, kSpread,    kPixelTimerRuns, kDirectSums};
+            kQueryTime,  kPaperSingleLevel, kSpread,    kPixelTimerRuns, kDirectSums,    kMemory};
 }
 
 std::vector<std::string> optimalJsonKeys() {

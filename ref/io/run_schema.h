@@ -107,6 +107,12 @@ inline constexpr char kIterationRecords[] = "iterations";  // one record per ite
 inline constexpr char kMeanLuminance[] = "mean_luminance";
 inline constexpr char kMeanVariance[] = "mean_variance";
 inline constexpr char kRegionMeanLuminance[] = "region_mean_luminance";
+// render.json, reference.json, coeffs.json, timing.json: the memory estimated before the run (bytes, and
+// bytes by part) and the peak resident memory after its outputs but the JSON were written (bytes).
+inline constexpr char kMemory[] = "memory";
+inline constexpr char kMemoryEstimateBytes[] = "estimate_bytes";
+inline constexpr char kMemoryEstimateParts[] = "estimate_parts";
+inline constexpr char kPeakResidentBytes[] = "peak_resident_bytes";
 // An iteration record.
 inline constexpr char kIteration[] = "iteration";
 inline constexpr char kLightSeconds[] = "T_L";

@@ -18,14 +18,14 @@ std::string formatRadius(double value) {
     return text.str();
 }
 
-uint64_t tableSizeFor(size_t photonCount) {
+}  // namespace
+
+uint64_t PhotonGrid::tableSizeFor(size_t photonCount) {
     // Smallest power of two >= 2 * photonCount (at least 1), so that buckets hold ~0.5 photon on average.
     uint64_t size = 1;
     while (size < 2 * static_cast<uint64_t>(photonCount)) size <<= 1;
     return size;
 }
-
-}  // namespace
 
 void PhotonGrid::build(const std::vector<Photon>& photons, double queryRadius) {
     const ParallelFor serial = [](size_t partCount, const std::function<void(size_t)>& body) {

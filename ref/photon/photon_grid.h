@@ -45,6 +45,9 @@ public:
     double cellSize() const { return cellSize_; }
     double buildRadius() const { return buildRadius_; }
     size_t tableSize() const { return cellStart_.empty() ? 0 : cellStart_.size() - 1; }
+    // The bucket table's size for photonCount photons: the smallest power of two >= 2 * photonCount. The
+    // build holds it once for the bucket starts and once per part for the counting sort (4 bytes each).
+    static uint64_t tableSizeFor(size_t photonCount);
 
 private:
     struct Span {

@@ -34,10 +34,8 @@ double measureCpuClockCost() {
     return costs[50];
 }
 
-// Job sizes: large enough that the per-job clocks cost nothing, small enough for load balance on a few
-// threads. Results do not depend on them: photons are concatenated in path order and pixels are independent.
-constexpr uint32_t kLightPathsPerJob = 1024;
-constexpr int kPixelsPerJob = 256;
+constexpr uint32_t kLightPathsPerJob = BdpmRenderer::kLightPathsPerJob;
+constexpr int kPixelsPerJob = BdpmRenderer::kPixelsPerJob;
 
 // Wall and thread CPU time of one phase on one thread.
 struct PhaseTimer {
@@ -94,22 +92,10 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
     accumulators_.reset(pixelCount);
     if (settings_.timePixels) cpuClockCost_ = measureCpuClockCost();
     // The camera buffers' steady size, reserved now so the first iteration does not pay for their growth: a
-    // job's paths (the largest N_C rounds up at most to its ceiling) with up to BDD + 1 merges each.
-    // The most camera paths any job can have: each pixel rounds up at most to ceil(N_C(p)) (and the paper's
-    // rounding to at least 1).
-    size_t pathsPerJob = 0;
-    for (size_t first = 0; first < settings_.cameraRays.size(); first += kPixelsPerJob) {
-        size_t paths = 0;
-        for (size_t p = first; p < std::min(settings_.cameraRays.size(), first + kPixelsPerJob); ++p)
-            paths += static_cast<size_t>(std::max(1.0, std::ceil(settings_.cameraRays[p])));
-        pathsPerJob = std::max(pathsPerJob, paths);
-    }
-    // Likewise the photon buffers: a light path leaves on average at most 1 / (1 - rho_max) photons (every
-    // bounce survives with probability rho); with a margin, so few chunks grow in the first iteration.
-    double largestAlbedo = 0;
-    for (const SceneObject& object : geometry.scene().objects)
-        largestAlbedo = std::max(largestAlbedo, object.albedo);
-    const double photonsPerPath = 1.1 * std::min(8.0, 1.0 / (1.0 - std::min(largestAlbedo, 0.875)));
+    // job's paths with up to BDD + 1 merges each.
+    const size_t pathsPerJob = largestJobCameraPaths(settings_.cameraRays);
+    // Likewise the photon buffers, so few chunks grow in the first iteration.
+    const double photonsPerPath = reservedPhotonsPerLightPath(geometry.scene());
     const size_t lightJobs = (settings_.lightPathCount + kLightPathsPerJob - 1) / kLightPathsPerJob;
     photonChunks_.resize(lightJobs);
     size_t expectedPhotons = 0;
@@ -131,6 +117,24 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
     }
 }
 
+size_t BdpmRenderer::largestJobCameraPaths(const std::vector<double>& cameraRays) {
+    // Each pixel rounds up at most to ceil(N_C(p)), and the paper's rounding to at least 1.
+    size_t largest = 0;
+    for (size_t first = 0; first < cameraRays.size(); first += kPixelsPerJob) {
+        size_t paths = 0;
+        for (size_t p = first; p < std::min(cameraRays.size(), first + kPixelsPerJob); ++p)
+            paths += static_cast<size_t>(std::max(1.0, std::ceil(cameraRays[p])));
+        largest = std::max(largest, paths);
+    }
+    return largest;
+}
+
+double BdpmRenderer::reservedPhotonsPerLightPath(const Scene& scene) {
+    // A light path leaves on average at most 1 / (1 - rho_max) photons (every bounce survives with
+    // probability rho), capped at 8; with a margin of 10 %.
+    return kPhotonMargin * std::min(8.0, 1.0 / (1.0 - std::min(scene.largestAlbedo(), 0.875)));
+}
+
 int BdpmRenderer::cameraPathsOfPixel(int pixelIndex, int iteration) const {
     return static_cast<int>(roundCameraRays(settings_.rounding, settings_.cameraRays[pixelIndex],
                                             settings_.seed, static_cast<uint64_t>(iteration),
@@ -141,11 +145,14 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     const Clock::time_point wallStart = Clock::now();
     const Scene& scene = geometry_.scene();
     std::vector<ThreadTally> tallies(pool_.threadCount());
+    IterationProgress& progress = pool_.iterationProgress();
+    progress.beginIteration(iteration);
 
     // Light paths: fixed chunks of paths, photons in path order.
     const uint32_t lightPathCount = settings_.lightPathCount;
     const size_t lightJobs = (lightPathCount + kLightPathsPerJob - 1) / kLightPathsPerJob;
     photonChunks_.resize(lightJobs);
+    progress.beginPhase(IterationProgress::Phase::LightPaths, lightJobs);
     pool_.run(lightJobs, [&](size_t job, int thread) {
         ThreadTally& tally = tallies[thread];
         tally.light.time([&] {
@@ -155,6 +162,7 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
             traceLightPaths(geometry_, settings_.seed, static_cast<uint64_t>(iteration), first, count,
                             photonChunks_[job], tally.lightCounters);
         });
+        progress.finishJob();
     });
 
     // Photon grid over all photons of the iteration, one part per thread (part of T_L).
@@ -162,6 +170,7 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
         pool_.run(partCount,
                   [&](size_t part, int thread) { tallies[thread].light.time([&] { body(part); }); });
     };
+    progress.beginPhase(IterationProgress::Phase::PhotonGrid, 0);
     grid_.build(photonChunks_, merge_.radius, static_cast<size_t>(pool_.threadCount()), parallelFor);
 
     // Camera paths and merging, a job of pixels at a time: first every camera path of the job up to its merge
@@ -171,6 +180,7 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     const bool timePixels = settings_.timePixels;
     const double inverseLightPaths = 1.0 / static_cast<double>(lightPathCount);
     const size_t cameraJobs = (pixelCount + kPixelsPerJob - 1) / kPixelsPerJob;
+    progress.beginPhase(IterationProgress::Phase::CameraPaths, cameraJobs);
     pool_.run(cameraJobs, [&](size_t job, int thread) {
         ThreadTally& tally = tallies[thread];
         CameraScratch& scratch = scratch_[thread];
@@ -252,7 +262,9 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
                 }
             }
         });
+        progress.finishJob();
     });
+    progress.endIteration();
 
     // Sum the per-thread timers and counters.
     IterationRecord record;

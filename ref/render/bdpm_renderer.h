@@ -82,7 +82,21 @@ struct PixelAccumulators {
 
 class BdpmRenderer {
 public:
+    // Job sizes: large enough that the per-job clocks cost nothing, small enough for load balance on a few
+    // threads. Results do not depend on them: photons are concatenated in path order and pixels are
+    // independent.
+    static constexpr uint32_t kLightPathsPerJob = 1024;
+    static constexpr int kPixelsPerJob = 256;
+    // The photon buffers hold this much more than 1 / (1 - rho_max) photons per light path.
+    static constexpr double kPhotonMargin = 1.1;
+
     BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& settings, ThreadPool& pool);
+
+    // The most camera paths one job of pixels can have with the real rays cameraRays: what the camera
+    // buffers are reserved for.
+    static size_t largestJobCameraPaths(const std::vector<double>& cameraRays);
+    // The photons reserved per light path: kPhotonMargin / (1 - rho_max), capped at 8.8.
+    static double reservedPhotonsPerLightPath(const Scene& scene);
 
     // Renders iteration k (its random numbers depend on k only) and adds it to the accumulators.
     IterationRecord renderIteration(int iteration, ContributionObserver* observer = nullptr);

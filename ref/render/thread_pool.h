@@ -9,6 +9,8 @@
 #include <thread>
 #include <vector>
 
+#include "ref/render/iteration_progress.h"
+
 namespace bdpm {
 
 class ThreadPool {
@@ -25,6 +27,9 @@ public:
 
     static int hardwareThreads();
 
+    // Where the iteration its jobs belong to is: written by the renderer, read by a progress reporter.
+    IterationProgress& iterationProgress() { return iterationProgress_; }
+
 private:
     void workerLoop(int threadIndex);
     void drainJobs(int threadIndex);
@@ -40,6 +45,7 @@ private:
     int busyWorkers_ = 0;
     uint64_t generation_ = 0;
     bool stopping_ = false;
+    IterationProgress iterationProgress_;
 };
 
 }  // namespace bdpm

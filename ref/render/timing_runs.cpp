@@ -16,6 +16,25 @@ double clampedMean(const std::vector<double>& X) {
     return X.empty() ? 0.0 : sum / static_cast<double>(X.size());
 }
 
+// k of N_C(p) = k X(p): the mean camera rays over the mean of max(X, 0); throws when X is zero everywhere.
+double rayScaleOf(const std::vector<double>& X, double meanCameraRays, const std::string& label) {
+    const double Xbar = clampedMean(X);
+    const double rayScale = Xbar > 0 ? meanCameraRays / Xbar : 0.0;
+    if (!(rayScale > 0)) throw InputError(label + ": the coefficient map is zero everywhere");
+    return rayScale;
+}
+
+// The settings of one run: N_C(p) = k X(p), stochastically rounded.
+RenderSettings runSettingsOf(const RenderSettings& level, const std::vector<double>& X, double rayScale,
+                             bool pixelTimers) {
+    RenderSettings run = level;
+    run.rounding = RoundingRule::Stochastic;
+    run.timePixels = pixelTimers;
+    run.cameraRays.resize(X.size());
+    for (size_t p = 0; p < X.size(); ++p) run.cameraRays[p] = rayScale * std::max(0.0, X[p]);
+    return run;
+}
+
 // One run of section 5: N_C(p) = k X(p), stochastically rounded, K iterations.
 TimingRunMeasurement timingRun(const SceneGeometry& geometry, ThreadPool& pool, const RenderSettings& base,
                                const std::vector<double>& X, const TimingRunSettings& settings,
@@ -23,14 +42,8 @@ TimingRunMeasurement timingRun(const SceneGeometry& geometry, ThreadPool& pool, 
     TimingRunMeasurement result;
     result.label = label;
     result.pixelTimers = pixelTimers;
-    const double Xbar = clampedMean(X);
-    result.run.rayScale = Xbar > 0 ? settings.meanCameraRays / Xbar : 0.0;
-    if (!(result.run.rayScale > 0)) throw InputError(label + ": the coefficient map is zero everywhere");
-    RenderSettings run = base;
-    run.rounding = RoundingRule::Stochastic;
-    run.timePixels = pixelTimers;
-    run.cameraRays.resize(X.size());
-    for (size_t p = 0; p < X.size(); ++p) run.cameraRays[p] = result.run.rayScale * std::max(0.0, X[p]);
+    result.run.rayScale = rayScaleOf(X, settings.meanCameraRays, label);
+    const RenderSettings run = runSettingsOf(base, X, result.run.rayScale, pixelTimers);
     BdpmRenderer renderer(geometry, run, pool);
     const std::vector<IterationRecord> records =
         renderIterations(renderer, 0, settings.iterations, label, monitor);
@@ -94,6 +107,21 @@ struct RunSet {
 };
 
 }  // namespace
+
+std::vector<RenderSettings> timingRunSettings(const std::vector<double>& A, const std::vector<double>& B,
+                                              const TimingRunSettings& settings) {
+    std::vector<RenderSettings> runs;
+    RenderSettings low = settings.base;
+    low.lightPathCount = settings.lowLightPaths;
+    for (const RenderSettings* level : {&settings.base, static_cast<const RenderSettings*>(&low)}) {
+        if (level->lightPathCount == 0) continue;
+        for (const std::vector<double>* X : {&A, &B})
+            for (bool pixelTimers : {false, true})
+                runs.push_back(runSettingsOf(
+                    *level, *X, rayScaleOf(*X, settings.meanCameraRays, "timing runs"), pixelTimers));
+    }
+    return runs;
+}
 
 TimingMeasurement measureTimingSums(const SceneGeometry& geometry, ThreadPool& pool,
                                     const std::vector<double>& A, const std::vector<double>& B,

@@ -56,6 +56,11 @@ TimingMeasurement measureTimingSums(const SceneGeometry& geometry, ThreadPool& p
                                     const std::vector<double>& A, const std::vector<double>& B,
                                     const TimingRunSettings& settings, RunMonitor& monitor);
 
+// The render settings of every run measureTimingSums makes (those at the low N_L when it is > 0): what
+// their memory is estimated from. Throws InputError when a map is zero everywhere.
+std::vector<RenderSettings> timingRunSettings(const std::vector<double>& A, const std::vector<double>& B,
+                                              const TimingRunSettings& settings);
+
 // timing.json's measurement (run_schema keys): N_L, K, k_A, k_B, the time sums, N_L,low and the query sums,
 // the paper's single-level sums, the per-iteration spread of the high-N_L sums, the sums of the runs with
 // per-pixel timers with their ratio to the sums without ("timer_overhead"), and the sums of the maps with

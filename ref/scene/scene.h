@@ -1,6 +1,7 @@
 // The scene after parsing: triangles tagged with their object, one isotropic point light, one pinhole camera.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -55,6 +56,12 @@ struct Scene {
     // The paper's "scene size": the largest edge of the bounding box [paper_notes.md 1.1, reading].
     double sceneSize() const { return bounds().largestEdge(); }
     int pixelCount() const { return camera.width * camera.height; }
+    // rho_max: what bounds the photons a light path leaves, 1 / (1 - rho_max) on average.
+    double largestAlbedo() const {
+        double largest = 0;
+        for (const SceneObject& object : objects) largest = std::max(largest, object.albedo);
+        return largest;
+    }
     // The object names in index order: the region labels of every output.
     std::vector<std::string> objectNames() const {
         std::vector<std::string> names;

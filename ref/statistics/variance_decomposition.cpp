@@ -296,6 +296,10 @@ RunningStats readStats(ByteReader& reader, const std::string& path, size_t pixel
 
 }  // namespace
 
+uint64_t VarianceAccumulator::fileBytes(uint64_t width, uint64_t height) {
+    return kHeaderBytes + width * height * kDoublesPerPixel * 8;
+}
+
 void VarianceAccumulator::save(const std::string& path) const {
     std::string out;
     out.reserve(kHeaderBytes + pixels_.size() * kDoublesPerPixel * 8);
@@ -348,7 +352,7 @@ VarianceAccumulator VarianceAccumulator::fromBytes(const std::string& bytes, con
         throw InputError(path, 0, "bad image size " + std::to_string(width) + " x " + std::to_string(height));
     if (lightPathCount < 0 || cameraPathCount < 0 || iterationCount < 0)
         throw InputError(path, 0, "negative N_L, N_C or iteration count");
-    const uint64_t expected = kHeaderBytes + width * height * kDoublesPerPixel * 8;
+    const uint64_t expected = fileBytes(width, height);
     if (bytes.size() != expected)
         throw InputError(path, 0,
                          "file has " + std::to_string(bytes.size()) + " bytes, expected " +

@@ -32,6 +32,9 @@ struct PixelIterationSums {
 // allocates nothing: memory is bounded by the largest number of pairs found for one pixel.
 class PixelPairCollector {
 public:
+    // Bytes one (light path, camera path, value) pair takes.
+    static constexpr size_t kContributionBytes = 16;
+
     void reserve(size_t contributionCapacity, size_t cameraPathCapacity);
 
     void beginPixel();
@@ -67,6 +70,7 @@ private:
         uint32_t cameraPathIndex;
         double value;
     };
+    static_assert(sizeof(Entry) == kContributionBytes);
     void checkUse(int64_t lightPathCount, int64_t cameraPathCount);
     PixelIterationSums reduce(int64_t lightPathCount, int64_t cameraPathCount, double shift);
 
@@ -154,6 +158,8 @@ public:
     static VarianceAccumulator fromBytes(const std::string& bytes, const std::string& path);
 
     static constexpr uint32_t kFileVersion = 1;
+    // The size of the file save() writes for a width x height image.
+    static uint64_t fileBytes(uint64_t width, uint64_t height);
 
 private:
     size_t index(int x, int y) const;
