@@ -135,8 +135,9 @@ TEST_CASE("progress: bdpm prints within iterations only when asked, with the sam
           "[progress][cli]") {
     TempFolder folder;
     const std::string scene = sceneOfSide(folder, 48);
-    // Iterations of a few tenths of a second: the reporter, forced on from the start, sees them.
-    const std::string common = " --light-paths 2000 --camera-paths 150 --iterations 2 --threads 2 --seed 5";
+    // Iterations of about a second (0.1 s with 150 camera paths was too short on a quiet machine): the
+    // reporter, forced on from the start and looking every 0.25 s, sees them.
+    const std::string common = " --light-paths 2000 --camera-paths 1500 --iterations 2 --threads 2 --seed 5";
     const RunResult forced = runBdpm(
         "render " + scene + " --out " + folder.file("forced") + common + " --progress-after 0", folder);
     requireSuccess(forced);

@@ -55,12 +55,6 @@ void requireVerdicts(const std::map<std::string, Verdict>& verdicts, const std::
 
 RadiusData& first(Run& run) { return run.radii.front(); }
 
-// Multiplies the independent estimate's V and B by f(pixel) where the pixel's region is `region` (-1: all).
-void scaleCheckEstimate(RadiusData& d, double factor, int region = -1) {
-    for (size_t p = 0; p < d.checkScale.size(); ++p)
-        if (region < 0 || static_cast<int>(d.objectId[p]) == region) d.checkScale[p] *= factor;
-}
-
 }  // namespace
 
 TEST_CASE("verify: the consistent synthetic experiment passes every claim", "[verify]") {

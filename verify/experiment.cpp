@@ -278,7 +278,7 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
         const std::string optimalMap = dir + "/" + kOptimal + "/optimal.exr";
         addMember(fractionalOf(kOptimalMember), optimal.at("light_paths").number(), optimalMap, "fractional",
                   "the paper's optimum, fractional allocation", optimal.at("n_C").number());
-        for (const std::string objective : {std::string(kObjectives[0]), std::string(kObjectives[1])}) {
+        for (const std::string& objective : {std::string(kObjectives[0]), std::string(kObjectives[1])}) {
             const Json chosen = readJsonFile(dir + "/" + objectiveFolder(objective) + "/optimal.json");
             const std::string map = dir + "/" + objectiveFolder(objective) + "/optimal.exr";
             for (const bool fractional : {false, true})

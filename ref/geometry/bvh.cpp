@@ -122,8 +122,9 @@ bool scanLinear(const std::vector<Triangle>& triangles, const Ray& ray, Hit& hit
 
 template <bool AnyHit>
 bool dispatchLinear(const std::vector<Triangle>& triangles, const Ray& ray, Hit& hit) {
-    return withDominantAxis(ray.direction,
-                            [&](auto axis) { return scanLinear<decltype(axis)::value, AnyHit>(triangles, ray, hit); });
+    return withDominantAxis(ray.direction, [&](auto axis) {
+        return scanLinear<decltype(axis)::value, AnyHit>(triangles, ray, hit);
+    });
 }
 
 struct BuildPrimitive {
@@ -428,13 +429,15 @@ bool Bvh::traverse(const Ray& ray, Hit& hit) const {
 
 bool Bvh::intersect(const Ray& ray, Hit& hit) const {
     if (nodes_.empty()) return false;
-    return withDominantAxis(ray.direction, [&](auto axis) { return traverse<decltype(axis)::value, false>(ray, hit); });
+    return withDominantAxis(ray.direction,
+                            [&](auto axis) { return traverse<decltype(axis)::value, false>(ray, hit); });
 }
 
 bool Bvh::occluded(const Ray& ray) const {
     if (nodes_.empty()) return false;
     Hit unused;
-    return withDominantAxis(ray.direction, [&](auto axis) { return traverse<decltype(axis)::value, true>(ray, unused); });
+    return withDominantAxis(ray.direction,
+                            [&](auto axis) { return traverse<decltype(axis)::value, true>(ray, unused); });
 }
 
 bool intersectTriangle(const Ray& ray, const Triangle& triangle, double& t, double& b1, double& b2) {

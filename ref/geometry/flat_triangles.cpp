@@ -67,13 +67,15 @@ bool FlatTriangles::scan(const Ray& ray, Hit& hit) const {
 
 bool FlatTriangles::intersect(const Ray& ray, Hit& hit) const {
     if (blocks_.empty()) return false;
-    return withDominantAxis(ray.direction, [&](auto axis) { return scan<decltype(axis)::value, false>(ray, hit); });
+    return withDominantAxis(ray.direction,
+                            [&](auto axis) { return scan<decltype(axis)::value, false>(ray, hit); });
 }
 
 bool FlatTriangles::occluded(const Ray& ray) const {
     if (blocks_.empty()) return false;
     Hit unused;
-    return withDominantAxis(ray.direction, [&](auto axis) { return scan<decltype(axis)::value, true>(ray, unused); });
+    return withDominantAxis(ray.direction,
+                            [&](auto axis) { return scan<decltype(axis)::value, true>(ray, unused); });
 }
 
 }  // namespace bdpm

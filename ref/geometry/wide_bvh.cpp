@@ -289,13 +289,15 @@ bool WideBvh::traverse(const Ray& ray, Hit& hit) const {
 
 bool WideBvh::intersect(const Ray& ray, Hit& hit) const {
     if (nodes_.empty()) return false;
-    return withDominantAxis(ray.direction, [&](auto axis) { return traverse<decltype(axis)::value, false>(ray, hit); });
+    return withDominantAxis(ray.direction,
+                            [&](auto axis) { return traverse<decltype(axis)::value, false>(ray, hit); });
 }
 
 bool WideBvh::occluded(const Ray& ray) const {
     if (nodes_.empty()) return false;
     Hit unused;
-    return withDominantAxis(ray.direction, [&](auto axis) { return traverse<decltype(axis)::value, true>(ray, unused); });
+    return withDominantAxis(ray.direction,
+                            [&](auto axis) { return traverse<decltype(axis)::value, true>(ray, unused); });
 }
 
 }  // namespace bdpm
