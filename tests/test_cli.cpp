@@ -451,11 +451,12 @@ TEST_CASE("cli: estimate --resume continues the same random numbers and merge ad
     TempFolder folder;
     const std::string scene = smallCornell(folder);
     const std::string common = " --light-paths 500 --camera-paths 3 --radius 0.03 --threads 2";
-    // Two iterations, then two more, equal four at once bit for bit: iteration k always has its own numbers.
+    // Two iterations, then resumed up to four, equal four at once bit for bit: iteration k always has its own
+    // numbers.
     requireSuccess(
         runBdpm("estimate " + scene + " --out " + folder.file("split") + " --iterations 2" + common, folder));
     requireSuccess(
-        runBdpm("estimate " + scene + " --out " + folder.file("split") + " --iterations 2 --resume" + common,
+        runBdpm("estimate " + scene + " --out " + folder.file("split") + " --iterations 4 --resume" + common,
                 folder));
     requireSuccess(
         runBdpm("estimate " + scene + " --out " + folder.file("whole") + " --iterations 4" + common, folder));

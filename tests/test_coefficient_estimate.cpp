@@ -62,8 +62,9 @@ TEST_CASE("estimate: continued iterations equal one run, and the outputs round-t
         }
 
     const std::vector<int> objects = noObjects(setup.scene);
-    const CoefficientOutputs outputs = coefficientOutputs(whole, setup.scene.objectNames(), objects,
-                                                          parametersOf(setup, 4), Json::array(), false);
+    const CoefficientOutputs outputs =
+        coefficientOutputs(whole, setup.scene.objectNames(), objects, parametersOf(setup, 4), Json::array(),
+                           whole.iterationCount(), false);
     TempFolder folder;
     writeCoefficientOutputs(folder.path(), whole, outputs);
     const ExrImage image = readExr(folder.path() + "/" + schema::file::kCoeffsExr);
@@ -106,7 +107,7 @@ TEST_CASE("estimate: resume and merge accept only the same estimate, and merge e
         const Json records = Json(std::vector<double>{1.0, 2.0});
         writeCoefficientOutputs(dir, accumulator,
                                 coefficientOutputs(accumulator, setup.scene.objectNames(), objects,
-                                                   parametersOf(setup, seed), records, false));
+                                                   parametersOf(setup, seed), records, 2, false));
     }
 
     const SavedEstimate resumed = estimateToResume(seed1.path(), parametersOf(setup, 1));

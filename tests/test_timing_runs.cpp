@@ -77,7 +77,7 @@ TEST_CASE("render loop: a monitor sees every run and stops it between iterations
     CountingMonitor monitor(2);
     int after = 0;
     const std::vector<IterationRecord> records =
-        renderIterations(renderer, 5, 10, "loop", monitor, nullptr, [&] { ++after; });
+        renderIterations(renderer, 5, 10, "loop", monitor, nullptr, [&](const IterationRecord&) { ++after; });
     REQUIRE(records.size() == 2);
     CHECK(records[0].iteration == 5);
     CHECK(records[1].iteration == 6);

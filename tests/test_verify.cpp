@@ -335,7 +335,7 @@ std::vector<EdgeCase> edgeCases() {
         {"1b R=0.0083", plain, [claim1](Run& r) { scaleDominated(first(r), claim1, false, 1.1); }},
         {"1c R=0.0083", lightTerm,
          [](Run& r) {
-             for (const std::string& name :
+             for (const char* name :
                   {"optimal", "uniform", "nc5_nl_third", "nc5_nl_triple", "nc10", "nc20"}) {
                  Member& m = first(r).member(name);
                  for (size_t p = 0; p < m.variance.size(); ++p)
@@ -491,11 +491,15 @@ std::vector<EdgeCase> edgeCases() {
 
 }  // namespace
 
-TEST_CASE("verify: every claim with its truth on the edge of its band is undecided, never failed",
-          "[verify]") {
-    // At the edge a claim PASSes with probability 5 % by design (its 90 % interval inside the band) and FAILs
-    // with probability alpha: over three noise seeds it must be UNDECIDED at least twice and never FAIL.
-    for (const EdgeCase& edge : edgeCases()) {
+namespace {
+
+// At the edge a claim PASSes with probability 5 % by design (its 90 % interval inside the band) and FAILs
+// with probability alpha: over three noise seeds it must be UNDECIDED at least twice and never FAIL. The edge
+// cases with index = part mod 3, so that CTest runs the three parts side by side.
+void checkEdgeCases(size_t part) {
+    const std::vector<EdgeCase> cases = edgeCases();
+    for (size_t k = part; k < cases.size(); k += 3) {
+        const EdgeCase& edge = cases[k];
         int undecided = 0;
         for (unsigned seed : {1u, 2u, 3u}) {
             Run run = bdpm::fixture::makeRun(edge.options);
@@ -511,6 +515,21 @@ TEST_CASE("verify: every claim with its truth on the edge of its band is undecid
         INFO(edge.id);
         CHECK(undecided >= 2);
     }
+}
+
+}  // namespace
+
+TEST_CASE("verify: every claim with its truth on the edge of its band is undecided, never failed (1 of 3)",
+          "[verify]") {
+    checkEdgeCases(0);
+}
+TEST_CASE("verify: every claim with its truth on the edge of its band is undecided, never failed (2 of 3)",
+          "[verify]") {
+    checkEdgeCases(1);
+}
+TEST_CASE("verify: every claim with its truth on the edge of its band is undecided, never failed (3 of 3)",
+          "[verify]") {
+    checkEdgeCases(2);
 }
 
 TEST_CASE("verify: check's status is 0 for PASS and SKIP, 1 with a FAIL, 3 with UNDECIDED but no FAIL",

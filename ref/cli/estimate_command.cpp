@@ -1,5 +1,7 @@
 // `bdpm estimate`, `bdpm merge`, `bdpm predict`: the per-pixel coefficients V, B, C and the noise they
 // predict.
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 
 #include "ref/camera/first_hit_objects.h"
@@ -20,11 +22,18 @@ using namespace run_schema;
 
 int estimateCommand(const std::vector<std::string>& argv) {
     std::vector<OptionSpec> options = bdpmRenderOptions("64", "10000", "8");
+    options.push_back({"resume", "",
+                       "continue the estimate in --out from its last checkpoint up to --iterations in all "
+                       "(default: those it was started with); without one there, start afresh",
+                       true});
     options.push_back(
-        {"resume", "", "add --iterations more iterations to the estimate already in --out", true});
+        {"checkpoint-every", "30s",
+         "save coeffs.state (and coeffs.exr, .json) every K iterations, every Ns seconds, or 0: "
+         "only at the end"});
     Arguments args(
         "estimate",
-        "bdpm estimate SCENE --out DIR [render options] [--resume]   (uniform N_C >= 2 camera paths)",
+        "bdpm estimate SCENE --out DIR [render options] [--resume] [--checkpoint-every K|Ns]   (uniform N_C "
+        ">= 2 camera paths)",
         options);
     if (!args.parseOrPrintHelp(argv)) return 0;
     const Scene scene = sceneFrom(args);
@@ -34,8 +43,15 @@ int estimateCommand(const std::vector<std::string>& argv) {
     const long long cameraPaths = args.integer("camera-paths", 2);
     if (settings.lightPathCount < 2)
         throw InputError("command line: --light-paths must be >= 2 for the estimators");
-    const int iterations = static_cast<int>(args.integer("iterations", 1));
-    const MemoryEstimate memory = estimateMemory(scene, settings, threadCountFrom(args), iterations);
+    const CheckpointSchedule checkpoints =
+        CheckpointSchedule::parse(args.text("checkpoint-every"), "--checkpoint-every");
+    const bool resume = args.flag("resume");
+    const std::string outDir = args.text("out");
+    // The iterations of the whole estimate: --iterations, or with --resume and without it those the saved
+    // estimate was started with.
+    const long long saved = resume && !args.given("iterations") ? requestedIterationsOf(outDir) : 0;
+    const long long requested = saved > 0 ? saved : args.integer("iterations", 1);
+    const MemoryEstimate memory = estimateMemory(scene, settings, threadCountFrom(args), requested);
     checkMemoryFor(args, memory, "bdpm estimate");
     SceneRun run(args, scene);
 
@@ -43,23 +59,46 @@ int estimateCommand(const std::vector<std::string>& argv) {
     parameters[key::kOptions] = optionsJson(args);
     parameters[key::kCameraPathCount] = cameraPaths;
     // Start afresh, or continue the saved estimate with the iterations that follow it.
-    SavedEstimate estimate = args.flag("resume")
+    const bool resumed = resume && hasSavedEstimate(run.outDir);
+    if (resume && !resumed)
+        std::fprintf(stderr, "estimate: no %s in %s to resume, starting afresh\n", file::kCoeffsState,
+                     run.outDir.c_str());
+    SavedEstimate estimate = resumed
                                  ? estimateToResume(run.outDir, parameters)
                                  : SavedEstimate{VarianceAccumulator(scene.camera.width, scene.camera.height,
                                                                      settings.lightPathCount, cameraPaths),
                                                  parameters, Json::array()};
+    const long long done = estimate.accumulator.iterationCount();
+    const int count = static_cast<int>(std::max(0LL, requested - done));
+    if (resumed)
+        std::fprintf(stderr, "estimate: resuming %s after %lld of %lld iterations\n", run.outDir.c_str(),
+                     done, requested);
+
+    const std::vector<int> objectOfPixel = firstHitObjects(run.geometry);
+    const auto writeOutputs = [&](bool wasInterrupted) {
+        CoefficientOutputs outputs =
+            coefficientOutputs(estimate.accumulator, scene.objectNames(), objectOfPixel, parameters,
+                               estimate.iterationRecords, requested, wasInterrupted);
+        outputs.summary[key::kMemory] = memoryEstimateJson(memory);
+        writeCoefficientOutputs(run.outDir, estimate.accumulator, outputs);
+    };
     BdpmRenderer renderer(run.geometry, settings, run.pool);
     ProgressMonitor monitor;
-    const std::vector<IterationRecord> records =
-        estimateCoefficients(renderer, estimate.accumulator, run.threads, iterations, monitor);
-    const Json newRecords = iterationRecordsJson(records);
-    for (const Json& record : newRecords.items()) estimate.iterationRecords.push(record);
-
-    CoefficientOutputs outputs =
-        coefficientOutputs(estimate.accumulator, scene.objectNames(), firstHitObjects(run.geometry),
-                           parameters, estimate.iterationRecords, interrupted());
-    outputs.summary[key::kMemory] = memoryEstimateJson(memory);
-    writeCoefficientOutputs(run.outDir, estimate.accumulator, outputs);
+    int sinceCheckpoint = 0;
+    auto lastCheckpoint = std::chrono::steady_clock::now();
+    estimateCoefficients(
+        renderer, estimate.accumulator, run.threads, count, monitor, [&](const IterationRecord& record) {
+            estimate.iterationRecords.push(iterationRecordJson(record));
+            ++sinceCheckpoint;
+            const auto now = std::chrono::steady_clock::now();
+            if (!checkpoints.due(sinceCheckpoint,
+                                 std::chrono::duration<double>(now - lastCheckpoint).count()))
+                return;
+            writeOutputs(false);
+            sinceCheckpoint = 0;
+            lastCheckpoint = std::chrono::steady_clock::now();
+        });
+    writeOutputs(interrupted());
     std::fprintf(stderr, "estimate: %lld iterations in %s/%s, %s, %s\n",
                  static_cast<long long>(estimate.accumulator.iterationCount()), run.outDir.c_str(),
                  file::kCoeffsExr, file::kCoeffsJson, file::kCoeffsState);
@@ -78,9 +117,9 @@ int mergeCommand(const std::vector<std::string>& argv) {
     const SceneGeometry geometry(scene);
     const std::string outDir = args.text("out");
     prepareOutputFolder(outDir);
-    CoefficientOutputs outputs =
-        coefficientOutputs(merged.accumulator, scene.objectNames(), firstHitObjects(geometry),
-                           merged.parameters, merged.iterationRecords, false);
+    CoefficientOutputs outputs = coefficientOutputs(
+        merged.accumulator, scene.objectNames(), firstHitObjects(geometry), merged.parameters,
+        merged.iterationRecords, merged.accumulator.iterationCount(), false);
     outputs.summary[key::kMemory] = Json::object();  // no estimate: only the peak
     writeCoefficientOutputs(outDir, merged.accumulator, outputs);
     std::fprintf(stderr, "merge: %lld iterations in %s/%s\n",

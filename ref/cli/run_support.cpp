@@ -164,6 +164,7 @@ void prepareOutputFolder(const std::string& dir) {
     std::remove(probe.c_str());
     if (!writable) throw InputError(dir + ": output folder is not writable");
     holdOutputFolderLock(dir);
+    removeStaleTemporaries(dir);
 }
 
 void installInterruptHandler() {

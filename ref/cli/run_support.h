@@ -65,8 +65,8 @@ public:
     std::optional<IterationProgressReporter> iterationReporter;
 };
 
-// Creates dir if needed, checks a file can be written there and locks it for this process
-// (holdOutputFolderLock); throws InputError naming dir.
+// Creates dir if needed, checks a file can be written there, locks it for this process
+// (holdOutputFolderLock) and removes the temporaries of killed writers; throws InputError naming dir.
 void prepareOutputFolder(const std::string& dir);
 
 // Installs a SIGINT handler that only sets a flag; long loops poll interrupted() between iterations.

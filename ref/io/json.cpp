@@ -3,6 +3,7 @@
 
 #include <fcntl.h>
 #include <pthread.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -11,6 +12,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -734,9 +736,30 @@ Json parseJsonText(const std::string& text, const std::string& sourceName) {
     }
 }
 
+namespace {
+
+constexpr char kTemporaryMark[] = ".tmp-";
+
+}  // namespace
+
+void removeStaleTemporaries(const std::string& dir) {
+    std::error_code error;
+    for (const std::filesystem::directory_entry& entry : std::filesystem::directory_iterator(dir, error)) {
+        const std::string name = entry.path().filename().string();
+        const size_t mark = name.rfind(kTemporaryMark);
+        if (mark == std::string::npos || mark == 0) continue;
+        const std::string pid = name.substr(mark + std::strlen(kTemporaryMark));
+        if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos || pid.size() > 9)
+            continue;
+        const pid_t owner = static_cast<pid_t>(std::stol(pid));
+        if (owner == ::getpid() || ::kill(owner, 0) == 0 || errno != ESRCH) continue;
+        std::filesystem::remove(entry.path(), error);
+    }
+}
+
 void writeFileAtomic(const std::string& path, const std::string& contents) {
     // The temporary lives in the target's folder so that rename() cannot cross file systems.
-    const std::string temporary = path + ".tmp-" + std::to_string(static_cast<long>(::getpid()));
+    const std::string temporary = path + kTemporaryMark + std::to_string(static_cast<long>(::getpid()));
     const FileSizeSignalBlock blockFileSizeSignal;
     const int file = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
     if (file < 0) failAtomicWrite(path, temporary, std::strerror(errno));

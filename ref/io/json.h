@@ -126,5 +126,8 @@ Json readJsonFile(const std::string& path);
 // removed on failure and an existing file at path is left as it was. Throws std::runtime_error("cannot write
 // PATH: reason"), also for a full disk (ENOSPC) and a file-size limit (EFBIG, SIGXFSZ held off meanwhile).
 void writeFileAtomic(const std::string& path, const std::string& contents);
+// Removes the temporaries writeFileAtomic left in dir when its process was killed: NAME.tmp-<pid> of a pid
+// that no longer runs. What a process that has just locked dir for writing calls.
+void removeStaleTemporaries(const std::string& dir);
 
 }  // namespace bdpm

@@ -73,11 +73,27 @@ std::vector<std::string> referenceJsonKeys() {
 
 std::vector<std::string> coefficientJsonKeys() {
     using namespace key;
-    return {
-        kCommand, kParameters, kIterationsDone, kInterrupted,         kIterationRecords, kVbar,
-        kBbar,    kCbar,       kAbarExact,      kMeanLuminance,       kMeanVariance,     kRegionV,
-        kRegionB, kRegionC,    kRegionAExact,   kRegionMeanLuminance, kRegionVariance,   kNegativeEstimates,
-        kObjects, kMemory};
+    return {kCommand,
+            kParameters,
+            kIterationsRequested,
+            kIterationsDone,
+            kInterrupted,
+            kIterationRecords,
+            kVbar,
+            kBbar,
+            kCbar,
+            kAbarExact,
+            kMeanLuminance,
+            kMeanVariance,
+            kRegionV,
+            kRegionB,
+            kRegionC,
+            kRegionAExact,
+            kRegionMeanLuminance,
+            kRegionVariance,
+            kNegativeEstimates,
+            kObjects,
+            kMemory};
 }
 
 std::vector<std::string> timingJsonKeys() {

@@ -48,29 +48,31 @@ bool roundingFromName(const std::string& name, RoundingRule& rule) {
 }
 
 Json iterationRecordsJson(const std::vector<IterationRecord>& records) {
-    using namespace run_schema::key;
     Json list = Json::array();
-    for (const IterationRecord& record : records) {
-        Json entry = Json::object();
-        entry[kIteration] = record.iteration;
-        entry[kLightSeconds] = record.lightSeconds;
-        entry[kCameraSeconds] = record.cameraSeconds;
-        entry[kMergeSeconds] = record.mergeSeconds;
-        entry[kLightCpuSeconds] = record.lightCpuSeconds;
-        entry[kCameraCpuSeconds] = record.cameraCpuSeconds;
-        entry[kMergeCpuSeconds] = record.mergeCpuSeconds;
-        entry[kWallSeconds] = record.wallSeconds;
-        entry[kLightRays] = record.lightRays;
-        entry[kPhotons] = record.photons;
-        entry[kCameraPathCount] = record.cameraPaths;
-        entry[kCameraRays] = record.cameraRays;
-        entry[kShadowRays] = record.shadowRays;
-        entry[kQueries] = record.queries;
-        entry[kPhotonsTested] = record.photonsTested;
-        entry[kPhotonsFound] = record.photonsFound;
-        list.push(entry);
-    }
+    for (const IterationRecord& record : records) list.push(iterationRecordJson(record));
     return list;
+}
+
+Json iterationRecordJson(const IterationRecord& record) {
+    using namespace run_schema::key;
+    Json entry = Json::object();
+    entry[kIteration] = record.iteration;
+    entry[kLightSeconds] = record.lightSeconds;
+    entry[kCameraSeconds] = record.cameraSeconds;
+    entry[kMergeSeconds] = record.mergeSeconds;
+    entry[kLightCpuSeconds] = record.lightCpuSeconds;
+    entry[kCameraCpuSeconds] = record.cameraCpuSeconds;
+    entry[kMergeCpuSeconds] = record.mergeCpuSeconds;
+    entry[kWallSeconds] = record.wallSeconds;
+    entry[kLightRays] = record.lightRays;
+    entry[kPhotons] = record.photons;
+    entry[kCameraPathCount] = record.cameraPaths;
+    entry[kCameraRays] = record.cameraRays;
+    entry[kShadowRays] = record.shadowRays;
+    entry[kQueries] = record.queries;
+    entry[kPhotonsTested] = record.photonsTested;
+    entry[kPhotonsFound] = record.photonsFound;
+    return entry;
 }
 
 Json renderParametersJson(const Scene& scene, const RenderSettings& settings, int threads) {

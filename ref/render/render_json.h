@@ -22,6 +22,7 @@ bool roundingFromName(const std::string& name, RoundingRule& rule);
 // One record per iteration: T_L, T_C, T_M, their CPU times, wall time and the ray and query counts
 // (run_schema keys).
 Json iterationRecordsJson(const std::vector<IterationRecord>& records);
+Json iterationRecordJson(const IterationRecord& record);
 // The parameters of a BDPM run (run_schema::runParameterKeys() without "options", which the command adds).
 Json renderParametersJson(const Scene& scene, const RenderSettings& settings, int threads);
 

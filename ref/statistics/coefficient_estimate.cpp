@@ -1,5 +1,6 @@
 #include "ref/statistics/coefficient_estimate.h"
 
+#include <fstream>
 #include <stdexcept>
 
 #include "ref/core/error.h"
@@ -33,16 +34,21 @@ const Json& parameterOf(const Json& summary, const char* name, const std::string
 }  // namespace
 
 std::vector<IterationRecord> estimateCoefficients(BdpmRenderer& renderer, VarianceAccumulator& accumulator,
-                                                  int threadCount, int count, RunMonitor& monitor) {
+                                                  int threadCount, int count, RunMonitor& monitor,
+                                                  const AfterIteration& afterIteration) {
     DecompositionObserver observer(accumulator, threadCount, accumulator.lightPathCount());
     return renderIterations(renderer, static_cast<int>(accumulator.iterationCount()), count, "estimate",
-                            monitor, &observer, [&] { accumulator.finishIteration(); });
+                            monitor, &observer, [&](const IterationRecord& record) {
+                                accumulator.finishIteration();
+                                if (afterIteration) afterIteration(record);
+                            });
 }
 
 CoefficientOutputs coefficientOutputs(const VarianceAccumulator& accumulator,
                                       const std::vector<std::string>& objectNames,
                                       const std::vector<int>& objectOfPixel, const Json& parameters,
-                                      const Json& iterationRecords, bool interrupted) {
+                                      const Json& iterationRecords, long long iterationsRequested,
+                                      bool interrupted) {
     const int pixelCount = accumulator.width() * accumulator.height();
     // Per coefficient: the mean over iterations and its standard error.
     struct Map {
@@ -82,6 +88,7 @@ CoefficientOutputs coefficientOutputs(const VarianceAccumulator& accumulator,
     Json& summary = outputs.summary;
     summary[key::kCommand] = "estimate";
     summary[key::kParameters] = parameters;
+    summary[key::kIterationsRequested] = iterationsRequested;
     summary[key::kIterationsDone] = accumulator.iterationCount();
     summary[key::kInterrupted] = interrupted;
     summary[key::kIterationRecords] = iterationRecords;
@@ -113,9 +120,9 @@ CoefficientOutputs coefficientOutputs(const VarianceAccumulator& accumulator,
 
 void writeCoefficientOutputs(const std::string& dir, const VarianceAccumulator& accumulator,
                              const CoefficientOutputs& outputs) {
-    accumulator.save(folderFile(dir, file::kCoeffsState));
     writeRunOutputs(dir, file::kCoeffsExr, file::kCoeffsPng, file::kCoeffsJson, outputs.image, channel::kMean,
                     outputs.summary);
+    accumulator.save(folderFile(dir, file::kCoeffsState));
 }
 
 void checkSameEstimate(const Json& expected, const Json& actual, const std::string& what) {
@@ -136,8 +143,26 @@ SavedEstimate estimateToResume(const std::string& dir, const Json& parameters) {
     for (const char* name : {key::kSeed, key::kCameraPathCount})
         if (parameterOf(summary, name, path).dump(0) != parameters.at(name).dump(0))
             throw InputError(path + ": --resume needs the same --seed and --camera-paths");
-    return {VarianceAccumulator::load(folderFile(dir, file::kCoeffsState)), previous,
-            summary.at(key::kIterationRecords)};
+    VarianceAccumulator state = VarianceAccumulator::load(folderFile(dir, file::kCoeffsState));
+    // A run killed after writing the summary and before the state has one record more than the state.
+    const Json none = Json::array();
+    const Json& saved = summary.contains(key::kIterationRecords) ? summary.at(key::kIterationRecords) : none;
+    Json records = Json::array();
+    for (const Json& record : saved.items())
+        if (static_cast<long long>(records.size()) < state.iterationCount()) records.push(record);
+    return {std::move(state), previous, records};
+}
+
+bool hasSavedEstimate(const std::string& dir) {
+    return std::ifstream(folderFile(dir, file::kCoeffsState)).good();
+}
+
+long long requestedIterationsOf(const std::string& dir) {
+    if (!std::ifstream(folderFile(dir, file::kCoeffsJson)).good()) return 0;
+    const Json summary = readSummary(dir);
+    if (!summary.contains(key::kIterationsRequested) || !summary.at(key::kIterationsRequested).isInteger())
+        return 0;
+    return summary.at(key::kIterationsRequested).integer();
 }
 
 SavedEstimate mergeEstimates(const std::vector<std::string>& folders) {

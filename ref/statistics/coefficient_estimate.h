@@ -13,14 +13,16 @@
 namespace bdpm {
 
 // Renders `count` iterations after the ones already in accumulator (iteration k has its own random
-// numbers, so a resumed estimate equals one made at once), decomposing every pixel into accumulator.
-// Returns the records of the iterations done: fewer when the monitor stops the run.
+// numbers, so a resumed estimate equals one made at once), decomposing every pixel into accumulator, and
+// calls afterIteration (if set) once each is in it. Returns the records of the iterations done: fewer when
+// the monitor stops the run.
 std::vector<IterationRecord> estimateCoefficients(BdpmRenderer& renderer, VarianceAccumulator& accumulator,
-                                                  int threadCount, int count, RunMonitor& monitor);
+                                                  int threadCount, int count, RunMonitor& monitor,
+                                                  const AfterIteration& afterIteration = {});
 
 // coeffs.exr (run_schema::coefficientChannels(): V, B, C, A_exact, mean, variance, their standard errors,
 // iterations, object_id) and coeffs.json (run_schema::coefficientJsonKeys(): image and region means,
-// counts of negative estimates, the parameters and iteration records given).
+// counts of negative estimates, the parameters, the iterations requested and the iteration records given).
 struct CoefficientOutputs {
     ExrImage image;
     Json summary;
@@ -28,8 +30,11 @@ struct CoefficientOutputs {
 CoefficientOutputs coefficientOutputs(const VarianceAccumulator& accumulator,
                                       const std::vector<std::string>& objectNames,
                                       const std::vector<int>& objectOfPixel, const Json& parameters,
-                                      const Json& iterationRecords, bool interrupted);
-// Writes dir/coeffs.exr, coeffs.png, coeffs.json and the accumulator as coeffs.state.
+                                      const Json& iterationRecords, long long iterationsRequested,
+                                      bool interrupted);
+// Writes dir/coeffs.exr, coeffs.png, coeffs.json and then the accumulator as coeffs.state: the state is the
+// checkpoint a resume continues from, so it goes last, and a run killed between the files leaves a state
+// that is at most as new as the summary (estimateToResume keeps the summary's records up to the state's).
 void writeCoefficientOutputs(const std::string& dir, const VarianceAccumulator& accumulator,
                              const CoefficientOutputs& outputs);
 
@@ -44,8 +49,13 @@ struct SavedEstimate {
     Json iterationRecords;
 };
 // The estimate in dir, to be continued with `parameters` (those of the new run): they must be the same
-// estimate with the same seed and N_C. Throws InputError naming the file otherwise.
+// estimate with the same seed and N_C. Throws InputError naming the file otherwise. The records are those
+// of the state's iterations.
 SavedEstimate estimateToResume(const std::string& dir, const Json& parameters);
+// Whether dir holds an estimate to resume (its coeffs.state).
+bool hasSavedEstimate(const std::string& dir);
+// The iterations the estimate in dir was asked for (coeffs.json's iterations_requested), 0 if unknown.
+long long requestedIterationsOf(const std::string& dir);
 // The sums of the estimates in folders (at least two), made with different seeds: parameters of the first
 // with "seed" the list of seeds, records concatenated. Throws InputError naming the folder of an
 // incompatible estimate or of a seed already merged (the same random numbers would count twice).
