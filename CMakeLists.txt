@@ -56,6 +56,15 @@ list(FILTER BDPM_REF_SOURCES EXCLUDE REGEX "/ref/cli/")
 add_library(bdpm_ref STATIC ${BDPM_REF_SOURCES})
 target_include_directories(bdpm_ref PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(bdpm_ref PUBLIC OpenEXR::OpenEXR OpenEXR::OpenEXRCore Threads::Threads)
+# Optional: bdpm estimate's iterations split over MPI ranks (Debian's libopenmpi-dev and openmpi-bin); off by
+# default, so that the plain build needs nothing more. Without it ref/distributed has one rank.
+option(BDPM_MPI "build bdpm with Open MPI (mpirun -n K bdpm estimate ...)" OFF)
+if(BDPM_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  target_link_libraries(bdpm_ref PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(bdpm_ref PUBLIC BDPM_MPI=1)
+  find_program(BDPM_MPIEXEC NAMES mpirun mpiexec REQUIRED)
+endif()
 
 # The paper's formulas alone: what the verifier may link.
 file(GLOB BDPM_FORMULA_SOURCES CONFIGURE_DEPENDS
@@ -106,6 +115,9 @@ add_executable(bdpm_tests ${BDPM_TEST_SOURCES})
 target_link_libraries(bdpm_tests PRIVATE bdpm_ref bdpm_verify bdpm_fuzz_targets Catch2::Catch2)
 target_compile_definitions(bdpm_tests PRIVATE BDPM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   BDPM_BINARY_DIR="${CMAKE_BINARY_DIR}")
+if(BDPM_MPI)
+  target_compile_definitions(bdpm_tests PRIVATE BDPM_MPIEXEC="${BDPM_MPIEXEC}")
+endif()
 add_dependencies(bdpm_tests bdpm bdpm-verify)
 include(Catch)
 if(BDPM_SANITIZE)

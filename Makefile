@@ -1,5 +1,5 @@
 # Thin wrapper over CMake: `make`, `make test`, `make run`, `make bench`, `make verify-ci`, `make verify-seeds`,
-# `make test-sanitize`, `make fuzz`.
+# `make test-sanitize`, `make fuzz`, `make test-mpi`, `make paper-mpi`.
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 RUN_DIR ?= runs/cornell
@@ -8,8 +8,9 @@ SCENE ?= scenes/cornell_paper.scene
 SANITIZE_DIR ?= build-sanitize
 FUZZ_DIR ?= build-fuzz
 FUZZ_SECONDS ?= 60
+MPI_DIR ?= build-mpi
 
-.PHONY: all configure test test-sanitize fuzz run pipeline bench verify-ci verify-seeds clean
+.PHONY: all configure test test-sanitize mpi-build test-mpi paper-mpi fuzz run pipeline bench verify-ci verify-seeds clean
 
 all: configure
 	cmake --build $(BUILD_DIR) -j $(JOBS)
@@ -25,6 +26,30 @@ test-sanitize:
 	@test -f $(SANITIZE_DIR)/CMakeCache.txt || cmake -S . -B $(SANITIZE_DIR) -DCMAKE_BUILD_TYPE=Release -DBDPM_SANITIZE=ON
 	cmake --build $(SANITIZE_DIR) -j $(JOBS) --target bdpm_tests
 	cd $(SANITIZE_DIR) && ctest --output-on-failure -j $(JOBS)
+
+# The build with Open MPI (apt-get install -y libopenmpi-dev openmpi-bin) and its tests, mpirun -n 2 and 3 on
+# this machine among them.
+mpi-build:
+	@test -f $(MPI_DIR)/CMakeCache.txt || cmake -S . -B $(MPI_DIR) -DCMAKE_BUILD_TYPE=Release -DBDPM_MPI=ON
+	cmake --build $(MPI_DIR) -j $(JOBS) --target bdpm bdpm_tests
+
+test-mpi: mpi-build
+	cd $(MPI_DIR) && ./bdpm_tests "[mpi]"
+
+# The paper's coefficient estimates (10^4 iterations of N_C = 25 at 256x256, N_L = 10^4, both radii) over
+# RANKS MPI processes of THREADS threads each, checkpointed every 100 iterations: run it again after a fault
+# and it resumes. On a cluster: make paper-mpi MPIRUN="mpirun --hostfile hosts --map-by node" RANKS=16
+# THREADS=0 (one rank per machine, all its cores).
+MPIRUN ?= mpirun
+RANKS ?= 2
+THREADS ?= 1
+PAPER_ESTIMATES ?= runs/paper-mpi
+paper-mpi: mpi-build
+	for radius in 0.0083 0.0015; do \
+	  $(MPIRUN) -n $(RANKS) $(MPI_DIR)/bdpm estimate scenes/cornell_paper.scene --out $(PAPER_ESTIMATES)/estimate_R$$radius \
+	    --iterations 10000 --camera-paths 25 --light-paths 10000 --radius $$radius --direct shadow \
+	    --threads $(THREADS) --checkpoint-every 100 --resume || exit $$?; \
+	done
 
 # libFuzzer on every reader of outside input for FUZZ_SECONDS each (needs clang: apt-get install -y clang).
 fuzz:
@@ -55,4 +80,4 @@ verify-seeds: all
 	scripts/verify_seeds.sh $(BUILD_DIR) $(SCENE) runs/verify-seeds $(FIRST_SEED) $(SEED_COUNT) $(if $(LOADED),loaded,)
 
 clean:
-	rm -rf $(BUILD_DIR) $(SANITIZE_DIR) $(FUZZ_DIR)
+	rm -rf $(BUILD_DIR) $(SANITIZE_DIR) $(FUZZ_DIR) $(MPI_DIR)

@@ -42,7 +42,7 @@ bool isLeftover(const std::string& name) {
     return name.find(".tmp-") != std::string::npos || name.find(".bdpm-write-probe") != std::string::npos;
 }
 
-// The contract for a bad input: status 2, exactly one stderr line "bdpm: PREFIX..." containing every
+// The contract for a bad input: status 2, exactly one stderr line "bdpm: PREFIX..." containing every
 // fragment, nothing on stdout, and outDir absent or empty (no output, no half-written temporary).
 void requireInputError(const RunResult& run, const std::string& prefix,
                        const std::vector<std::string>& fragments, const std::string& outDir) {

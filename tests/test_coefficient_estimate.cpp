@@ -9,6 +9,7 @@
 #include "ref/io/run_schema.h"
 #include "ref/render/render_json.h"
 #include "ref/statistics/coefficient_estimate.h"
+#include "ref/statistics/estimate_run.h"
 #include "tests/cli_test_support.h"
 #include "tests/render_test_support.h"
 
@@ -24,14 +25,37 @@ struct Setup {
     ThreadPool pool{2};
 };
 
-// An estimate of `count` iterations after those in accumulator.
+// An estimate of `count` iterations after those in accumulator, saved only at the end.
 void estimate(Setup& setup, VarianceAccumulator& accumulator, uint64_t seed, int count) {
     BdpmRenderer renderer(setup.geometry, uniformSettings(setup.scene, 60, 3, 0.08, 1, seed), setup.pool);
     RunMonitor quiet;
-    const std::vector<IterationRecord> records =
-        estimateCoefficients(renderer, accumulator, setup.pool.threadCount(), count, quiet);
-    REQUIRE(records.size() == static_cast<size_t>(count));
+    SavedEstimate saved{accumulator, Json::object(), Json::array()};
+    EstimatePlan plan;
+    plan.firstIteration = accumulator.iterationCount();
+    plan.requested = plan.firstIteration + count;
+    plan.checkpoints = CheckpointSchedule::parse("0", "--checkpoint-every");
+    int saves = 0;
+    const long long done = runEstimate(renderer, setup.pool.threadCount(), saved, plan, quiet, Ranks::world(),
+                                       [&](const SavedEstimate&, bool final, bool stopped) {
+                                           CHECK(final);
+                                           CHECK(!stopped);
+                                           ++saves;
+                                       });
+    REQUIRE(done == count);
+    REQUIRE(saves == 1);
+    REQUIRE(saved.iterationRecords.size() == static_cast<size_t>(count));
+    accumulator = saved.accumulator;
 }
+
+// Stops the run before iteration `stopAt` (counted from 0 in this run), as Ctrl-C would.
+class StopAt : public RunMonitor {
+public:
+    explicit StopAt(long long stopAt) : stopAt_(stopAt) {}
+    bool advance(long long done) override { return done < stopAt_; }
+
+private:
+    long long stopAt_;
+};
 
 Json parametersOf(const Setup& setup, uint64_t seed) {
     Json parameters =
@@ -92,6 +116,33 @@ TEST_CASE("estimate: continued iterations equal one run, and the outputs round-t
     const VarianceAccumulator reloaded =
         VarianceAccumulator::load(folder.path() + "/" + schema::file::kCoeffsState);
     CHECK(reloaded.pixel(3, 2).exactA.mean() == whole.pixel(3, 2).exactA.mean());
+}
+
+TEST_CASE("estimate run: saves every K iterations and at the end, a stopped run saved as stopped",
+          "[statistics][estimate]") {
+    Setup setup;
+    BdpmRenderer renderer(setup.geometry, uniformSettings(setup.scene, 60, 3, 0.08, 1, 9), setup.pool);
+    const int width = setup.scene.camera.width, height = setup.scene.camera.height;
+    SavedEstimate estimate{VarianceAccumulator(width, height, 60, 3), Json::object(), Json::array()};
+    EstimatePlan plan;
+    plan.firstIteration = 0;
+    plan.requested = 10;
+    plan.checkpoints = CheckpointSchedule::parse("2", "--checkpoint-every");
+    StopAt monitor(5);  // iterations 0-4, then stopped
+    std::vector<long long> savedCounts;
+    std::vector<bool> finals, stops;
+    const long long done = runEstimate(renderer, setup.pool.threadCount(), estimate, plan, monitor, Ranks::world(),
+                                       [&](const SavedEstimate& saved, bool final, bool stopped) {
+                                           savedCounts.push_back(saved.accumulator.iterationCount());
+                                           finals.push_back(final);
+                                           stops.push_back(stopped);
+                                           CHECK(saved.iterationRecords.size() ==
+                                                 static_cast<size_t>(saved.accumulator.iterationCount()));
+                                       });
+    CHECK(done == 5);
+    CHECK(savedCounts == std::vector<long long>{2, 4, 5});
+    CHECK(finals == std::vector<bool>{false, false, true});
+    CHECK(stops == std::vector<bool>{false, false, true});
 }
 
 TEST_CASE("estimate: resume and merge accept only the same estimate, and merge each seed once",

@@ -202,7 +202,7 @@ TEST_CASE("memory: sizes, the machine's limit and the refusal message", "[memory
 TEST_CASE("memory: bdpm refuses a run the machine cannot hold at once, and one above --max-memory",
           "[memory][cli]") {
     TempFolder folder;
-    // The issue's run: 4e9 light paths need about 1.4 TiB; refused before anything is allocated or written.
+    // A user's mistake: 4e9 light paths need about 1.4 TiB; refused before anything is allocated or written.
     const auto start = std::chrono::steady_clock::now();
     const RunResult huge = runBdpm("render " + quoted(kCornell) + " --out " + folder.file("huge") +
                                        " --light-paths 4000000000 --camera-paths 1 --iterations 1",

@@ -1,4 +1,4 @@
-// The objectives beyond the paper (issue 13): rms (R1)-(R5), relative (Q1)-(Q3), the robust per-pixel times
+// The objectives beyond the paper (paper_notes.md section 6): rms (R1)-(R5), relative (Q1)-(Q3), the robust per-pixel times
 // (T1)-(T2) and the predictions under each rounding (P1)-(P3), each against a brute-force search or an
 // enumeration on synthetic maps, and their degenerate inputs.
 #include <sys/wait.h>
@@ -438,6 +438,34 @@ TEST_CASE("objectives: (P3) is the variance of the per-camera-path average over 
         const double meanSquare = sumSquares / K;
         const double error = std::sqrt((sumFourth / K - meanSquare * meanSquare) / (K - 1.0));
         CHECK(std::abs(meanSquare - (x * x + fraction * (1.0 - fraction))) <= 4.0 * error + 1e-12);
+    }
+}
+
+TEST_CASE("objectives: (T1) a window whose median is not positive falls back: a camera path is never free",
+          "[objectives]") {
+    // Object 0 timed at 1e-6 s (camera) and 2e-10 s (merge) except a 5x5 block whose timer read <= 0 (noise
+    // around a small cost, clamped): the block's centre takes the object's median, not 0. An object timed
+    // <= 0 everywhere takes the image's median.
+    const int width = 12, height = 9;
+    const size_t n = static_cast<size_t>(width) * height;
+    std::vector<double> camera(n, 1e-6), merge(n, 2e-10), paths(n, 10.0);
+    std::vector<int> objects(n, 0);
+    for (int y = 2; y <= 6; ++y)
+        for (int x = 1; x <= 5; ++x) {
+            const size_t p = static_cast<size_t>(y) * width + x;
+            camera[p] = (x + y) % 2 ? -3e-7 : 0.0;
+            merge[p] = 0.0;
+        }
+    for (int y = 0; y < height; ++y) objects[static_cast<size_t>(y) * width + 11] = 1;  // a column of its own
+    for (int y = 0; y < height; ++y) camera[static_cast<size_t>(y) * width + 11] = -1e-7;
+    const PixelTimes robust = robustPixelTimes(camera, merge, paths, objects, width, height);
+    const size_t centre = 4 * width + 3;
+    CHECK(robust.cameraTime[centre] == 1e-6);
+    CHECK(robust.mergeTime[centre] == 2e-10);
+    CHECK(robust.cameraTime[4 * width + 11] == 1e-6);  // object 1's median is < 0: the image's
+    for (size_t p = 0; p < n; ++p) {
+        CHECK(robust.cameraTime[p] > 0);
+        CHECK(robust.mergeTime[p] > 0);
     }
 }
 

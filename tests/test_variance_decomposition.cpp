@@ -559,7 +559,7 @@ TEST_CASE("decomposition: running statistics merge to the statistics of the whol
     RunningStats merged;
     for (const RunningStats& part : parts) merged.merge(part);
     // Welford and Chan are backward stable: with mean/sd ~ 300 and 1000 values the relative error of M2 is
-    // < 1e-13 in practice; 1e-12 is the brief's bound for a merge to equal the whole "to rounding".
+    // < 1e-13 in practice; 1e-12 is our bound for a merge to equal the whole "to rounding".
     for (const RunningStats& stats : {whole, merged}) {
         CHECK(stats.count() == 1001);
         CHECK(stats.mean() == Approx(static_cast<double>(mean)).epsilon(1e-12));

@@ -170,7 +170,7 @@ const std::vector<ClaimSpec>& claimTable() {
          "rms and optimal (paper rounding), every pixel that sees the scene (SKIP without them)",
          {-INFINITY, 0},
          "<= 0",
-         "an objective must win on its own measure (issue 'beyond the paper')"},
+         "an objective must win on its own measure (paper_notes.md section 6)"},
         {"9b",
          "beyond the paper: the rays chosen for the relative error reach a relative-RMS target no later",
          "as 9a with the relative error: each pixel's variance over its squared brightness (the converged "

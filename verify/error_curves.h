@@ -1,5 +1,5 @@
 // Speed against error, measured: the error of a render's image at each of its checkpoints against a
-// reference image, with the CPU time it took (paper_notes.md section 5, "speed against error").
+// reference image, with the CPU time it took (paper_notes.md section 6, "Measured on renders").
 #pragma once
 
 #include <string>
@@ -9,7 +9,7 @@
 
 namespace bdpm::verify {
 
-// The errors a user may care about (issue "beyond the paper"): the RMS error over the image, the RMS of the
+// The errors a user may care about (paper_notes.md section 6): the RMS error over the image, the RMS of the
 // error relative to each pixel's brightness, and the RMS error of the worst region.
 enum class ErrorMeasure { Rms, RelativeRms, WorstRegion };
 const char* errorMeasureName(ErrorMeasure measure);

@@ -42,23 +42,35 @@ void makeFolder(const std::string& path) {
     }
 }
 
-// Calls bdpm, one numbered step at a time, with the elapsed time and a rough estimate of what is left.
+// Calls bdpm, one numbered step at a time, with the elapsed time and an estimate of what is left: the
+// planned seconds of the steps to come, scaled by how the steps done compared with their plan (so a busy
+// machine, slower for every step alike, gets a longer estimate).
 class Runner {
 public:
-    Runner(std::string bdpm, std::string log, int steps)
-        : bdpm_(std::move(bdpm)), log_(std::move(log)), steps_(steps), start_(Clock::now()) {}
+    Runner(std::string bdpm, std::string log, std::vector<double> plannedSeconds)
+        : bdpm_(std::move(bdpm)),
+          log_(std::move(log)),
+          planned_(std::move(plannedSeconds)),
+          start_(Clock::now()) {}
+
+    // Replaces the plan of the next step, once what it will cost is known.
+    void planNext(double seconds) {
+        if (step_ < planned_.size()) planned_[step_] = seconds;
+    }
 
     int call(const std::string& what, const std::vector<std::string>& args) {
-        ++step_;
         const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
         std::string eta = "";
-        if (step_ > 1) {
+        double plannedDone = 0, plannedLeft = 0;
+        for (size_t k = 0; k < planned_.size(); ++k) (k < step_ ? plannedDone : plannedLeft) += planned_[k];
+        if (step_ > 0 && plannedDone > 0) {
             char text[64];
-            std::snprintf(text, sizeof text, ", ~%.0f s left", elapsed / (step_ - 1) * (steps_ - step_ + 1));
+            std::snprintf(text, sizeof text, ", ~%.0f s left", plannedLeft * elapsed / plannedDone);
             eta = text;
         }
-        std::printf("bdpm-verify: step %d of %d, %.0f s elapsed%s: %s\n", step_, steps_, elapsed, eta.c_str(),
-                    what.c_str());
+        ++step_;
+        std::printf("bdpm-verify: step %zu of %zu, %.0f s elapsed%s: %s\n", step_, planned_.size(), elapsed,
+                    eta.c_str(), what.c_str());
         std::fflush(stdout);
         std::string command = quote(bdpm_);
         for (const std::string& a : args) command += " " + quote(a);
@@ -72,9 +84,17 @@ public:
 private:
     using Clock = std::chrono::steady_clock;
     std::string bdpm_, log_;
-    int steps_, step_ = 0;
+    std::vector<double> planned_;
+    size_t step_ = 0;
     Clock::time_point start_;
 };
+
+// Rough CPU seconds of the work of a step, for the plan of the time left only (measured on this 2-core
+// machine type; the Runner rescales them by what the first steps took).
+constexpr double kCpuSecondsPerCameraPath = 0.8e-6, kCpuSecondsPerLightPath = 1e-6,
+                 kCpuSecondsPerReferencePath = 1.5e-6, kSecondsPerOptimize = 0.2;
+// The render set's members before the optimum is known: about this many times memberCpuSeconds each.
+constexpr double kMemberBudgetShare = 1.6;
 
 // The scene with the profile's resolution (the renderer's input; every other line unchanged).
 void writeScene(const std::string& source, const std::string& target, int width, int height) {
@@ -122,16 +142,33 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
     std::vector<double> sweep = profile.paperSweep;
     for (double n : profile.fractionalSweep)
         if (std::find(sweep.begin(), sweep.end(), n) == sweep.end()) sweep.push_back(n);
-    // Two estimates, timing, the optimum, rms, relative and exact, one optimize per n_C, the render set, the
-    // converged render.
-    const int stepsPerRadius = 9 + static_cast<int>(sweep.size());
-    Runner bdpm(bdpmPath, out + "/bdpm.log", stepsPerRadius * static_cast<int>(profile.radii.size()) + 1);
+    // The plan of the steps in wall seconds: per radius two estimates, timing, the optimum, rms, relative and
+    // exact, one optimize per n_C, the render set (its members' budgets once known), the converged render;
+    // then the path-traced reference.
+    const int pixels = profile.width * profile.height;
+    const double estimateSeconds = profile.estimateIterations *
+                                   (double(pixels) * profile.estimateCameraPaths * kCpuSecondsPerCameraPath +
+                                    profile.estimateLightPaths * kCpuSecondsPerLightPath) /
+                                   profile.threads;
+    const double timingSeconds = 2.0 * profile.timingIterations *
+                                 (pixels * profile.timingMeanRays * kCpuSecondsPerCameraPath +
+                                  profile.timingLightPaths * kCpuSecondsPerLightPath) /
+                                 profile.threads;
+    const size_t memberGuess = 12 + 2 * sweep.size();
+    std::vector<double> plan;
+    for (size_t r = 0; r < profile.radii.size(); ++r) {
+        plan.insert(plan.end(), {estimateSeconds, estimateSeconds, timingSeconds});
+        plan.insert(plan.end(), 4 + sweep.size(), kSecondsPerOptimize);
+        plan.push_back(memberGuess * kMemberBudgetShare * profile.memberCpuSeconds / profile.threads);
+        plan.push_back(profile.convergedCpuSeconds / profile.threads);
+    }
+    plan.push_back(double(profile.referenceSamples) * pixels * kCpuSecondsPerReferencePath / profile.threads);
+    Runner bdpm(bdpmPath, out + "/bdpm.log", plan);
     const std::string scenePath = out + "/" + kSceneCopy;
     writeScene(scene, scenePath, profile.width, profile.height);
     const std::string threads = std::to_string(profile.threads);
     unsigned nextSeed = seed * 1000u;
     auto seedArg = [&]() { return std::to_string(++nextSeed); };
-    const int pixels = profile.width * profile.height;
 
     Json manifest = Json::object();
     manifest["profile"] = profile.name;
@@ -207,6 +244,7 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
         // The members of the render set, all with one seed: common random numbers make the differences
         // between them precise, and the batches of one index are independent of the others'.
         Json members = Json::array(), roles = Json::object();
+        double setCpuSeconds = 0;  // the members' budgets: the plan of the render set's step
         // Members whose claims need the most precision (the optimum: claims 1, 2c, 7; n_C = 5 and its N_L
         // variants: claims 4a, 8; both roundings at the smallest n_C: claim 5b) get twice the CPU time of the
         // others.
@@ -236,6 +274,7 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
             member["rounding"] = rounding;
             member["iterations"] =
                 iterationsFor(std::round(lightPaths), expectedRays(real, rounding), budget);
+            setCpuSeconds += budget;
             members.push(member);
             roles[name]["role"] = role;
             roles[name]["n_C"] = meanRays;
@@ -326,6 +365,7 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
         set["roles"] = roles;
         const std::string setPath = dir + "/" + kSetFile;
         writeFileAtomic(setPath, set.dump() + "\n");
+        bdpm.planNext(setCpuSeconds / profile.threads);
         if (bdpm.call("render set of " + std::to_string(members.size()) + " interleaved renders" + at,
                       with({"render-set", scenePath, "--set", setPath, "--out", dir + "/" + kRenders,
                             "--seed", seedArg()})))

@@ -1,5 +1,5 @@
 // The verifier's profiles: every size of an experiment, in one declared table (profiles.cpp), chosen before
-// any run is seen so that the claims can decide (paper_notes.md section 5, "sizing").
+// any run is seen so that the claims can decide (paper_notes.md 5.1, "Budgets").
 #pragma once
 
 #include <string>
@@ -22,7 +22,7 @@ struct Profile {
     std::vector<double> fractionalSweep = {0.5, 1, 2, 5, 50};     // fractional allocation (claims 3, 5b)
     // The render set: each member gets about this much CPU time, as (2) predicts, in whole batches.
     double memberCpuSeconds = 6;
-    int minIterations = 128, maxIterations = 4096;  // >= 3 iterations in every variance batch
+    int minIterations = 128, maxIterations = 4096;  // >= 4 iterations in each of the 32 batches
     // The noise reference (a long render of the optimal rays) and the path tracer.
     double convergedCpuSeconds = 40;
     int referenceSamples = 2048;

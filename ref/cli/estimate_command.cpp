@@ -1,13 +1,14 @@
 // `bdpm estimate`, `bdpm merge`, `bdpm predict`: the per-pixel coefficients V, B, C and the noise they
 // predict.
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
+#include <sstream>
 
 #include "ref/camera/first_hit_objects.h"
 #include "ref/cli/commands.h"
 #include "ref/cli/run_support.h"
 #include "ref/core/error.h"
+#include "ref/distributed/ranks.h"
 #include "ref/io/camera_ray_map.h"
 #include "ref/io/run_outputs.h"
 #include "ref/io/run_schema.h"
@@ -15,6 +16,7 @@
 #include "ref/render/render_json.h"
 #include "ref/scene/scene_parser.h"
 #include "ref/statistics/coefficient_estimate.h"
+#include "ref/statistics/estimate_run.h"
 
 namespace bdpm::cli {
 
@@ -46,11 +48,12 @@ int estimateCommand(const std::vector<std::string>& argv) {
     const CheckpointSchedule checkpoints =
         CheckpointSchedule::parse(args.text("checkpoint-every"), "--checkpoint-every");
     const bool resume = args.flag("resume");
-    const std::string outDir = args.text("out");
+    const Ranks& ranks = Ranks::world();
     // The iterations of the whole estimate: --iterations, or with --resume and without it those the saved
-    // estimate was started with.
-    const long long saved = resume && !args.given("iterations") ? requestedIterationsOf(outDir) : 0;
-    const long long requested = saved > 0 ? saved : args.integer("iterations", 1);
+    // estimate was started with (rank 0 reads the folder; the other ranks learn them below).
+    const long long saved =
+        ranks.isRoot() && resume && !args.given("iterations") ? requestedIterationsOf(args.text("out")) : 0;
+    long long requested = saved > 0 ? saved : args.integer("iterations", 1);
     const MemoryEstimate memory = estimateMemory(scene, settings, threadCountFrom(args), requested);
     checkMemoryFor(args, memory, "bdpm estimate");
     SceneRun run(args, scene);
@@ -58,9 +61,9 @@ int estimateCommand(const std::vector<std::string>& argv) {
     Json parameters = renderParametersJson(scene, settings, run.threads);
     parameters[key::kOptions] = optionsJson(args);
     parameters[key::kCameraPathCount] = cameraPaths;
-    // Start afresh, or continue the saved estimate with the iterations that follow it.
-    const bool resumed = resume && hasSavedEstimate(run.outDir);
-    if (resume && !resumed)
+    // Start afresh, or continue the saved estimate with the iterations that follow it (rank 0 holds it).
+    const bool resumed = ranks.isRoot() && resume && hasSavedEstimate(run.outDir);
+    if (ranks.isRoot() && resume && !resumed)
         std::fprintf(stderr, "estimate: no %s in %s to resume, starting afresh\n", file::kCoeffsState,
                      run.outDir.c_str());
     SavedEstimate estimate = resumed
@@ -68,40 +71,37 @@ int estimateCommand(const std::vector<std::string>& argv) {
                                  : SavedEstimate{VarianceAccumulator(scene.camera.width, scene.camera.height,
                                                                      settings.lightPathCount, cameraPaths),
                                                  parameters, Json::array()};
-    const long long done = estimate.accumulator.iterationCount();
-    const int count = static_cast<int>(std::max(0LL, requested - done));
+    EstimatePlan plan;
+    plan.checkpoints = checkpoints;
+    std::istringstream agreed(ranks.broadcast(std::to_string(requested) + " " +
+                                              std::to_string(estimate.accumulator.iterationCount())));
+    agreed >> plan.requested >> plan.firstIteration;
+    requested = plan.requested;
     if (resumed)
         std::fprintf(stderr, "estimate: resuming %s after %lld of %lld iterations\n", run.outDir.c_str(),
-                     done, requested);
+                     plan.firstIteration, plan.requested);
+    if (ranks.isRoot() && ranks.size() > 1)
+        std::fprintf(stderr, "estimate: %d MPI ranks, iteration i on rank i mod %d\n", ranks.size(),
+                     ranks.size());
 
     const std::vector<int> objectOfPixel = firstHitObjects(run.geometry);
-    const auto writeOutputs = [&](bool wasInterrupted) {
-        CoefficientOutputs outputs =
-            coefficientOutputs(estimate.accumulator, scene.objectNames(), objectOfPixel, parameters,
-                               estimate.iterationRecords, requested, wasInterrupted);
-        outputs.summary[key::kMemory] = memoryEstimateJson(memory);
-        writeCoefficientOutputs(run.outDir, estimate.accumulator, outputs);
-    };
     BdpmRenderer renderer(run.geometry, settings, run.pool);
-    ProgressMonitor monitor;
-    int sinceCheckpoint = 0;
-    auto lastCheckpoint = std::chrono::steady_clock::now();
-    estimateCoefficients(
-        renderer, estimate.accumulator, run.threads, count, monitor, [&](const IterationRecord& record) {
-            estimate.iterationRecords.push(iterationRecordJson(record));
-            ++sinceCheckpoint;
-            const auto now = std::chrono::steady_clock::now();
-            if (!checkpoints.due(sinceCheckpoint,
-                                 std::chrono::duration<double>(now - lastCheckpoint).count()))
-                return;
-            writeOutputs(false);
-            sinceCheckpoint = 0;
-            lastCheckpoint = std::chrono::steady_clock::now();
+    ProgressMonitor progress;
+    QuietMonitor quiet;
+    runEstimate(
+        renderer, run.threads, estimate, plan, ranks.isRoot() ? static_cast<RunMonitor&>(progress) : quiet,
+        ranks, [&](const SavedEstimate& sums, bool final, bool stopped) {
+            CoefficientOutputs outputs =
+                coefficientOutputs(sums.accumulator, scene.objectNames(), objectOfPixel, parameters,
+                                   sums.iterationRecords, requested, stopped);
+            outputs.summary[key::kMemory] = memoryEstimateJson(memory);
+            outputs.summary[key::kRanks] = std::max<long long>(sums.ranks, ranks.size());
+            writeCoefficientOutputs(run.outDir, sums.accumulator, outputs);
+            if (final)
+                std::fprintf(stderr, "estimate: %lld iterations in %s/%s, %s, %s\n",
+                             static_cast<long long>(sums.accumulator.iterationCount()), run.outDir.c_str(),
+                             file::kCoeffsExr, file::kCoeffsJson, file::kCoeffsState);
         });
-    writeOutputs(interrupted());
-    std::fprintf(stderr, "estimate: %lld iterations in %s/%s, %s, %s\n",
-                 static_cast<long long>(estimate.accumulator.iterationCount()), run.outDir.c_str(),
-                 file::kCoeffsExr, file::kCoeffsJson, file::kCoeffsState);
     return exitStatus();
 }
 
@@ -121,6 +121,7 @@ int mergeCommand(const std::vector<std::string>& argv) {
         merged.accumulator, scene.objectNames(), firstHitObjects(geometry), merged.parameters,
         merged.iterationRecords, merged.accumulator.iterationCount(), false);
     outputs.summary[key::kMemory] = Json::object();  // no estimate: only the peak
+    outputs.summary[key::kRanks] = merged.ranks;
     writeCoefficientOutputs(outDir, merged.accumulator, outputs);
     std::fprintf(stderr, "merge: %lld iterations in %s/%s\n",
                  static_cast<long long>(merged.accumulator.iterationCount()), outDir.c_str(),

@@ -7,6 +7,7 @@
 
 #include "ref/cli/commands.h"
 #include "ref/core/error.h"
+#include "ref/distributed/ranks.h"
 
 namespace {
 
@@ -25,12 +26,27 @@ const char* kUsage =
     "optimal.exr/.json\n"
     "  query FILE.json KEY [KEY...]   one value of a summary, for scripts\n";
 
+// The status of a command that ended in an error; under MPI every rank ends with it, since the others would
+// wait for the failed one forever.
+int failed(int status) {
+    if (bdpm::Ranks::world().size() > 1) bdpm::Ranks::world().abort(status);
+    return status;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+    const bdpm::RanksSession ranks(argc, argv);
     const std::vector<std::string> args(argv + std::min(argc, 2), argv + argc);
     const std::string command = argc >= 2 ? argv[1] : "";
     try {
+        // Only the estimate's iterations split over MPI ranks; any other command run K times would write
+        // one folder K times.
+        if (bdpm::Ranks::world().size() > 1 && command != "estimate")
+            throw bdpm::InputError(
+                "command line: under mpirun only bdpm estimate splits its iterations over "
+                "ranks; run bdpm " +
+                command + " as one process (paper_notes.md section 7)");
         if (command == "render") return bdpm::cli::renderCommand(args);
         if (command == "render-set") return bdpm::cli::renderSetCommand(args);
         if (command == "reference") return bdpm::cli::referenceCommand(args);
@@ -49,12 +65,12 @@ int main(int argc, char** argv) {
         return bdpm::kExitInputError;
     } catch (const bdpm::InputError& error) {
         std::fprintf(stderr, "bdpm: %s\n", error.what());
-        return bdpm::kExitInputError;
+        return failed(bdpm::kExitInputError);
     } catch (const std::invalid_argument& error) {
         std::fprintf(stderr, "bdpm: %s\n", error.what());
-        return bdpm::kExitInputError;
+        return failed(bdpm::kExitInputError);
     } catch (const std::exception& error) {
         std::fprintf(stderr, "bdpm: error: %s\n", error.what());
-        return 1;
+        return failed(1);
     }
 }

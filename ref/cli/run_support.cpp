@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "ref/core/error.h"
+#include "ref/distributed/ranks.h"
 #include "ref/io/camera_ray_map.h"
 #include "ref/io/output_folder_lock.h"
 #include "ref/io/run_schema.h"
@@ -42,8 +43,9 @@ std::optional<double> progressAfterFrom(const Arguments& args) {
     return after;
 }
 
+// The output folder, prepared by rank 0 alone: under MPI the only rank that writes.
 std::string preparedOutputFolder(const std::string& dir) {
-    prepareOutputFolder(dir);
+    if (Ranks::world().isRoot()) prepareOutputFolder(dir);
     return dir;
 }
 
@@ -139,7 +141,7 @@ Scene sceneFrom(const Arguments& args) {
 SceneRun::SceneRun(const Arguments& args, const Scene& runScene)
     : scene(runScene),
       threads(threadCountFrom(args)),
-      progressAfter(progressAfterFrom(args)),
+      progressAfter(Ranks::world().isRoot() ? progressAfterFrom(args) : std::nullopt),
       outDir(preparedOutputFolder(args.text("out"))),
       geometry(runScene),
       pool(threads) {

@@ -50,7 +50,8 @@ Scene sceneFrom(const Arguments& args);
 // The start of every command that renders `scene`, once its options are checked (so that a bad option
 // leaves no output folder): reads --threads, creates --out and checks it is writable, builds the geometry,
 // starts the workers, installs the Ctrl-C handler and, for commands with --progress-after, the progress
-// reporter within iterations. scene must outlive the SceneRun.
+// reporter within iterations. scene must outlive the SceneRun. Under MPI (bdpm estimate) only rank 0 makes
+// the folder and prints progress within iterations.
 class SceneRun {
 public:
     SceneRun(const Arguments& args, const Scene& scene);
@@ -86,6 +87,12 @@ private:
     std::string label_;
     long long total_;
     std::chrono::steady_clock::time_point start_, lastPrint_;
+};
+
+// Prints nothing and stops a run on Ctrl-C: the monitor of the MPI ranks other than 0.
+class QuietMonitor : public RunMonitor {
+public:
+    bool advance(long long) override { return !interrupted(); }
 };
 
 // Reports every run of the library to stderr through Progress and stops it on Ctrl-C.

@@ -93,7 +93,8 @@ std::vector<std::string> coefficientJsonKeys() {
             kRegionVariance,
             kNegativeEstimates,
             kObjects,
-            kMemory};
+            kMemory,
+            kRanks};
 }
 
 std::vector<std::string> timingJsonKeys() {

@@ -18,7 +18,7 @@ enum class RoundingRule {
 // NaN or x >= 2^32 - 1.
 uint32_t paperRound(double value);
 
-// [paper_notes.md 2.6] Unbiased stochastic rounding: floor(x) + [u < x - floor(x)], u the uniform of
+// [paper_notes.md 2.8] Unbiased stochastic rounding: floor(x) + [u < x - floor(x)], u the uniform of
 // PathRng(seed, iteration, CameraRayCount, pixelIndex) at dimension 0. Fresh u every iteration.
 uint32_t stochasticRound(double value, uint64_t seed, uint64_t iteration, uint64_t pixelIndex);
 

@@ -75,8 +75,8 @@ struct PixelAccumulators {
     std::vector<double> mergeSeconds;   // per pixel when timed: its grid queries' thread CPU time
 
     void reset(int pixelCount);
-    // The image: each pixel averaged per camera path [paper_notes.md section 1, "The image over K
-    // iterations"].
+    // The image: each pixel averaged per camera path [paper_notes.md 1.5, "The pixel estimate and the
+    // image"].
     std::vector<double> meanLuminance() const;
 };
 

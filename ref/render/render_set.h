@@ -1,6 +1,6 @@
 // Several BDPM renders of one scene run interleaved, iteration by iteration, in a fixed rotation, so that a
 // drift of the machine's speed hits all of them alike and their times can be compared (paper_notes.md
-// section 5, "paired timing"). A member with fewer iterations than the longest takes its iterations evenly
+// 5.1, "Why one set"). A member with fewer iterations than the longest takes its iterations evenly
 // spread over the rotations, so it too sees the whole run. Each member keeps its accumulators, its
 // per-iteration records and checkpoints of its image after 1, 2, 4, ... iterations and after the last.
 #pragma once

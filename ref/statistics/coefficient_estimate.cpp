@@ -1,12 +1,12 @@
 #include "ref/statistics/coefficient_estimate.h"
 
+#include <algorithm>
 #include <fstream>
 #include <stdexcept>
 
 #include "ref/core/error.h"
 #include "ref/io/run_outputs.h"
 #include "ref/io/run_schema.h"
-#include "ref/statistics/decomposition_observer.h"
 
 namespace bdpm {
 namespace {
@@ -31,18 +31,13 @@ const Json& parameterOf(const Json& summary, const char* name, const std::string
     }
 }
 
-}  // namespace
-
-std::vector<IterationRecord> estimateCoefficients(BdpmRenderer& renderer, VarianceAccumulator& accumulator,
-                                                  int threadCount, int count, RunMonitor& monitor,
-                                                  const AfterIteration& afterIteration) {
-    DecompositionObserver observer(accumulator, threadCount, accumulator.lightPathCount());
-    return renderIterations(renderer, static_cast<int>(accumulator.iterationCount()), count, "estimate",
-                            monitor, &observer, [&](const IterationRecord& record) {
-                                accumulator.finishIteration();
-                                if (afterIteration) afterIteration(record);
-                            });
+// coeffs.json's "ranks", 1 where it has none (an estimate made before MPI).
+long long ranksOf(const Json& summary) {
+    return summary.contains(key::kRanks) && summary.at(key::kRanks).isInteger() ? summary.at(key::kRanks).integer()
+                                                                                : 1;
 }
+
+}  // namespace
 
 CoefficientOutputs coefficientOutputs(const VarianceAccumulator& accumulator,
                                       const std::vector<std::string>& objectNames,
@@ -150,7 +145,7 @@ SavedEstimate estimateToResume(const std::string& dir, const Json& parameters) {
     Json records = Json::array();
     for (const Json& record : saved.items())
         if (static_cast<long long>(records.size()) < state.iterationCount()) records.push(record);
-    return {std::move(state), previous, records};
+    return {std::move(state), previous, records, ranksOf(summary)};
 }
 
 bool hasSavedEstimate(const std::string& dir) {
@@ -172,12 +167,14 @@ SavedEstimate mergeEstimates(const std::vector<std::string>& folders) {
     SavedEstimate merged{
         VarianceAccumulator::load(folderFile(folders[0], file::kCoeffsState)),
         first.contains(key::kParameters) ? first.at(key::kParameters) : Json(),
-        first.contains(key::kIterationRecords) ? first.at(key::kIterationRecords) : Json::array()};
+        first.contains(key::kIterationRecords) ? first.at(key::kIterationRecords) : Json::array(),
+        ranksOf(first)};
     Json seeds = Json::array();
     seeds.push(parameterOf(first, key::kSeed, firstPath));
     for (size_t k = 1; k < folders.size(); ++k) {
         const std::string path = folderFile(folders[k], file::kCoeffsJson);
         const Json summary = readSummary(folders[k]);
+        merged.ranks = std::max(merged.ranks, ranksOf(summary));
         checkSameEstimate(merged.parameters,
                           summary.contains(key::kParameters) ? summary.at(key::kParameters) : Json(), path);
         const Json& seed = parameterOf(summary, key::kSeed, path);

@@ -12,14 +12,6 @@
 
 namespace bdpm {
 
-// Renders `count` iterations after the ones already in accumulator (iteration k has its own random
-// numbers, so a resumed estimate equals one made at once), decomposing every pixel into accumulator, and
-// calls afterIteration (if set) once each is in it. Returns the records of the iterations done: fewer when
-// the monitor stops the run.
-std::vector<IterationRecord> estimateCoefficients(BdpmRenderer& renderer, VarianceAccumulator& accumulator,
-                                                  int threadCount, int count, RunMonitor& monitor,
-                                                  const AfterIteration& afterIteration = {});
-
 // coeffs.exr (run_schema::coefficientChannels(): V, B, C, A_exact, mean, variance, their standard errors,
 // iterations, object_id) and coeffs.json (run_schema::coefficientJsonKeys(): image and region means,
 // counts of negative estimates, the parameters, the iterations requested and the iteration records given).
@@ -47,6 +39,7 @@ struct SavedEstimate {
     VarianceAccumulator accumulator;
     Json parameters;
     Json iterationRecords;
+    long long ranks = 1;  // the most MPI ranks any part of it was rendered on (coeffs.json "ranks")
 };
 // The estimate in dir, to be continued with `parameters` (those of the new run): they must be the same
 // estimate with the same seed and N_C. Throws InputError naming the file otherwise. The records are those

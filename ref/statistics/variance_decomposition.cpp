@@ -300,7 +300,9 @@ uint64_t VarianceAccumulator::fileBytes(uint64_t width, uint64_t height) {
     return kHeaderBytes + width * height * kDoublesPerPixel * 8;
 }
 
-void VarianceAccumulator::save(const std::string& path) const {
+void VarianceAccumulator::save(const std::string& path) const { writeFileAtomic(path, toBytes()); }
+
+std::string VarianceAccumulator::toBytes() const {
     std::string out;
     out.reserve(kHeaderBytes + pixels_.size() * kDoublesPerPixel * 8);
     out.append(kMagic, sizeof kMagic);
@@ -320,7 +322,7 @@ void VarianceAccumulator::save(const std::string& path) const {
         putDouble(out, static_cast<double>(stats.negativeCameraTerm));
         putDouble(out, static_cast<double>(stats.negativeLightTerm));
     }
-    writeFileAtomic(path, out);
+    return out;
 }
 
 VarianceAccumulator VarianceAccumulator::load(const std::string& path) {

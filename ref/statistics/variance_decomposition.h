@@ -152,6 +152,8 @@ public:
     // int64 N_L, int64 N_C, int64 iterations, then per pixel (row-major) 18 doubles: count, mean, M2 of
     // luminance, V, B, C, A, then the three negative counts. Written atomically (temporary + rename).
     void save(const std::string& path) const;
+    // The bytes save() writes.
+    std::string toBytes() const;
     // Throws InputError naming the file on a missing file, bad magic, version, size or impossible state.
     static VarianceAccumulator load(const std::string& path);
     // The same for a file's bytes held in memory; path names them in messages.
