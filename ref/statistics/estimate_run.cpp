@@ -38,7 +38,8 @@ long long runEstimate(BdpmRenderer& renderer, int threadCount, SavedEstimate& es
         for (int r = 0; r < size; ++r) {
             const std::string source = "the sums of MPI rank " + std::to_string(r);
             merged.accumulator.merge(VarianceAccumulator::fromBytes(states[r], source));
-            for (const Json& record : parseJsonText(recordLists[r], source).items()) all.push_back(record);
+            const Json rankRecords = parseJsonText(recordLists[r], source);
+            for (const Json& record : rankRecords.items()) all.push_back(record);
         }
         std::stable_sort(all.begin(), all.end(), [](const Json& a, const Json& b) {
             return a.at(run_schema::key::kIteration).integer() < b.at(run_schema::key::kIteration).integer();
