@@ -126,8 +126,9 @@ if(BDPM_SANITIZE)
   # (BDPM against the path tracer), [prediction] (formula (D) against measured noise). Their code paths run
   # under the sanitizers in the short render, determinism and command-line tests. [ci] is the timed gate.
   # A single allocation above 2 GiB aborts (no test needs one): what bounds the fuzz tests' allocations here,
-  # where AddressSanitizer owns operator new and the allocation probe cannot count.
-  catch_discover_tests(bdpm_tests TEST_SPEC "~[ci]~[analytic]~[bias]~[prediction]"
+  # where AddressSanitizer owns operator new and the allocation probe cannot count. [resident] compares the
+  # memory estimate with the measured peak resident memory, which ASan's shadow and redzones inflate.
+  catch_discover_tests(bdpm_tests TEST_SPEC "~[ci]~[analytic]~[bias]~[prediction]~[resident]"
     PROPERTIES ENVIRONMENT "ASAN_OPTIONS=max_allocation_size_mb=2048")
 else()
   # The verifier's ci profile measures iteration times, so it runs alone (RUN_SERIAL): the CI gate.

@@ -58,8 +58,10 @@ double peakOf(const std::vector<std::string>& args, const std::string& summary) 
 
 }  // namespace
 
+// [resident]: measured resident memory, which AddressSanitizer's redzones and quarantine inflate (render
+// 256x256: 371 MiB against 222 MiB in the plain build), so the sanitized build leaves it out.
 TEST_CASE("memory: the estimate bounds the peak resident memory a run adds, within a factor 1.5",
-          "[memory][cli]") {
+          "[memory][cli][resident]") {
     TempFolder folder;
     const std::string scene256 = sceneAt(folder, 256), scene128 = sceneAt(folder, 128),
                       scene8 = sceneAt(folder, 8);
