@@ -1,7 +1,7 @@
-// Whole BDPM iterations at the speed settings (paper_notes.md section 8) (Cornell box 256x256, N_L = 65536, one
-// camera path per pixel, direct light by shadow rays, R = 0.0026): rays/s, iterations/s, the phase split, the
-// 1 -> 2 thread speed-up, the first iteration against a steady one, the pipeline with each ray caster, and,
-// given a baseline `bdpm` (BDPM_BASELINE=/path/to/old/bdpm), the ratio of iterations/s to it measured in
+// Whole BDPM iterations at the speed settings (paper_notes.md section 8) (Cornell box 256x256, N_L = 65536,
+// one camera path per pixel, direct light by shadow rays, R = 0.0026): rays/s, iterations/s, the phase split,
+// the 1 -> 2 thread speed-up, the first iteration against a steady one, the pipeline with each ray caster,
+// and, given a baseline `bdpm` (BDPM_BASELINE=/path/to/old/bdpm), the ratio of iterations/s to it measured in
 // interleaved runs of both binaries.
 #include <time.h>
 

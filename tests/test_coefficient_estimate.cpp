@@ -131,14 +131,14 @@ TEST_CASE("estimate run: saves every K iterations and at the end, a stopped run 
     StopAt monitor(5);  // iterations 0-4, then stopped
     std::vector<long long> savedCounts;
     std::vector<bool> finals, stops;
-    const long long done = runEstimate(renderer, setup.pool.threadCount(), estimate, plan, monitor, Ranks::world(),
-                                       [&](const SavedEstimate& saved, bool final, bool stopped) {
-                                           savedCounts.push_back(saved.accumulator.iterationCount());
-                                           finals.push_back(final);
-                                           stops.push_back(stopped);
-                                           CHECK(saved.iterationRecords.size() ==
-                                                 static_cast<size_t>(saved.accumulator.iterationCount()));
-                                       });
+    const long long done = runEstimate(
+        renderer, setup.pool.threadCount(), estimate, plan, monitor, Ranks::world(),
+        [&](const SavedEstimate& saved, bool final, bool stopped) {
+            savedCounts.push_back(saved.accumulator.iterationCount());
+            finals.push_back(final);
+            stops.push_back(stopped);
+            CHECK(saved.iterationRecords.size() == static_cast<size_t>(saved.accumulator.iterationCount()));
+        });
     CHECK(done == 5);
     CHECK(savedCounts == std::vector<long long>{2, 4, 5});
     CHECK(finals == std::vector<bool>{false, false, true});

@@ -141,10 +141,10 @@ TEST_CASE("progress: bdpm prints within iterations only when asked, with the sam
     const RunResult forced = runBdpm(
         "render " + scene + " --out " + folder.file("forced") + common + " --progress-after 0", folder);
     requireSuccess(forced);
-    // Not asked: no line for iterations shorter than --progress-after (its default of 1 s is about an iteration
-    // here, so a busy machine would make the run print, as it should).
-    const RunResult quiet =
-        runBdpm("render " + scene + " --out " + folder.file("quiet") + common + " --progress-after 60", folder);
+    // Not asked: no line for iterations shorter than --progress-after (its default of 1 s is about an
+    // iteration here, so a busy machine would make the run print, as it should).
+    const RunResult quiet = runBdpm(
+        "render " + scene + " --out " + folder.file("quiet") + common + " --progress-after 60", folder);
     requireSuccess(quiet);
     INFO("forced: " << forced.err << "quiet: " << quiet.err);
     CHECK(forced.err.find("render: iteration ") != std::string::npos);

@@ -1,6 +1,6 @@
-// The objectives beyond the paper (paper_notes.md section 6): rms (R1)-(R5), relative (Q1)-(Q3), the robust per-pixel times
-// (T1)-(T2) and the predictions under each rounding (P1)-(P3), each against a brute-force search or an
-// enumeration on synthetic maps, and their degenerate inputs.
+// The objectives beyond the paper (paper_notes.md section 6): rms (R1)-(R5), relative (Q1)-(Q3), the robust
+// per-pixel times (T1)-(T2) and the predictions under each rounding (P1)-(P3), each against a brute-force
+// search or an enumeration on synthetic maps, and their degenerate inputs.
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -95,7 +95,8 @@ template <typename Visit>
 void sameTimeAllocations(const SyntheticPixels& s, double lightPaths, const std::vector<double>& rays,
                          int count, double spread, uint64_t seed, const Visit& visit) {
     const double cameraBudget =
-        partialTimes(s.tL, lightPaths, s.times.cameraTime, s.times.mergeTime, rays).total() - s.tL * lightPaths;
+        partialTimes(s.tL, lightPaths, s.times.cameraTime, s.times.mergeTime, rays).total() -
+        s.tL * lightPaths;
     std::vector<double> candidate(rays.size());
     for (int k = 0; k < count; ++k) {
         PathRng rng(seed, static_cast<uint64_t>(k), RngRole::Test, 1);
@@ -521,8 +522,8 @@ TEST_CASE("objectives: (T1) removes sparse time spikes and keeps objects apart; 
     CHECK(relativeError(kA * after.hatAtM + kB * after.hatBtM, kA * measured.hatAtM + kB * measured.hatBtM) <
           1e-12);
     // One factor per map: the shape is kept.
-    CHECK(relativeError(scaled.cameraTime[0] / scaled.cameraTime[n - 1], robust.cameraTime[0] / robust.cameraTime[n - 1]) <
-          1e-14);
+    CHECK(relativeError(scaled.cameraTime[0] / scaled.cameraTime[n - 1],
+                        robust.cameraTime[0] / robust.cameraTime[n - 1]) < 1e-14);
     // A zero target gives the zero map; a zero map under a positive target the uniform one.
     TimingSums noMerge = measured;
     noMerge.hatAtM = noMerge.hatBtM = 0.0;

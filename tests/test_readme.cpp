@@ -74,7 +74,8 @@ TEST_CASE("readme: the output table lists exactly the schema's channels of every
         CHECK(readmeChannels(rows[0]) == asSet(declared));
     }
     // The batch count the README states in words is the schema's.
-    const std::string batchRow = "floor(" + std::to_string(schema::kVarianceBatches) + " frac(k / golden ratio))";
+    const std::string batchRow =
+        "floor(" + std::to_string(schema::kVarianceBatches) + " frac(k / golden ratio))";
     CHECK(readText(kReadme).find(batchRow) != std::string::npos);
 }
 
@@ -111,8 +112,8 @@ TEST_CASE("readme: every command shown runs with --help and knows every option s
     }
     // Every command of `bdpm --help` is shown.
     const std::string overview = runBdpm("--help", folder).out;
-    for (const char* command :
-         {"render", "render-set", "reference", "estimate", "merge", "predict", "timing", "optimize", "query"}) {
+    for (const char* command : {"render", "render-set", "reference", "estimate", "merge", "predict", "timing",
+                                "optimize", "query"}) {
         INFO("command " << command);
         CHECK(commands.count(command) == 1);
         CHECK(overview.find(std::string("\n  ") + command + " ") != std::string::npos);

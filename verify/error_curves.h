@@ -51,6 +51,7 @@ constexpr double kRelativeFloor = 0.05;
 // Error bars: the squared errors of square blocks of width/16 pixels are compared with their expectation
 // (the render's variance over its iterations plus the reference's), and the jackknife over blocks of that
 // ratio gives the relative standard error (the expectation removes the image's structure from the blocks).
-ErrorCurve errorCurve(const RenderRun& run, const ReferenceImage& reference, ErrorMeasure measure, double target);
+ErrorCurve errorCurve(const RenderRun& run, const ReferenceImage& reference, ErrorMeasure measure,
+                      double target);
 
 }  // namespace bdpm::verify

@@ -18,8 +18,8 @@ struct Profile {
     double timingMeanRays = 10;
     // bdpm optimize: (1 + eps) sigma_inf and the paper's bounds of n_C.
     double eps = 0.1, ncMin = 5, ncMax = 50;
-    std::vector<double> paperSweep = {5, 10, 20, 50};            // paper rounding (claims 2, 4, 5, 8)
-    std::vector<double> fractionalSweep = {0.5, 1, 2, 5, 50};     // fractional allocation (claims 3, 5b)
+    std::vector<double> paperSweep = {5, 10, 20, 50};          // paper rounding (claims 2, 4, 5, 8)
+    std::vector<double> fractionalSweep = {0.5, 1, 2, 5, 50};  // fractional allocation (claims 3, 5b)
     // The render set: each member gets about this much CPU time, as (2) predicts, in whole batches.
     double memberCpuSeconds = 6;
     int minIterations = 128, maxIterations = 4096;  // >= 4 iterations in each of the 32 batches

@@ -6,10 +6,10 @@
 #include "ref/core/error.h"
 #include "ref/io/coefficient_maps.h"
 #include "ref/io/objective_json.h"
-#include "ref/io/timing_maps.h"
 #include "ref/io/optimal_rays_json.h"
 #include "ref/io/run_outputs.h"
 #include "ref/io/run_schema.h"
+#include "ref/io/timing_maps.h"
 #include "ref/io/timing_sums_json.h"
 #include "ref/optimiser/objectives.h"
 #include "ref/optimiser/optimiser.h"
@@ -136,13 +136,13 @@ int optimiseCommand(const std::vector<std::string>& argv) {
     const uint64_t seed = static_cast<uint64_t>(args.integer("seed", 0));
     const std::string timingMapsPath =
         args.given("timing-maps") ? args.text("timing-maps") : timingMapsBeside(timingPath);
-    const ObjectiveInputs inputs{maps.A,
-                                 maps.B,
-                                 maps.C,
-                                 smoothedCoefficient(coeffs, channel::kMean, smoothing, coeffsPath),
-                                 sums,
-                                 objectivePixelTimes(timingMapsPath, timing, timingPath, coeffs, coeffsPath, maps.A,
-                                                     maps.B, sums)};
+    const ObjectiveInputs inputs{
+        maps.A,
+        maps.B,
+        maps.C,
+        smoothedCoefficient(coeffs, channel::kMean, smoothing, coeffsPath),
+        sums,
+        objectivePixelTimes(timingMapsPath, timing, timingPath, coeffs, coeffsPath, maps.A, maps.B, sums)};
     ObjectiveSettings settings;
     settings.objective = parseObjective(args.text("objective"));
     settings.eps = eps;

@@ -24,7 +24,8 @@ namespace {
 void writeRenderFolder(const std::string& dir, const Scene& scene, const std::vector<int>& objectOfPixel,
                        const RenderSet& set, size_t m, int threads, const Json& options, const Json& memory) {
     const RenderSettings& settings = set.member(m).settings;
-    ExrImage image = renderImage(scene, settings, set.renderer(m).accumulators(), set.iterationsDone(m), objectOfPixel);
+    ExrImage image =
+        renderImage(scene, settings, set.renderer(m).accumulators(), set.iterationsDone(m), objectOfPixel);
     const auto values = [&](const char* name) {
         return std::vector<double>(image.channels.at(name).begin(), image.channels.at(name).end());
     };
@@ -47,7 +48,8 @@ void writeRenderFolder(const std::string& dir, const Scene& scene, const std::ve
     summary[key::kRegionMeanVariance] = regionMeans(scene.objectNames(), objectOfPixel, variance);
     summary[key::kMemory] = memory;
     addRegionLabels(image, summary, scene.objectNames(), objectOfPixel);
-    writeRunOutputs(dir, file::kRenderExr, file::kRenderPng, file::kRenderJson, image, channel::kMean, summary);
+    writeRunOutputs(dir, file::kRenderExr, file::kRenderPng, file::kRenderJson, image, channel::kMean,
+                    summary);
     writeExr(dir + "/" + file::kCheckpointsExr, checkpointImage(scene, set.checkpoints(m)));
 }
 
@@ -69,8 +71,8 @@ int renderAndWrite(SceneRun& run, std::vector<RenderSetMember> members, const Js
     for (size_t m = 0; m < set.size(); ++m) {
         prepareOutputFolder(folder(m));
         writeRenderFolder(folder(m), run.scene, objectOfPixel, set, m, run.threads, options, memory);
-        std::fprintf(stderr, "%s: wrote %s/%s, %s, %s, %s\n", label.c_str(), folder(m).c_str(), file::kRenderExr,
-                     file::kRenderPng, file::kRenderJson, file::kCheckpointsExr);
+        std::fprintf(stderr, "%s: wrote %s/%s, %s, %s, %s\n", label.c_str(), folder(m).c_str(),
+                     file::kRenderExr, file::kRenderPng, file::kRenderJson, file::kCheckpointsExr);
     }
     return exitStatus();
 }
@@ -87,7 +89,8 @@ int renderCommand(const std::vector<std::string>& argv) {
         bdpmRenderOptions("16", "10000", "4"));
     if (!args.parseOrPrintHelp(argv)) return 0;
     const Scene scene = sceneFrom(args);
-    RenderSetMember member{"render", renderSettingsFrom(args, scene), static_cast<int>(args.integer("iterations", 1)),
+    RenderSetMember member{"render", renderSettingsFrom(args, scene),
+                           static_cast<int>(args.integer("iterations", 1)),
                            args.given("camera-map") ? args.text("camera-map") : ""};
     const MemoryEstimate memory = renderSetMemory(scene, {member}, threadCountFrom(args));
     checkMemoryFor(args, memory, "bdpm render");
@@ -99,15 +102,16 @@ int renderCommand(const std::vector<std::string>& argv) {
 int renderSetCommand(const std::vector<std::string>& argv) {
     std::vector<OptionSpec> options = bdpmRenderOptions("16", "10000", "4");
     options.push_back({"set", "", "JSON file listing the members (required; see bdpm render-set --help)"});
-    Arguments args("render-set",
-                   "bdpm render-set SCENE --set FILE.json --out DIR [--iterations K] [render options]\n"
-                   "  renders every member of FILE.json iteration by iteration in a fixed rotation, so that\n"
-                   "  their times are comparable, into DIR/NAME/ (render.exr, render.json, checkpoints.exr).\n"
-                   "  FILE.json: {\"members\": [{\"name\": N, \"light_paths\": L, \"camera_map\": EXR |\n"
-                   "  \"camera_paths\": C, \"rounding\": R, \"seed\": S, \"iterations\": K,\n"
-                   "  \"time_pixels\": B}, ...]}; missing fields take the options' values. A member with\n"
-                   "  fewer iterations than the longest spreads them evenly over the rotations.",
-                   options);
+    Arguments args(
+        "render-set",
+        "bdpm render-set SCENE --set FILE.json --out DIR [--iterations K] [render options]\n"
+        "  renders every member of FILE.json iteration by iteration in a fixed rotation, so that\n"
+        "  their times are comparable, into DIR/NAME/ (render.exr, render.json, checkpoints.exr).\n"
+        "  FILE.json: {\"members\": [{\"name\": N, \"light_paths\": L, \"camera_map\": EXR |\n"
+        "  \"camera_paths\": C, \"rounding\": R, \"seed\": S, \"iterations\": K,\n"
+        "  \"time_pixels\": B}, ...]}; missing fields take the options' values. A member with\n"
+        "  fewer iterations than the longest spreads them evenly over the rotations.",
+        options);
     if (!args.parseOrPrintHelp(argv)) return 0;
     args.require({"set"});
     const Scene scene = sceneFrom(args);

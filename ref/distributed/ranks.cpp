@@ -23,7 +23,8 @@ const Ranks& Ranks::world() { return worldRanks(); }
 
 IterationShare iterationShare(long long first, long long end, int rank, int size) {
     IterationShare share;
-    share.first = first + ((rank - first) % size + size) % size;  // the first i >= first with i mod size = rank
+    share.first =
+        first + ((rank - first) % size + size) % size;  // the first i >= first with i mod size = rank
     share.stride = size;
     share.count = end > share.first ? (end - share.first + size - 1) / size : 0;
     return share;

@@ -146,10 +146,10 @@ std::vector<std::string> optimalJsonKeys() {
 
 std::vector<std::string> iterationRecordKeys() {
     using namespace key;
-    return {kIteration,      kLightSeconds,   kCameraSeconds,   kMergeSeconds,  kLightCpuSeconds,
-            kCameraCpuSeconds, kMergeCpuSeconds, kWallSeconds,   kLightRays,     kPhotons,
-            kCameraPathCount, kCameraRays,     kShadowRays,      kQueries,       kPhotonsTested,
-            kPhotonsFound};
+    return {kIteration,       kLightSeconds,     kCameraSeconds,   kMergeSeconds,
+            kLightCpuSeconds, kCameraCpuSeconds, kMergeCpuSeconds, kWallSeconds,
+            kLightRays,       kPhotons,          kCameraPathCount, kCameraRays,
+            kShadowRays,      kQueries,          kPhotonsTested,   kPhotonsFound};
 }
 
 std::vector<std::string> runParameterKeys() {

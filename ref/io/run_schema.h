@@ -41,7 +41,8 @@ inline constexpr char kTimingExr[] = "timing.exr";
 inline constexpr char kTimingJson[] = "timing.json";
 inline constexpr char kOptimalExr[] = "optimal.exr";
 inline constexpr char kOptimalJson[] = "optimal.json";
-inline constexpr char kCheckpointsExr[] = "checkpoints.exr";  // a render's image after 1, 2, 4, ... iterations
+inline constexpr char kCheckpointsExr[] =
+    "checkpoints.exr";  // a render's image after 1, 2, 4, ... iterations
 }  // namespace file
 
 // EXR channel names (one float per pixel, row-major, row 0 at the top).
@@ -148,9 +149,9 @@ inline constexpr char kThreads[] = "threads";
 inline constexpr char kRounding[] = "rounding";
 inline constexpr char kMeanCameraRaysTarget[] = "mean_camera_rays_target";
 // render.json
-inline constexpr char kMemberName[] = "name";             // the member of a render set
-inline constexpr char kCameraMap[] = "camera_map";        // the --camera-map file ("" for uniform rays)
-inline constexpr char kCheckpoints[] = "checkpoints";     // [{iterations, cpu_seconds, phase_seconds, wall}]
+inline constexpr char kMemberName[] = "name";          // the member of a render set
+inline constexpr char kCameraMap[] = "camera_map";     // the --camera-map file ("" for uniform rays)
+inline constexpr char kCheckpoints[] = "checkpoints";  // [{iterations, cpu_seconds, phase_seconds, wall}]
 inline constexpr char kCheckpointIterations[] = "iterations";
 inline constexpr char kCheckpointCpuSeconds[] = "cpu_seconds";
 inline constexpr char kCheckpointPhaseSeconds[] = "phase_seconds";

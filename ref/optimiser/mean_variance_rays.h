@@ -1,7 +1,7 @@
-// The rms objective (beyond the paper, paper_notes.md section 6): the rays that minimise the image's mean variance for the
-// time, mean_p D(p) * tau, instead of the paper's worst pixel. Derivation: paper_notes.md, "Beyond the paper:
-// objectives". With g(p) = A(p)/N_L + B(p) (what camera rays reduce, (4)) and s(p) = t_C(p) + N_L t_M(p)
-// (the time of one camera path of p, (2)).
+// The rms objective (beyond the paper, paper_notes.md section 6): the rays that minimise the image's mean
+// variance for the time, mean_p D(p) * tau, instead of the paper's worst pixel. Derivation: paper_notes.md,
+// "Beyond the paper: objectives". With g(p) = A(p)/N_L + B(p) (what camera rays reduce, (4)) and s(p) =
+// t_C(p) + N_L t_M(p) (the time of one camera path of p, (2)).
 #pragma once
 
 #include <cstddef>

@@ -1,7 +1,8 @@
-// `bdpm optimize --objective`: which error the rays are chosen for (paper_notes.md section 6). Homogeneous is the paper's
-// (5)-(9), unchanged; rms minimises the image's mean variance for the time (mean_variance_rays.h); relative
-// makes the noise homogeneous relative to brightness (relative_noise_rays.h). Each result carries the
-// predictions of every objective's measure, for the real map and for each rounding rule.
+// `bdpm optimize --objective`: which error the rays are chosen for (paper_notes.md section 6). Homogeneous is
+// the paper's (5)-(9), unchanged; rms minimises the image's mean variance for the time
+// (mean_variance_rays.h); relative makes the noise homogeneous relative to brightness
+// (relative_noise_rays.h). Each result carries the predictions of every objective's measure, for the real map
+// and for each rounding rule.
 #pragma once
 
 #include <string>

@@ -48,10 +48,12 @@ std::vector<double> robustMap(const std::vector<double>& raw, const std::vector<
                     if (timedPaths[pixel] > 0 && objectIds[pixel] == objectIds[centre])
                         window.push_back(raw[pixel]);
                 }
-            // A camera path costs time (it casts its primary ray at least), so a median <= 0, the timer's noise
-            // around a small cost, is no measurement: it falls back as a window without timed pixels does.
+            // A camera path costs time (it casts its primary ray at least), so a median <= 0, the timer's
+            // noise around a small cost, is no measurement: it falls back as a window without timed pixels
+            // does.
             double value = window.empty() ? 0.0 : median(window);
-            if (!(value > 0) && objectMedian.count(objectIds[centre])) value = objectMedian[objectIds[centre]];
+            if (!(value > 0) && objectMedian.count(objectIds[centre]))
+                value = objectMedian[objectIds[centre]];
             if (!(value > 0)) value = imageMedian;
             cleaned[centre] = std::max(0.0, value);
         }

@@ -19,11 +19,11 @@ namespace bdpm {
 // of the measured sums (the raw maps' 0.39-1.25), so (T2) puts it back, spread evenly.
 constexpr int kTimeMedianRadius = 2;
 
-
-// [Eq. (T1)] Each map separately (PixelTimes of pixel_timing.h, here with every time >= 0): the median over the (2r+1)^2 window of the timed pixels (timedPaths > 0)
-// with the centre's object id (the object's median where the window has none or its median is <= 0, the
-// image's where the object's is missing or <= 0, 0 where nothing is timed), clamped to >= 0. Throws InputError on mismatched sizes, a negative
-// radius, a non-finite time or a negative or non-finite path count.
+// [Eq. (T1)] Each map separately (PixelTimes of pixel_timing.h, here with every time >= 0): the median over
+// the (2r+1)^2 window of the timed pixels (timedPaths > 0) with the centre's object id (the object's median
+// where the window has none or its median is <= 0, the image's where the object's is missing or <= 0, 0 where
+// nothing is timed), clamped to >= 0. Throws InputError on mismatched sizes, a negative radius, a non-finite
+// time or a negative or non-finite path count.
 PixelTimes robustPixelTimes(const std::vector<double>& cameraTime, const std::vector<double>& mergeTime,
                             const std::vector<double>& timedPaths, const std::vector<int>& objectIds,
                             int width, int height, int radius = kTimeMedianRadius);

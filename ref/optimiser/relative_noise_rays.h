@@ -1,6 +1,6 @@
-// The relative objective (beyond the paper, paper_notes.md section 6): noise homogeneous relative to brightness, i.e. the
-// paper's worst-pixel rule (5)-(9) applied to the relative variance D(p)/I(p)^2. Reading and derivation:
-// paper_notes.md, "Beyond the paper: objectives".
+// The relative objective (beyond the paper, paper_notes.md section 6): noise homogeneous relative to
+// brightness, i.e. the paper's worst-pixel rule (5)-(9) applied to the relative variance D(p)/I(p)^2. Reading
+// and derivation: paper_notes.md, "Beyond the paper: objectives".
 #pragma once
 
 #include <cstddef>

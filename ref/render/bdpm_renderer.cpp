@@ -194,9 +194,10 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
             for (int pixel = firstPixel; pixel < endPixel; ++pixel) {
                 const int pathCount = cameraPathsOfPixel(pixel, iteration);
                 scratch.pixelPathCount.push_back(pathCount);
-                // The per-pixel timers cover the pixel's camera paths (here) and its queries (below) in thread
-                // CPU time, which a busy machine does not inflate, less what reading the clock costs; what a
-                // pixel costs whatever its rays (rounding, accumulating) is the iteration's fixed cost.
+                // The per-pixel timers cover the pixel's camera paths (here) and its queries (below) in
+                // thread CPU time, which a busy machine does not inflate, less what reading the clock costs;
+                // what a pixel costs whatever its rays (rounding, accumulating) is the iteration's fixed
+                // cost.
                 const bool timePixel = timePixels && pathCount > 0;
                 const double pixelStart = timePixel ? threadCpuSeconds() : 0.0;
                 for (int path = 0; path < pathCount; ++path) {

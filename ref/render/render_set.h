@@ -23,9 +23,9 @@ struct RenderSetMember {
 // A member's state after `iterations` of its iterations, for the error-against-time curves.
 struct Checkpoint {
     int iterations = 0;
-    double cpuSeconds = 0;    // cumulative thread CPU time of its phases (cpu_L + cpu_C + cpu_M)
-    double phaseSeconds = 0;  // cumulative phase timers (T_L + T_C + T_M)
-    double wallSeconds = 0;   // cumulative wall time of its iterations
+    double cpuSeconds = 0;     // cumulative thread CPU time of its phases (cpu_L + cpu_C + cpu_M)
+    double phaseSeconds = 0;   // cumulative phase timers (T_L + T_C + T_M)
+    double wallSeconds = 0;    // cumulative wall time of its iterations
     std::vector<double> mean;  // its image
 };
 

@@ -33,8 +33,9 @@ const Json& parameterOf(const Json& summary, const char* name, const std::string
 
 // coeffs.json's "ranks", 1 where it has none (an estimate made before MPI).
 long long ranksOf(const Json& summary) {
-    return summary.contains(key::kRanks) && summary.at(key::kRanks).isInteger() ? summary.at(key::kRanks).integer()
-                                                                                : 1;
+    return summary.contains(key::kRanks) && summary.at(key::kRanks).isInteger()
+               ? summary.at(key::kRanks).integer()
+               : 1;
 }
 
 }  // namespace
