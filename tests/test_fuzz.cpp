@@ -31,7 +31,13 @@ constexpr uint64_t kFuzzSeed = 20211;
 constexpr uint64_t kDefaultInputs = 100000;
 // One input is at most a few KB: any reader that needs more than a second for it has a pathology (the
 // slowest legitimate input, a 7-subdivision icosphere, takes about 0.1 s), and one that runs for ten is hung.
+// AddressSanitizer makes every input 2-5 times slower, more on a busy machine (an EXR mutant took 1.04 s
+// under ASan beside another build), so the bound scales with it there.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr double kMaxSecondsPerInput = 5.0;
+#else
 constexpr double kMaxSecondsPerInput = 1.0;
+#endif
 constexpr double kHangSeconds = 10.0;
 
 uint64_t inputCount() {

@@ -158,9 +158,17 @@ TEST_CASE("progress: a long first iteration prints a line within 2 s", "[progres
     ChildProcess render({kBinary, "render", sceneOfSide(folder, 64), "--out", folder.file("long"),
                          "--light-paths", "1000", "--camera-paths", "4000", "--iterations", "1", "--threads",
                          "2"});
-    const bool printed = render.waitForText("render: iteration 1: ", 2.0);
+    // The line's own clock, "X s into it", not the time since the start: the start-up before the iteration
+    // (scene, memory estimate, geometry) took over 2 s under AddressSanitizer on a busy machine. The line
+    // comes once the iteration has run --progress-after (1 s), at the reporter's next look (every 0.25 s).
+    const bool printed =
+        render.waitForText("render: iteration 1: ", 60.0) && render.waitForText(" s into it", 60.0);
     INFO("stderr after " << render.elapsed() << " s: " << render.err());
-    CHECK(printed);
+    REQUIRE(printed);
+    const std::string& err = render.err();
+    const size_t end = err.find(" s into it"), start = err.rfind(", ", end);
+    REQUIRE(start != std::string::npos);
+    CHECK(std::stod(err.substr(start + 2, end - start - 2)) <= 2.0);
     render.kill(SIGKILL);
     render.wait();
 }
