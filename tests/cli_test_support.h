@@ -71,15 +71,20 @@ inline RunResult runBdpm(const std::string& args, const TempFolder& folder) {
     return result;
 }
 
-// The Cornell box at 24x24, for end-to-end runs of the pipeline in well under a second each.
-inline std::string smallCornell(const TempFolder& folder) {
+// The Cornell box at side x side pixels, written into folder; its path.
+inline std::string cornellOfSide(const TempFolder& folder, int side) {
     std::string text = readText(kCornell);
     const size_t at = text.find("resolution 256 256");
     REQUIRE(at != std::string::npos);
-    text.replace(at, std::string("resolution 256 256").size(), "resolution 24 24");
-    writeText(folder.file("small.scene"), text);
-    return folder.file("small.scene");
+    text.replace(at, std::string("resolution 256 256").size(),
+                 "resolution " + std::to_string(side) + " " + std::to_string(side));
+    const std::string path = folder.file("cornell" + std::to_string(side) + ".scene");
+    writeText(path, text);
+    return path;
 }
+
+// The Cornell box at 24x24, for end-to-end runs of the pipeline in well under a second each.
+inline std::string smallCornell(const TempFolder& folder) { return cornellOfSide(folder, 24); }
 
 inline void requireSuccess(const RunResult& run) {
     INFO("stderr: " << run.err);

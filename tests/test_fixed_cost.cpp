@@ -14,12 +14,6 @@ using namespace bdpm::test;
 
 namespace {
 
-double weightedSum(const std::vector<double>& X, const std::vector<double>& t) {
-    double sum = 0;
-    for (size_t p = 0; p < X.size(); ++p) sum += X[p] * t[p];
-    return sum;
-}
-
 double mean(const std::vector<double>& X) {
     return weightedSum(X, std::vector<double>(X.size(), 1.0)) / X.size();
 }

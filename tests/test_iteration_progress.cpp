@@ -41,15 +41,6 @@ private:
 
 void sleepSeconds(double seconds) { std::this_thread::sleep_for(std::chrono::duration<double>(seconds)); }
 
-std::string sceneOfSide(const TempFolder& folder, int side) {
-    std::string text = readText(kCornell);
-    text.replace(text.find("resolution 256 256"), 18,
-                 "resolution " + std::to_string(side) + " " + std::to_string(side));
-    const std::string path = folder.file("side" + std::to_string(side) + ".scene");
-    writeText(path, text);
-    return path;
-}
-
 }  // namespace
 
 TEST_CASE("progress: a snapshot names the iteration, the phase and the jobs done", "[progress]") {
@@ -134,7 +125,7 @@ TEST_CASE("progress: a reporter reading the renderer's progress changes no bit o
 TEST_CASE("progress: bdpm prints within iterations only when asked, with the same image bits",
           "[progress][cli]") {
     TempFolder folder;
-    const std::string scene = sceneOfSide(folder, 48);
+    const std::string scene = cornellOfSide(folder, 48);
     // Iterations of about a second (0.1 s with 150 camera paths was too short on a quiet machine): the
     // reporter, forced on from the start and looking every 0.25 s, sees them.
     const std::string common = " --light-paths 2000 --camera-paths 1500 --iterations 2 --threads 2 --seed 5";
@@ -155,7 +146,7 @@ TEST_CASE("progress: bdpm prints within iterations only when asked, with the sam
 TEST_CASE("progress: a long first iteration prints a line within 2 s", "[progress][cli]") {
     TempFolder folder;
     // 64x64 pixels with 4000 camera paths each: a first iteration of several seconds.
-    ChildProcess render({kBinary, "render", sceneOfSide(folder, 64), "--out", folder.file("long"),
+    ChildProcess render({kBinary, "render", cornellOfSide(folder, 64), "--out", folder.file("long"),
                          "--light-paths", "1000", "--camera-paths", "4000", "--iterations", "1", "--threads",
                          "2"});
     // The line's own clock, "X s into it", not the time since the start: the start-up before the iteration

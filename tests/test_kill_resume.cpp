@@ -61,11 +61,8 @@ TEST_CASE("checkpoints: K iterations, N seconds or only at the end, and bad text
 TEST_CASE("faults: an estimate killed at random moments and resumed equals one uninterrupted run",
           "[faults][cli]") {
     TempFolder folder;
-    std::string text = readText(kCornell);
-    text.replace(text.find("resolution 256 256"), 18, "resolution 48 48");
-    writeText(folder.file("s.scene"), text);
     // 40 iterations of about 0.1 s each on 2 threads: a run of about 4 s.
-    std::vector<std::string> estimate = {kBinary, "estimate", folder.file("s.scene")};
+    std::vector<std::string> estimate = {kBinary, "estimate", cornellOfSide(folder, 48)};
     std::istringstream options(
         "--iterations 40 --light-paths 20000 --camera-paths 40 --threads 2 --seed 7 "
         "--progress-after 0 --checkpoint-every 1");

@@ -35,15 +35,6 @@ RenderSettings cliSettings(const Scene& scene, uint32_t lightPaths, double camer
     return settings;
 }
 
-std::string sceneAt(const TempFolder& folder, int side) {
-    std::string text = readText(kCornell);
-    text.replace(text.find("resolution 256 256"), 18,
-                 "resolution " + std::to_string(side) + " " + std::to_string(side));
-    const std::string path = folder.file("cornell" + std::to_string(side) + ".scene");
-    writeText(path, text);
-    return path;
-}
-
 // Runs bdpm with args and returns the peak resident bytes its summary records.
 double peakOf(const std::vector<std::string>& args, const std::string& summary) {
     std::vector<std::string> argv = {kBinary};
@@ -63,8 +54,8 @@ double peakOf(const std::vector<std::string>& args, const std::string& summary) 
 TEST_CASE("memory: the estimate bounds the peak resident memory a run adds, within a factor 1.5",
           "[memory][cli][resident]") {
     TempFolder folder;
-    const std::string scene256 = sceneAt(folder, 256), scene128 = sceneAt(folder, 128),
-                      scene8 = sceneAt(folder, 8);
+    const std::string scene256 = cornellOfSide(folder, 256), scene128 = cornellOfSide(folder, 128),
+                      scene8 = cornellOfSide(folder, 8);
     // The program's own memory (code, libraries, an 8x8 render's few KiB): what every run has before it
     // allocates what the estimate counts.
     const double baseline = peakOf({"render", scene8, "--out", folder.file("base"), "--light-paths", "10",

@@ -10,16 +10,6 @@
 using namespace bdpm;
 using namespace bdpm::test;
 
-namespace {
-
-double weightedSum(const std::vector<double>& X, const std::vector<double>& t) {
-    double sum = 0;
-    for (size_t p = 0; p < X.size(); ++p) sum += X[p] * t[p];
-    return sum;
-}
-
-}  // namespace
-
 TEST_CASE("timing: two runs at different N_L recover the per-pair and per-query sums",
           "[optimiser][timing]") {
     const SyntheticCosts costs = syntheticCosts(500, 5);

@@ -43,4 +43,11 @@ inline TimingRun syntheticRun(const SyntheticCosts& costs, const std::vector<dou
     return run;
 }
 
+// sum_p X(p) t(p): a time sum such as hat(A t_C) computed directly from the maps.
+inline double weightedSum(const std::vector<double>& X, const std::vector<double>& t) {
+    double sum = 0;
+    for (size_t p = 0; p < X.size(); ++p) sum += X[p] * t[p];
+    return sum;
+}
+
 }  // namespace bdpm::test
