@@ -25,4 +25,12 @@ RayCaster::RayCaster(const std::vector<Triangle>& triangles, RayCasterKind kind)
     }
 }
 
+void RayCaster::intersect(const Ray* rays, int count, Hit* hits, uint8_t* found) const {
+    for (int k = 0; k < count; ++k) found[k] = intersect(rays[k], hits[k]) ? 1 : 0;
+}
+
+void RayCaster::occluded(const Ray* rays, int count, uint8_t* occluded) const {
+    for (int k = 0; k < count; ++k) occluded[k] = this->occluded(rays[k]) ? 1 : 0;
+}
+
 }  // namespace bdpm

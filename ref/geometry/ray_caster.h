@@ -3,6 +3,7 @@
 // changes speed only.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "ref/geometry/flat_triangles.h"
@@ -41,6 +42,14 @@ public:
                 return binary_.occluded(ray);
         }
     }
+
+    // Rays in packets: what the wavefront renderer casts, kPacketSize rays of one bounce at a time.
+    static constexpr int kPacketSize = 16;
+    // Closest hits of rays[0, count), any count; the same hits as intersect(rays[k], hits[k]) bit for bit.
+    // found[k] = 1 when rays[k] hits (hits[k] is then filled), 0 otherwise (hits[k] untouched).
+    void intersect(const Ray* rays, int count, Hit* hits, uint8_t* found) const;
+    // occluded[k] = 1 when occluded(rays[k]).
+    void occluded(const Ray* rays, int count, uint8_t* occluded) const;
 
     // The kind in use (never Automatic).
     RayCasterKind kind() const { return kind_; }

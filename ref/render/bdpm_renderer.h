@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "ref/camera/camera_paths.h"
+#include "ref/camera/camera_wavefront.h"
 #include "ref/camera/pinhole.h"
 #include "ref/io/run_schema.h"
 #include "ref/light/light_paths.h"
@@ -105,15 +106,6 @@ public:
     double radius() const { return merge_.radius; }
     int cameraPathsOfPixel(int pixelIndex, int iteration) const;
 
-    // Per-thread buffers of the camera phase: the merge vertices of one job's camera paths, in path order.
-    // A cache line of its own (the threads grow their vectors in the hot loop: no false sharing).
-    struct alignas(64) CameraScratch {
-        std::vector<MergeVertex> merges;
-        std::vector<uint32_t> pathMergeEnd;  // per camera path of the job: end of its merges
-        std::vector<double> pathDirect;      // per camera path: its direct light by shadow rays
-        std::vector<int> pixelPathCount;     // per pixel of the job: N_C of this iteration
-    };
-
 private:
     const SceneGeometry& geometry_;
     RenderSettings settings_;
@@ -122,7 +114,7 @@ private:
     MergeSettings merge_;
     PhotonGrid grid_;
     std::vector<std::vector<Photon>> photonChunks_;
-    std::vector<CameraScratch> scratch_;
+    std::vector<CameraWavefront> wavefronts_;  // one per thread
     PixelAccumulators accumulators_;
     double cpuClockCost_ = 0;  // taken off every per-pixel CPU time
 };

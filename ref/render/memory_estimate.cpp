@@ -209,9 +209,18 @@ MemoryEstimate rendererMemory(const Scene& scene, const RenderSettings& settings
                             sizeof(double);
     estimate.add(kPixelState, pixelCount(scene) * perPixel);
     const double pathsPerJob = static_cast<double>(BdpmRenderer::largestJobCameraPaths(settings.cameraRays));
-    const double perPath = mergesPerPath(settings) * sizeof(MergeVertex) + sizeof(uint32_t) + sizeof(double);
-    estimate.add(kCameraBuffers,
-                 threads * (pathsPerJob * perPath + BdpmRenderer::kPixelsPerJob * sizeof(int)));
+    // Per path of a job: its merges, merge end, direct light, pixel and index in the pixel; per pixel: N_C
+    // and the two ray counts; and the wavefront's state of at most kWavefrontPaths paths.
+    const double perPath =
+        mergesPerPath(settings) * sizeof(MergeVertex) + 3 * sizeof(uint32_t) + sizeof(double);
+    using Wavefront = CameraWavefront;
+    const double perWavefrontPath = 2 * sizeof(Wavefront::ActivePath) + 3 * sizeof(Ray) +
+                                    sizeof(SurfacePoint) + 2 * sizeof(uint8_t) +
+                                    sizeof(Wavefront::PendingShadow) + sizeof(uint32_t) +
+                                    (settings.diffuseDepth + 1) * sizeof(Wavefront::PendingMerge);
+    const double wavefrontPaths = std::min(pathsPerJob, static_cast<double>(kWavefrontPaths));
+    estimate.add(kCameraBuffers, threads * (pathsPerJob * perPath + wavefrontPaths * perWavefrontPath +
+                                            BdpmRenderer::kPixelsPerJob * 3 * sizeof(int)));
     return estimate;
 }
 
