@@ -179,3 +179,40 @@ TEST_CASE("camera time per pixel: the job's measured time shared out by counted 
     // Shadow rays depend on the vertex (the light behind the surface casts none): 6 within 15 %.
     CHECK(right / left == Approx(6).epsilon(0.15));
 }
+
+TEST_CASE("camera time per pixel: maps from one camera map predict the camera time of another",
+          "[render][timing]") {
+    // t_C(p) per camera path, measured with N_C = 1 on the left half and 8 on the right, predicts
+    // sum_p N'(p) t_C(p) for N' = 3 on the left and 1 on the right (half the rays, on the other walls).
+    // Both are thread CPU times of one thread, run back to back, so a busy neighbour changes little. The
+    // band of 25 % is a sanity bound for a shared machine: measured here, 1-12 % over the measured time
+    // (paper_notes.md section 8). A t_C that ignored the rays a pixel casts (equal per pixel) would predict
+    // 0.44 of the measured time and one that fell on a job's first pixel 256 times more.
+    const Scene scene = loadScene("cornell_paper.scene", 64, 32);
+    const SceneGeometry geometry(scene);
+    RenderSettings measured = uniformSettings(scene, 4000, 1, 0.02, 1, 18);
+    measured.directLight = DirectLight::NextEvent;
+    measured.timePixels = true;
+    RenderSettings other = measured;
+    other.timePixels = false;
+    for (int p = 0; p < scene.pixelCount(); ++p) {
+        const bool left = (p % 64) < 32;
+        measured.cameraRays[p] = left ? 1.0 : 8.0;
+        other.cameraRays[p] = left ? 3.0 : 1.0;
+    }
+    ThreadPool pool(1);
+    BdpmRenderer timed(geometry, measured, pool), predicted(geometry, other, pool);
+    double measuredTime = 0;
+    for (int iteration = 0; iteration < 6; ++iteration) {
+        timed.renderIteration(iteration);
+        measuredTime += predicted.renderIteration(iteration).cameraCpuSeconds;
+    }
+    const PixelAccumulators& maps = timed.accumulators();
+    const PixelAccumulators& paths = predicted.accumulators();
+    double prediction = 0;
+    for (int p = 0; p < scene.pixelCount(); ++p)
+        prediction += maps.cameraSeconds[p] / static_cast<double>(maps.cameraPathCount[p]) *
+                      static_cast<double>(paths.cameraPathCount[p]);
+    INFO("predicted " << prediction << " s, measured " << measuredTime << " s");
+    CHECK(prediction / measuredTime == Approx(1).epsilon(0.25));
+}
