@@ -7,6 +7,7 @@
 
 #include "ref/core/error.h"
 #include "ref/core/rng.h"
+#include "ref/optimiser/input_checks.h"
 #include "ref/optimiser/optimiser.h"
 #include "ref/optimiser/ray_rounding.h"
 
@@ -340,4 +341,23 @@ TEST_CASE("optimiser: roundCameraRayMap applies a rule to each pixel of a map", 
         for (size_t p = 0; p < map.size(); ++p) CHECK(rounded[p] == roundCameraRays(rule, map[p], 3, 5, p));
     }
     CHECK_THROWS_AS(roundCameraRayMap(RoundingRule::Paper, {-1.0}, 0, 0), InputError);
+}
+
+TEST_CASE("input checks: one message naming where, what and the value", "[optimiser]") {
+    using namespace bdpm::input_checks;
+    CHECK_THROWS_WITH(requirePositiveFinite("optimiser", 0.0, "eps"),
+                      "optimiser: eps must be finite and > 0, got 0.000000");
+    CHECK_THROWS_WITH(requireNonNegativeFinite("rms objective", -1.0, "t_L"),
+                      "rms objective: t_L must be finite and >= 0, got -1.000000");
+    CHECK_THROWS_AS(requireNonNegativeFinite("x", std::nan(""), "y"), InputError);
+    CHECK_THROWS_AS(requirePositiveFinite("x", HUGE_VAL, "y"), InputError);
+    CHECK_NOTHROW(requireNonNegativeFinite("x", 0.0, "y"));
+    CHECK_THROWS_WITH(requireMapsOfOneSize("time sums", {{"A", 4}, {"B", 4}, {"t_C", 3}}),
+                      "time sums: A, B, t_C must be non-empty maps of one size, got 4, 4, 3");
+    CHECK_THROWS_WITH(requireMapsOfOneSize("objectives", {{"A", 0}, {"B", 0}}),
+                      "objectives: A, B must be non-empty maps of one size, got 0, 0");
+    CHECK_NOTHROW(requireMapsOfOneSize("objectives", {{"A", 2}, {"B", 2}}));
+    // Through the optimiser: the maps' sizes are named.
+    CHECK_THROWS_WITH(optimise({1, 2}, {1}, {}, TimingSums{}, 0, 1, 10, false, 1e9),
+                      "optimiser: A, B must be non-empty maps of one size, got 2, 1");
 }

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "ref/core/error.h"
+#include "ref/optimiser/input_checks.h"
 #include "ref/optimiser/paper_formulas.h"
 
 namespace bdpm {
@@ -74,8 +75,7 @@ double crossing(const F& f, double from, double to) {
 }
 
 void requireFiniteNonNegative(double value, const std::string& what) {
-    if (!(value >= 0.0) || !std::isfinite(value))
-        throw InputError("rms objective: " + what + " must be finite and >= 0, got " + std::to_string(value));
+    input_checks::requireNonNegativeFinite("rms objective", value, what);
 }
 
 }  // namespace
@@ -83,10 +83,9 @@ void requireFiniteNonNegative(double value, const std::string& what) {
 MeanVarianceProblem makeMeanVarianceProblem(const std::vector<double>& A, const std::vector<double>& B,
                                             const PixelTimes& times, double lightPathTime) {
     const size_t n = A.size();
-    if (n == 0 || B.size() != n || times.cameraTime.size() != n || times.mergeTime.size() != n)
-        throw InputError("rms objective: A, B, t_C, t_M must be non-empty maps of one size, got " +
-                         std::to_string(n) + ", " + std::to_string(B.size()) + ", " +
-                         std::to_string(times.cameraTime.size()) + ", " + std::to_string(times.mergeTime.size()));
+    input_checks::requireMapsOfOneSize(
+        "rms objective",
+        {{"A", n}, {"B", B.size()}, {"t_C", times.cameraTime.size()}, {"t_M", times.mergeTime.size()}});
     requireFiniteNonNegative(lightPathTime, "t_L");
     MeanVarianceProblem problem;
     problem.lightPathTime = lightPathTime;
@@ -118,7 +117,8 @@ MeanVarianceTerms meanVarianceTerms(const MeanVarianceProblem& problem, double l
         const double noise = problem.A[p] / lightPathCount + problem.B[p];
         if (noise == 0.0) continue;
         const double rootNoise = std::sqrt(noise);
-        const double rootCost = std::sqrt(problem.times.cameraTime[p] + lightPathCount * problem.times.mergeTime[p]);
+        const double rootCost =
+            std::sqrt(problem.times.cameraTime[p] + lightPathCount * problem.times.mergeTime[p]);
         ratioSum += rootNoise / rootCost;
         productSum += rootNoise * rootCost;
     }

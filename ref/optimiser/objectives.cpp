@@ -3,6 +3,7 @@
 #include <string>
 
 #include "ref/core/error.h"
+#include "ref/optimiser/input_checks.h"
 #include "ref/optimiser/mean_variance_rays.h"
 
 namespace bdpm {
@@ -28,10 +29,9 @@ const char* objectiveName(Objective objective) {
 
 ObjectiveRays optimiseForObjective(const ObjectiveInputs& inputs, const ObjectiveSettings& settings) {
     const size_t n = inputs.A.size();
-    if (n == 0 || inputs.B.size() != n || inputs.C.size() != n || inputs.luminance.size() != n)
-        throw InputError("objectives: A, B, C, I must be non-empty maps of one size, got " +
-                         std::to_string(n) + ", " + std::to_string(inputs.B.size()) + ", " +
-                         std::to_string(inputs.C.size()) + ", " + std::to_string(inputs.luminance.size()));
+    input_checks::requireMapsOfOneSize(
+        "objectives",
+        {{"A", n}, {"B", inputs.B.size()}, {"C", inputs.C.size()}, {"I", inputs.luminance.size()}});
     ObjectiveRays result;
     result.objective = settings.objective;
     result.relative = relativeWeights(inputs.luminance, settings.relativeFloor);

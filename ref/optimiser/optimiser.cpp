@@ -5,31 +5,30 @@
 #include <string>
 
 #include "ref/core/error.h"
+#include "ref/optimiser/input_checks.h"
 
 namespace bdpm {
 
 namespace {
 
-void requirePositiveFinite(double value, const char* what) {
-    if (!(value > 0.0) || !std::isfinite(value))
-        throw InputError(std::string("optimiser: ") + what + " must be finite and > 0, got " +
-                         std::to_string(value));
+constexpr const char* kWhere = "optimiser";
+
+void requirePositiveFinite(double value, const std::string& what) {
+    input_checks::requirePositiveFinite(kWhere, value, what);
 }
 
-void requireNonNegativeFinite(double value, const char* what) {
-    if (!(value >= 0.0) || !std::isfinite(value))
-        throw InputError(std::string("optimiser: ") + what + " must be finite and >= 0, got " +
-                         std::to_string(value));
+void requireNonNegativeFinite(double value, const std::string& what) {
+    input_checks::requireNonNegativeFinite(kWhere, value, what);
 }
 
 void validateRun(const TimingRun& run, const char* which) {
     const std::string prefix = std::string(which) + " run ";
-    requireNonNegativeFinite(run.cameraTime, (prefix + "T_C").c_str());
-    requireNonNegativeFinite(run.mergeTime, (prefix + "T_M").c_str());
-    requireNonNegativeFinite(run.lightTime, (prefix + "T_L").c_str());
-    requirePositiveFinite(run.rayScale, (prefix + "k").c_str());
-    requirePositiveFinite(run.lightPathCount, (prefix + "N_L").c_str());
-    requirePositiveFinite(run.iterationCount, (prefix + "iteration count").c_str());
+    requireNonNegativeFinite(run.cameraTime, prefix + "T_C");
+    requireNonNegativeFinite(run.mergeTime, prefix + "T_M");
+    requireNonNegativeFinite(run.lightTime, prefix + "T_L");
+    requirePositiveFinite(run.rayScale, prefix + "k");
+    requirePositiveFinite(run.lightPathCount, prefix + "N_L");
+    requirePositiveFinite(run.iterationCount, prefix + "iteration count");
 }
 
 // The integer N_L: (S) is convex in N_L, so the better of floor and ceil of N_L* is the integer optimum.
@@ -90,7 +89,8 @@ QueryCostSplit splitQueryCost(const TimingRun& high, const TimingRun& low) {
     if (!(high.lightPathCount > low.lightPathCount))
         throw InputError("timing: N_L,high = " + std::to_string(high.lightPathCount) +
                          " must exceed N_L,low = " + std::to_string(low.lightPathCount));
-    // [Eq. (2), Sec. 5, extension] Per iteration and per unit of k: merge time m(N_L) = hat(X q) + N_L hat(X t_M).
+    // [Eq. (2), Sec. 5, extension] Per iteration and per unit of k: merge time m(N_L) = hat(X q) + N_L hat(X
+    // t_M).
     const double mergeHigh = high.mergeTime / (high.rayScale * high.iterationCount);
     const double mergeLow = low.mergeTime / (low.rayScale * low.iterationCount);
     QueryCostSplit split;
@@ -129,10 +129,10 @@ TimingSums recoverTimingSumsTwoLevels(const TimingRun& runAHigh, const TimingRun
 OptimalRays optimise(const std::vector<double>& A, const std::vector<double>& B, const std::vector<double>& C,
                      const TimingSums& sums, double eps, double ncMin, double ncMax, bool keepLightTerm,
                      double nlMax) {
-    if (A.empty() || A.size() != B.size() || (keepLightTerm && C.size() != A.size()))
-        throw InputError("optimiser: A, B" + std::string(keepLightTerm ? ", C" : "") +
-                         " must be non-empty maps of one size, got " + std::to_string(A.size()) + ", " +
-                         std::to_string(B.size()) + ", " + std::to_string(C.size()));
+    if (keepLightTerm)
+        input_checks::requireMapsOfOneSize(kWhere, {{"A", A.size()}, {"B", B.size()}, {"C", C.size()}});
+    else
+        input_checks::requireMapsOfOneSize(kWhere, {{"A", A.size()}, {"B", B.size()}});
     requireNonNegativeFinite(eps, "eps");
     requirePositiveFinite(ncMin, "ncMin");
     requirePositiveFinite(ncMax, "ncMax");

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "ref/core/error.h"
+#include "ref/optimiser/input_checks.h"
 
 namespace bdpm {
 
@@ -23,9 +24,7 @@ void requireSameSize(std::size_t expected, std::size_t actual, const char* what)
 }
 
 void requirePositiveFinite(double value, const char* what) {
-    if (!(value > 0.0) || !std::isfinite(value))
-        throw InputError(std::string("paper_formulas: ") + what + " must be finite and > 0, got " +
-                         std::to_string(value));
+    input_checks::requirePositiveFinite("paper_formulas", value, what);
 }
 
 // A coefficient map may hold negative estimates (clamped where used) but not NaN or infinity.

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "ref/core/error.h"
+#include "ref/optimiser/input_checks.h"
 
 namespace bdpm {
 
@@ -46,10 +47,9 @@ std::vector<double> weightedMap(const std::vector<double>& values, const std::ve
 TimingSums timingSumsFromMaps(const std::vector<double>& A, const std::vector<double>& B,
                               const PixelTimes& times, double lightPathTime) {
     const size_t n = A.size();
-    if (n == 0 || B.size() != n || times.cameraTime.size() != n || times.mergeTime.size() != n)
-        throw InputError("time sums: A, B, t_C, t_M must be non-empty maps of one size, got " +
-                         std::to_string(n) + ", " + std::to_string(B.size()) + ", " +
-                         std::to_string(times.cameraTime.size()) + ", " + std::to_string(times.mergeTime.size()));
+    input_checks::requireMapsOfOneSize(
+        "time sums",
+        {{"A", n}, {"B", B.size()}, {"t_C", times.cameraTime.size()}, {"t_M", times.mergeTime.size()}});
     TimingSums sums;
     sums.tL = lightPathTime;
     for (size_t p = 0; p < n; ++p) {
