@@ -102,6 +102,9 @@ public:
     IterationRecord renderIteration(int iteration, ContributionObserver* observer = nullptr);
 
     const PixelAccumulators& accumulators() const { return accumulators_; }
+    // For a caller that takes each iteration's part out of them (a render split over MPI ranks,
+    // iteration_pixels.h); the renderer only ever adds to them.
+    PixelAccumulators& mutableAccumulators() { return accumulators_; }
     double radius() const { return merge_.radius; }
     int cameraPathsOfPixel(int pixelIndex, int iteration) const;
 
