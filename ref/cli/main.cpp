@@ -40,11 +40,11 @@ int main(int argc, char** argv) {
     const std::vector<std::string> args(argv + std::min(argc, 2), argv + argc);
     const std::string command = argc >= 2 ? argv[1] : "";
     try {
-        // Only the estimate's iterations split over MPI ranks; any other command run K times would write
-        // one folder K times.
-        if (bdpm::Ranks::world().size() > 1 && command != "estimate")
+        // The estimate's and the render's iterations split over MPI ranks; any other command run K times
+        // would write one folder K times.
+        if (bdpm::Ranks::world().size() > 1 && command != "estimate" && command != "render")
             throw bdpm::InputError(
-                "command line: under mpirun only bdpm estimate splits its iterations over "
+                "command line: under mpirun only bdpm estimate and bdpm render split their iterations over "
                 "ranks; run bdpm " +
                 command + " as one process (paper_notes.md section 7)");
         if (command == "render") return bdpm::cli::renderCommand(args);

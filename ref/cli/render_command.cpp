@@ -7,6 +7,7 @@
 #include "ref/cli/commands.h"
 #include "ref/cli/run_support.h"
 #include "ref/core/error.h"
+#include "ref/distributed/ranks.h"
 #include "ref/io/run_outputs.h"
 #include "ref/io/run_schema.h"
 #include "ref/render/path_tracer.h"
@@ -24,8 +25,7 @@ namespace {
 void writeRenderFolder(const std::string& dir, const Scene& scene, const std::vector<int>& objectOfPixel,
                        const RenderSet& set, size_t m, int threads, const Json& options, const Json& memory) {
     const RenderSettings& settings = set.member(m).settings;
-    ExrImage image =
-        renderImage(scene, settings, set.renderer(m).accumulators(), set.iterationsDone(m), objectOfPixel);
+    ExrImage image = renderImage(scene, settings, set.accumulators(m), set.iterationsDone(m), objectOfPixel);
     const auto values = [&](const char* name) {
         return std::vector<double>(image.channels.at(name).begin(), image.channels.at(name).end());
     };
@@ -38,7 +38,7 @@ void writeRenderFolder(const std::string& dir, const Scene& scene, const std::ve
     summary[key::kCameraMap] = set.member(m).cameraMap;
     summary[key::kIterationsRequested] = set.member(m).iterations;
     summary[key::kIterationsDone] = set.iterationsDone(m);
-    summary[key::kInterrupted] = interrupted();
+    summary[key::kInterrupted] = interrupted() || set.stopped();
     summary[key::kIterationRecords] = iterationRecordsJson(set.records(m));
     summary[key::kCheckpoints] = checkpointsJson(set.checkpoints(m));
     summary[key::kMeanLuminance] = imageMean(mean);
@@ -47,6 +47,7 @@ void writeRenderFolder(const std::string& dir, const Scene& scene, const std::ve
     summary[key::kRegionMeanLuminance] = regionMeans(scene.objectNames(), objectOfPixel, mean);
     summary[key::kRegionMeanVariance] = regionMeans(scene.objectNames(), objectOfPixel, variance);
     summary[key::kMemory] = memory;
+    if (Ranks::world().size() > 1) summary[key::kRanks] = Ranks::world().size();
     addRegionLabels(image, summary, scene.objectNames(), objectOfPixel);
     writeRunOutputs(dir, file::kRenderExr, file::kRenderPng, file::kRenderJson, image, channel::kMean,
                     summary);
@@ -54,18 +55,25 @@ void writeRenderFolder(const std::string& dir, const Scene& scene, const std::ve
 }
 
 // Renders the set with progress on stderr and Ctrl-C between rotations, then writes member m into folder(m);
-// memory is the set's memory estimate for the summaries.
+// memory is the set's memory estimate for the summaries. Under MPI the ranks split the rotations and rank 0
+// alone prints and writes.
 int renderAndWrite(SceneRun& run, std::vector<RenderSetMember> members, const Json& options,
                    const Json& memory, const std::string& label,
                    const std::function<std::string(size_t)>& folder) {
+    const Ranks& ranks = Ranks::world();
     RenderSet set(run.geometry, std::move(members), run.pool);
+    if (ranks.isRoot() && ranks.size() > 1)
+        std::fprintf(stderr, "%s: %d MPI ranks, iteration i on rank i mod %d\n", label.c_str(), ranks.size(),
+                     ranks.size());
     Progress progress(label, set.rotations());
     int rotationsDone = 0;
     set.run([] { return interrupted(); },
             [&](int done, int) {
                 rotationsDone = done;
                 progress.update(done);
-            });
+            },
+            ranks);
+    if (!ranks.isRoot()) return exitStatus(set.stopped());
     progress.finish(rotationsDone);
     const std::vector<int> objectOfPixel = firstHitObjects(run.geometry);
     for (size_t m = 0; m < set.size(); ++m) {
@@ -74,7 +82,7 @@ int renderAndWrite(SceneRun& run, std::vector<RenderSetMember> members, const Js
         std::fprintf(stderr, "%s: wrote %s/%s, %s, %s, %s\n", label.c_str(), folder(m).c_str(),
                      file::kRenderExr, file::kRenderPng, file::kRenderJson, file::kCheckpointsExr);
     }
-    return exitStatus();
+    return exitStatus(set.stopped());
 }
 
 }  // namespace
@@ -92,7 +100,8 @@ int renderCommand(const std::vector<std::string>& argv) {
     RenderSetMember member{"render", renderSettingsFrom(args, scene),
                            static_cast<int>(args.integer("iterations", 1)),
                            args.given("camera-map") ? args.text("camera-map") : ""};
-    const MemoryEstimate memory = renderSetMemory(scene, {member}, threadCountFrom(args));
+    const MemoryEstimate memory =
+        renderSetMemory(scene, {member}, threadCountFrom(args), Ranks::world().size());
     checkMemoryFor(args, memory, "bdpm render");
     SceneRun run(args, scene);
     return renderAndWrite(run, {member}, optionsJson(args), memoryEstimateJson(memory), "render",

@@ -172,11 +172,18 @@ void prepareOutputFolder(const std::string& dir) {
 void installInterruptHandler() {
     interruptFlag = false;
     std::signal(SIGINT, onInterrupt);
+    // mpirun passes Ctrl-C on to the ranks as SIGTERM, and SIGKILL a second later
+    // (odls_base_sigkill_timeout); SIGUSR1 it forwards as it is, with no deadline. Under MPI both stop the
+    // run alike.
+    if (Ranks::world().size() > 1) {
+        std::signal(SIGTERM, onInterrupt);
+        std::signal(SIGUSR1, onInterrupt);
+    }
 }
 
 bool interrupted() { return interruptFlag; }
 
-int exitStatus() { return interrupted() ? 130 : 0; }
+int exitStatus(bool stopped) { return interrupted() || stopped ? 130 : 0; }
 
 Progress::Progress(std::string label, long long total)
     : label_(std::move(label)), total_(total), start_(std::chrono::steady_clock::now()), lastPrint_(start_) {}

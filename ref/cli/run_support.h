@@ -50,7 +50,7 @@ Scene sceneFrom(const Arguments& args);
 // The start of every command that renders `scene`, once its options are checked (so that a bad option
 // leaves no output folder): reads --threads, creates --out and checks it is writable, builds the geometry,
 // starts the workers, installs the Ctrl-C handler and, for commands with --progress-after, the progress
-// reporter within iterations. scene must outlive the SceneRun. Under MPI (bdpm estimate) only rank 0 makes
+// reporter within iterations. scene must outlive the SceneRun. Under MPI (estimate, render) only rank 0 makes
 // the folder and prints progress within iterations.
 class SceneRun {
 public:
@@ -70,11 +70,13 @@ public:
 // (holdOutputFolderLock) and removes the temporaries of killed writers; throws InputError naming dir.
 void prepareOutputFolder(const std::string& dir);
 
-// Installs a SIGINT handler that only sets a flag; long loops poll interrupted() between iterations.
+// Installs a SIGINT handler (under mpirun also SIGTERM and SIGUSR1) that only sets a flag; long loops poll
+// interrupted() between iterations.
 void installInterruptHandler();
 bool interrupted();
-// The exit status of a command that may have been interrupted: 130 after Ctrl-C, else 0.
-int exitStatus();
+// The exit status of a command that may have been interrupted: 130 after Ctrl-C or when its run stopped
+// (under MPI: for Ctrl-C on any rank), else 0.
+int exitStatus(bool stopped = false);
 
 // Progress on stderr, at most about once per second: done/total, elapsed, estimated remaining.
 class Progress {

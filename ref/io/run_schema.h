@@ -108,7 +108,8 @@ inline constexpr char kIterationRecords[] = "iterations";  // one record per ite
 inline constexpr char kMeanLuminance[] = "mean_luminance";
 inline constexpr char kMeanVariance[] = "mean_variance";
 inline constexpr char kRegionMeanLuminance[] = "region_mean_luminance";
-// coeffs.json: the most MPI ranks any part of the estimate was rendered on (1 without MPI).
+// coeffs.json: the most MPI ranks any part of the estimate was rendered on (1 without MPI); render.json,
+// only under mpirun: the ranks of the run.
 inline constexpr char kRanks[] = "ranks";
 // render.json, reference.json, coeffs.json, timing.json: the memory estimated before the run (bytes, and
 // bytes by part) and the peak resident memory after its outputs but the JSON were written (bytes).

@@ -74,6 +74,12 @@ double imageBytes(const Scene& scene, size_t channels) {
     return 2.0 * pixelCount(scene) * static_cast<double>(channels) * sizeof(float);
 }
 
+// PixelAccumulators per pixel: the sums, counts, statistics, variance batches and per-pixel timers.
+double accumulatorBytesPerPixel() {
+    return 3 * sizeof(double) + sizeof(uint64_t) + sizeof(RunningStats) +
+           (1 + run_schema::kVarianceBatches) * sizeof(WeightedRunningStats);
+}
+
 // What the allocator adds to the parts: a first heap per worker thread and the freed temporaries it keeps.
 void addAllocatorAllowance(MemoryEstimate& estimate, int threadCount) {
     estimate.add(kAllocator,
@@ -204,10 +210,7 @@ MemoryEstimate rendererMemory(const Scene& scene, const RenderSettings& settings
     estimate.add(kPhotonGrid,
                  photons * (sizeof(Photon) + sizeof(uint32_t)) + table * sizeof(uint32_t) * (threads + 1));
     // PixelAccumulators, and N_C(p) held by the settings of the command and of the renderer.
-    const double perPixel = 4 * sizeof(double) + sizeof(uint64_t) + sizeof(RunningStats) +
-                            (1 + run_schema::kVarianceBatches) * sizeof(WeightedRunningStats) +
-                            sizeof(double);
-    estimate.add(kPixelState, pixelCount(scene) * perPixel);
+    estimate.add(kPixelState, pixelCount(scene) * (accumulatorBytesPerPixel() + 2 * sizeof(double)));
     const double pathsPerJob = static_cast<double>(BdpmRenderer::largestJobCameraPaths(settings.cameraRays));
     const double perPath = mergesPerPath(settings) * sizeof(MergeVertex) + sizeof(uint32_t) + sizeof(double);
     estimate.add(kCameraBuffers,
@@ -216,12 +219,21 @@ MemoryEstimate rendererMemory(const Scene& scene, const RenderSettings& settings
 }
 
 MemoryEstimate renderSetMemory(const Scene& scene, const std::vector<RenderSetMember>& members,
-                               int threadCount) {
+                               int threadCount, int ranks) {
     MemoryEstimate estimate;
     estimate.add(kGeometry, geometryBytes(scene));
     double largestOutput = 0;
     for (const RenderSetMember& member : members) {
         estimate.add(rendererMemory(scene, member.settings, threadCount));
+        if (ranks > 1) {
+            // Rank 0's sums of every rank's iterations, and the member's part of a round's messages: this
+            // rank's, every rank's gathered and split (twice), one read back. A part is the sums, counts
+            // and estimates (and the timers) of every pixel, and a record.
+            estimate.add(kPixelState, pixelCount(scene) * accumulatorBytesPerPixel());
+            const double part = pixelCount(scene) * sizeof(double) * (member.settings.timePixels ? 5 : 3) +
+                                sizeof(IterationRecord);
+            estimate.add(kRankMessages, (2.0 * ranks + 2) * part);
+        }
         estimate.add(kRecords, recordBytes(member.iterations, 1));
         // Each checkpoint's image, and checkpoints.exr's float channels.
         estimate.add(kCheckpoints, checkpointCount(member.iterations) * pixelCount(scene) *

@@ -53,6 +53,7 @@ inline constexpr char kRecords[] = "iteration records";         // per iteration
 inline constexpr char kOutputs[] = "outputs";                   // the images and files written at the end
 inline constexpr char kGeometry[] = "geometry";                 // the scene's triangles and the ray caster
 inline constexpr char kAllocator[] = "allocator";               // what malloc keeps beyond the parts
+inline constexpr char kRankMessages[] = "MPI messages";  // a render split over ranks: one round's iterations
 }  // namespace memory_part
 
 // The bound on the photons of one iteration: N_L / (1 - rho_max) on average at most. Where the renderer's
@@ -81,9 +82,10 @@ constexpr double kJsonBytesPerRecord = 8192;
 // One BdpmRenderer (photons, grid, per-pixel accumulators, camera buffers) with threadCount threads.
 MemoryEstimate rendererMemory(const Scene& scene, const RenderSettings& settings, int threadCount);
 // `bdpm render` and `bdpm render-set`: every member's renderer, records and checkpoints at once, the
-// geometry, and the outputs of one member at a time.
+// geometry, and the outputs of one member at a time. Split over ranks > 1 MPI ranks, rank 0's (the
+// largest): also every member's sums of all ranks and one round's messages from every rank.
 MemoryEstimate renderSetMemory(const Scene& scene, const std::vector<RenderSetMember>& members,
-                               int threadCount);
+                               int threadCount, int ranks = 1);
 // `bdpm estimate`: the renderer, the per-pixel estimators (VarianceAccumulator), each thread's contribution
 // list and the outputs, for totalIterations iterations in all (those resumed included).
 MemoryEstimate estimateMemory(const Scene& scene, const RenderSettings& settings, int threadCount,
