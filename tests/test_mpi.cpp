@@ -1,6 +1,8 @@
 // Many machines: the share of iterations each MPI rank renders, a render's iterations taken out of one
 // renderer and added in order to another's sums (the same bits), and (built with -DBDPM_MPI=ON) `mpirun -n K
-// bdpm estimate` and `bdpm render` against one process.
+// bdpm estimate`, `bdpm render` and `bdpm timing` against one process.
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
@@ -382,6 +384,57 @@ TEST_CASE("mpi: Ctrl-C on mpirun stops every rank after one round; what is writt
                                    folder));
             requireSameRender(folder.file("one"), out);
         }
+    }
+}
+
+TEST_CASE("mpi: mpirun bdpm timing measures every rank's machine and says so", "[mpi][cli]") {
+    TempFolder folder;
+    const std::string scene = smallCornell(folder);
+    const std::string common = " --light-paths 500 --radius 0.03 --threads 1";
+    requireSuccess(runBdpm("estimate " + scene + " --out " + folder.file("e") +
+                               " --iterations 4 --camera-paths 3 --checkpoint-every 0" + common,
+                           folder));
+    const std::string out = folder.file("t");
+    REQUIRE(runMpi(2,
+                   "timing " + scene + " --coeffs " + quoted(folder.file("e") + "/coeffs.exr") + " --out " +
+                       quoted(out) + " --iterations 2" + common,
+                   folder) == 0);
+    char host[256] = {};
+    REQUIRE(::gethostname(host, sizeof host - 1) == 0);
+    const std::string err = readText(folder.file("mpi-stderr.txt"));
+    INFO("stderr: " << err);
+    // No combined timing.json: each rank's own, whose times belong to its machine.
+    CHECK(!std::filesystem::exists(out + "/timing.json"));
+    const Json index = readJsonFile(out + "/timing_ranks.json");
+    CHECK(index.at("ranks").integer() == 2);
+    CHECK(index.at("note").string().find("measured per rank") != std::string::npos);
+    REQUIRE(index.at("per_rank").size() == 2);
+    for (int rank = 0; rank < 2; ++rank) {
+        INFO("rank " << rank);
+        const std::string dir = out + "/rank" + std::to_string(rank);
+        const Json timing = readJsonFile(dir + "/timing.json");
+        std::vector<std::string> keys = run_schema::timingJsonKeys();
+        keys.push_back("measured_on");
+        CHECK(timing.members().size() == keys.size());
+        for (const std::string& key : keys) CHECK(timing.contains(key));
+        const Json& on = timing.at("measured_on");
+        CHECK(on.at("host").string() == host);
+        CHECK(on.at("rank").integer() == rank);
+        CHECK(on.at("ranks").integer() == 2);
+        CHECK(on.at("note").string().find("measured per rank") != std::string::npos);
+        CHECK(std::filesystem::exists(dir + "/timing.exr"));
+        const Json& entry = index.at("per_rank").at(static_cast<size_t>(rank));
+        CHECK(entry.at("rank").integer() == rank);
+        CHECK(entry.at("host").string() == host);
+        CHECK(entry.at("folder").string() == "rank" + std::to_string(rank));
+        CHECK(entry.at("t_L").dump() == timing.at("t_L").dump());
+        CHECK(err.find("measured per rank: rank " + std::to_string(rank) + " on " + host) !=
+              std::string::npos);
+        // Each rank's timing.json is one the optimiser takes.
+        requireSuccess(runBdpm("optimize --coeffs " + quoted(folder.file("e") + "/coeffs.exr") +
+                                   " --timing " + quoted(dir + "/timing.json") + " --eps 0.5 --out " +
+                                   quoted(folder.file("o" + std::to_string(rank))),
+                               folder));
     }
 }
 #endif

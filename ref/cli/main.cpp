@@ -40,12 +40,13 @@ int main(int argc, char** argv) {
     const std::vector<std::string> args(argv + std::min(argc, 2), argv + argc);
     const std::string command = argc >= 2 ? argv[1] : "";
     try {
-        // The estimate's and the render's iterations split over MPI ranks; any other command run K times
-        // would write one folder K times.
-        if (bdpm::Ranks::world().size() > 1 && command != "estimate" && command != "render")
+        // The estimate's and the render's iterations split over MPI ranks, and timing measures every rank's
+        // machine; any other command run K times would write one folder K times.
+        if (bdpm::Ranks::world().size() > 1 && command != "estimate" && command != "render" &&
+            command != "timing")
             throw bdpm::InputError(
                 "command line: under mpirun only bdpm estimate and bdpm render split their iterations over "
-                "ranks; run bdpm " +
+                "ranks, and bdpm timing measures each rank; run bdpm " +
                 command + " as one process (paper_notes.md section 7)");
         if (command == "render") return bdpm::cli::renderCommand(args);
         if (command == "render-set") return bdpm::cli::renderSetCommand(args);

@@ -4,6 +4,7 @@
 #include "ref/cli/commands.h"
 #include "ref/cli/run_support.h"
 #include "ref/core/error.h"
+#include "ref/distributed/ranks.h"
 #include "ref/io/coefficient_maps.h"
 #include "ref/io/objective_json.h"
 #include "ref/io/optimal_rays_json.h"
@@ -70,10 +71,17 @@ int timingCommand(const std::vector<std::string>& argv) {
                                                threadCountFrom(args), settings.iterations);
     checkMemoryFor(args, memory, "bdpm timing");
     SceneRun run(args, scene);
+    // Under mpirun every rank measures its own machine into DIR/rank<r>, with progress from rank 0.
+    const Ranks& ranks = Ranks::world();
+    const bool perRank = ranks.size() > 1;
+    const std::string outDir = perRank ? run.outDir + "/" + file::rankFolder(ranks.rank()) : run.outDir;
+    if (perRank) prepareOutputFolder(outDir);
 
-    ProgressMonitor monitor;
+    ProgressMonitor progress;
+    QuietMonitor quiet;
     const TimingMeasurement measurement =
-        measureTimingSums(run.geometry, run.pool, maps.A, maps.B, settings, monitor);
+        measureTimingSums(run.geometry, run.pool, maps.A, maps.B, settings,
+                          ranks.isRoot() ? static_cast<RunMonitor&>(progress) : quiet);
 
     ExrImage image;
     image.width = scene.camera.width;
@@ -90,12 +98,31 @@ int timingCommand(const std::vector<std::string>& argv) {
     summary[key::kADefinition] = aDefinition;
     addSmoothing(summary, smoothing);
     summary[key::kMemory] = memoryEstimateJson(memory);
-    writeExr(run.outDir + "/" + file::kTimingExr, image);
-    writeSummary(run.outDir + "/" + file::kTimingJson, summary);
-    const TimingSums& sums = measurement.sums;
+    if (perRank) summary[key::kMeasuredOn] = measuredOnJson(ranks);
+    writeExr(outDir + "/" + file::kTimingExr, image);
+    writeSummary(outDir + "/" + file::kTimingJson, summary);
+    const auto print = [](const std::string& who, const TimingSums& sums) {
+        std::fprintf(
+            stderr,
+            "timing%s: t_L %.3g s, hat(A t_C) %.3g, hat(A t_M) %.3g, hat(B t_C) %.3g, hat(B t_M) %.3g\n",
+            who.c_str(), sums.tL, sums.hatAtC, sums.hatAtM, sums.hatBtC, sums.hatBtM);
+    };
+    if (!perRank) {
+        print("", measurement.sums);
+        return 0;
+    }
+    // Rank 0 lists every rank's measurement, each of its own machine.
+    const std::optional<Json> index = timingRanksJson(summary, ranks);
+    if (!index) return 0;
+    writeSummary(run.outDir + "/" + file::kTimingRanksJson, *index);
+    for (const Json& entry : index->at(key::kPerRank).items())
+        print(" (measured per rank: rank " + std::to_string(entry.at(key::kRank).integer()) + " on " +
+                  entry.at(key::kHost).string() + ", " + run.outDir + "/" + entry.at(key::kFolder).string() +
+                  ")",
+              timingSumsFromJson(entry, file::kTimingRanksJson));
     std::fprintf(stderr,
-                 "timing: t_L %.3g s, hat(A t_C) %.3g, hat(A t_M) %.3g, hat(B t_C) %.3g, hat(B t_M) %.3g\n",
-                 sums.tL, sums.hatAtC, sums.hatAtM, sums.hatBtC, sums.hatBtM);
+                 "timing: wrote %s/%s; each rank's times belong to its machine (paper_notes.md section 7)\n",
+                 run.outDir.c_str(), file::kTimingRanksJson);
     return 0;
 }
 

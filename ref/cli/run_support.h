@@ -50,8 +50,8 @@ Scene sceneFrom(const Arguments& args);
 // The start of every command that renders `scene`, once its options are checked (so that a bad option
 // leaves no output folder): reads --threads, creates --out and checks it is writable, builds the geometry,
 // starts the workers, installs the Ctrl-C handler and, for commands with --progress-after, the progress
-// reporter within iterations. scene must outlive the SceneRun. Under MPI (estimate, render) only rank 0 makes
-// the folder and prints progress within iterations.
+// reporter within iterations. scene must outlive the SceneRun. Under MPI (estimate, render, timing) only rank
+// 0 makes the folder and prints progress within iterations.
 class SceneRun {
 public:
     SceneRun(const Arguments& args, const Scene& scene);

@@ -1,5 +1,7 @@
 #include "ref/distributed/ranks.h"
 
+#include <unistd.h>
+
 #include <cstdlib>
 #include <limits>
 #include <stdexcept>
@@ -33,6 +35,13 @@ IterationShare iterationShare(long long first, long long end, int rank, int size
 #if BDPM_MPI
 
 bool Ranks::built() { return true; }
+
+std::string Ranks::host() {
+    char name[MPI_MAX_PROCESSOR_NAME] = {};
+    int length = 0;
+    MPI_Get_processor_name(name, &length);
+    return std::string(name, static_cast<size_t>(length));
+}
 
 RanksSession::RanksSession(int& argc, char**& argv) {
     // The workers render; only the main thread calls MPI.
@@ -93,6 +102,12 @@ void Ranks::abort(int status) const {
 #else
 
 bool Ranks::built() { return false; }
+
+std::string Ranks::host() {
+    char name[256] = {};
+    gethostname(name, sizeof name - 1);
+    return name;
+}
 
 RanksSession::RanksSession(int&, char**&) {}
 RanksSession::~RanksSession() = default;

@@ -1,7 +1,8 @@
 // The processes of one run. Built with -DBDPM_MPI=ON and started by `mpirun -n K`, a run has K ranks that
-// split its iterations (iteration i on rank i mod K, so its random numbers are those of a one-process run)
-// and meet only to send their sums to rank 0; otherwise it has one rank and every call below is trivial.
-// paper_notes.md section 7, "Many machines".
+// split the iterations of an estimate or a render (iteration i on rank i mod K, so its random numbers are
+// those of a one-process run) and meet only to send their sums to rank 0, or (bdpm timing) each measure their
+// own machine; otherwise it has one rank and every call below is trivial. paper_notes.md section 7, "Many
+// machines".
 #pragma once
 
 #include <string>
@@ -19,6 +20,8 @@ public:
     bool isRoot() const { return rank_ == 0; }
     // Whether the program was built with MPI (whatever the number of ranks).
     static bool built();
+    // The name of the machine this rank runs on: MPI_Get_processor_name, or gethostname without MPI.
+    static std::string host();
 
     // Rank 0 receives every rank's bytes, in rank order; the other ranks receive an empty list.
     std::vector<std::string> gather(const std::string& mine) const;

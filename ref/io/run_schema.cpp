@@ -2,6 +2,8 @@
 
 namespace bdpm::run_schema {
 
+std::string file::rankFolder(int rank) { return "rank" + std::to_string(rank); }
+
 std::string channel::varianceBatch(int batch) { return "variance_batch" + std::to_string(batch); }
 
 std::string channel::standardError(const std::string& name) { return name + "_stderr"; }

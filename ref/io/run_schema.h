@@ -43,6 +43,10 @@ inline constexpr char kOptimalExr[] = "optimal.exr";
 inline constexpr char kOptimalJson[] = "optimal.json";
 inline constexpr char kCheckpointsExr[] =
     "checkpoints.exr";  // a render's image after 1, 2, 4, ... iterations
+// bdpm timing under mpirun: each rank's timing.json and timing.exr in DIR/rankFolder(rank), and rank 0's
+// list of them.
+inline constexpr char kTimingRanksJson[] = "timing_ranks.json";
+std::string rankFolder(int rank);  // "rank<r>"
 }  // namespace file
 
 // EXR channel names (one float per pixel, row-major, row 0 at the top).
@@ -109,7 +113,7 @@ inline constexpr char kMeanLuminance[] = "mean_luminance";
 inline constexpr char kMeanVariance[] = "mean_variance";
 inline constexpr char kRegionMeanLuminance[] = "region_mean_luminance";
 // coeffs.json: the most MPI ranks any part of the estimate was rendered on (1 without MPI); render.json,
-// only under mpirun: the ranks of the run.
+// timing.json's kMeasuredOn and timing_ranks.json, only under mpirun: the ranks of the run.
 inline constexpr char kRanks[] = "ranks";
 // render.json, reference.json, coeffs.json, timing.json: the memory estimated before the run (bytes, and
 // bytes by part) and the peak resident memory after its outputs but the JSON were written (bytes).
@@ -206,6 +210,14 @@ inline constexpr char kPixelTimerRuns[] = "pixel_timer_runs";  // the same runs 
 inline constexpr char kTimerOverhead[] = "timer_overhead";     // their sums over the sums without timers
 inline constexpr char kDirectSums[] = "direct";   // the sums of timing.exr's maps, and their ratios
 inline constexpr char kRatioPrefix[] = "ratio_";  // "ratio_" + a time-sum key
+// timing.json under mpirun only: the one machine that measured its times, {host, rank, ranks, note}.
+inline constexpr char kMeasuredOn[] = "measured_on";
+inline constexpr char kHost[] = "host";  // MPI_Get_processor_name
+inline constexpr char kRank[] = "rank";
+inline constexpr char kNote[] = "note";  // what the times are and are not (also in timing_ranks.json)
+// timing_ranks.json: {command, ranks, note, per_rank: [{rank, host, folder, t_L, Abar, ..., hat_B_tM}]}.
+inline constexpr char kPerRank[] = "per_rank";
+inline constexpr char kFolder[] = "folder";  // the rank's folder, DIR/rankFolder(rank)
 // optimal.json
 inline constexpr char kTiming[] = "timing";  // path of timing.json
 inline constexpr char kEps[] = "eps";

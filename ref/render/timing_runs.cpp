@@ -210,4 +210,45 @@ Json timingMeasurementJson(const TimingMeasurement& measurement, const TimingRun
     return summary;
 }
 
+Json measuredOnJson(const Ranks& ranks) {
+    using namespace run_schema::key;
+    const std::string host = Ranks::host();
+    Json on = Json::object();
+    on[kHost] = host;
+    on[kRank] = ranks.rank();
+    on[kRanks] = ranks.size();
+    on[kNote] = "measured per rank: MPI rank " + std::to_string(ranks.rank()) + " of " +
+                std::to_string(ranks.size()) + " made every timing run on " + host +
+                ", beside whatever else ran there; the times belong to that machine, so measure again on the "
+                "machine that will render (V, B, C travel, times do not: paper_notes.md section 7)";
+    return on;
+}
+
+std::optional<Json> timingRanksJson(const Json& mine, const Ranks& ranks) {
+    using namespace run_schema::key;
+    const std::vector<std::string> summaries = ranks.gather(mine.dump(0));
+    if (!ranks.isRoot()) return std::nullopt;
+    Json index = Json::object();
+    index[kCommand] = "timing";
+    index[kRanks] = ranks.size();
+    index[kNote] =
+        "measured per rank: each rank made every timing run on its own machine and wrote its own "
+        "timing.json; the sums are not combined, since they belong to the machine that measured them: use "
+        "the rank of a machine like the one that will render, or measure there";
+    Json list = Json::array();
+    for (int rank = 0; rank < ranks.size(); ++rank) {
+        const Json summary = parseJsonText(summaries[static_cast<size_t>(rank)],
+                                           "the timing.json of MPI rank " + std::to_string(rank));
+        Json entry = Json::object();
+        entry[kRank] = rank;
+        entry[kHost] = summary.at(kMeasuredOn).at(kHost);
+        entry[kFolder] = run_schema::file::rankFolder(rank);
+        addTimingSums(entry,
+                      timingSumsFromJson(summary, "the timing.json of MPI rank " + std::to_string(rank)));
+        list.push(entry);
+    }
+    index[kPerRank] = list;
+    return index;
+}
+
 }  // namespace bdpm

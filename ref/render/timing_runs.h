@@ -5,9 +5,11 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "ref/distributed/ranks.h"
 #include "ref/io/json.h"
 #include "ref/optimiser/optimiser.h"
 #include "ref/optimiser/pixel_timing.h"
@@ -66,5 +68,13 @@ std::vector<RenderSettings> timingRunSettings(const std::vector<double>& A, cons
 // per-pixel timers with their ratio to the sums without ("timer_overhead"), and the sums of the maps with
 // their ratio to the latter ("direct").
 Json timingMeasurementJson(const TimingMeasurement& measurement, const TimingRunSettings& settings);
+
+// Under mpirun every rank makes all the runs on its own machine (paper_notes.md section 7, "Many machines"):
+// timing.json's "measured_on", the host and rank whose machine alone measured its times.
+Json measuredOnJson(const Ranks& ranks);
+// Gathers every rank's timing.json (mine) to rank 0, which gets timing_ranks.json: per rank (in rank order)
+// its host, its folder DIR/rankFolder(r) and its time sums. The sums are not combined, since each rank's
+// belong to its machine. The other ranks get nothing.
+std::optional<Json> timingRanksJson(const Json& mine, const Ranks& ranks);
 
 }  // namespace bdpm
