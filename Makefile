@@ -36,19 +36,35 @@ mpi-build:
 test-mpi: mpi-build
 	cd $(MPI_DIR) && ./bdpm_tests "[mpi]"
 
-# The paper's coefficient estimates (10^4 iterations of N_C = 25 at 256x256, N_L = 10^4, both radii) over
-# RANKS MPI processes of THREADS threads each, checkpointed every 100 iterations: run it again after a fault
-# and it resumes. On a cluster: make paper-mpi MPIRUN="mpirun --hostfile hosts --map-by node" RANKS=16
-# THREADS=0 (one rank per machine, all its cores).
+# The paper's experiment over RANKS MPI processes of THREADS threads each, at both radii: the coefficient
+# estimates (PAPER_ITERATIONS = 10^4 iterations of N_C = 25 at 256x256, N_L = 10^4), checkpointed every 100
+# iterations, so that after a fault it resumes; the time sums measured on every rank's machine (runs of N_L = 10^4
+# and 50 camera rays per pixel on average), of which rank 0's choose the rays, as those of a machine like the ones
+# that render (paper_notes.md section 7, "Many machines"); the optimal rays; and the render with them
+# (PAPER_RENDER_ITERATIONS), split over the same ranks. On a cluster: make paper-mpi MPIRUN="mpirun --hostfile
+# hosts --map-by node" RANKS=16 THREADS=0 (one rank per machine, all its cores).
 MPIRUN ?= mpirun
 RANKS ?= 2
 THREADS ?= 1
 PAPER_ESTIMATES ?= runs/paper-mpi
+PAPER_ITERATIONS ?= 10000
+PAPER_TIMING_ITERATIONS ?= 4
+PAPER_RENDER_ITERATIONS ?= 1024
 paper-mpi: mpi-build
 	for radius in 0.0083 0.0015; do \
-	  $(MPIRUN) -n $(RANKS) $(MPI_DIR)/bdpm estimate scenes/cornell_paper.scene --out $(PAPER_ESTIMATES)/estimate_R$$radius \
-	    --iterations 10000 --camera-paths 25 --light-paths 10000 --radius $$radius --direct shadow \
-	    --threads $(THREADS) --checkpoint-every 100 --resume || exit $$?; \
+	  out=$(PAPER_ESTIMATES); common="--radius $$radius --direct shadow --threads $(THREADS)"; \
+	  $(MPIRUN) -n $(RANKS) $(MPI_DIR)/bdpm estimate scenes/cornell_paper.scene --out $$out/estimate_R$$radius \
+	    --iterations $(PAPER_ITERATIONS) --camera-paths 25 --light-paths 10000 $$common \
+	    --checkpoint-every 100 --resume || exit $$?; \
+	  $(MPIRUN) -n $(RANKS) $(MPI_DIR)/bdpm timing scenes/cornell_paper.scene --coeffs $$out/estimate_R$$radius/coeffs.exr \
+	    --out $$out/timing_R$$radius --iterations $(PAPER_TIMING_ITERATIONS) --light-paths 10000 --mean-rays 50 \
+	    --seed 2 $$common || exit $$?; \
+	  $(MPI_DIR)/bdpm optimize --coeffs $$out/estimate_R$$radius/coeffs.exr --timing $$out/timing_R$$radius/rank0/timing.json \
+	    --eps 0.1 --nc-min 5 --nc-max 50 --out $$out/optimal_R$$radius || exit $$?; \
+	  light_paths=$$($(MPI_DIR)/bdpm query $$out/optimal_R$$radius/optimal.json light_paths) || exit $$?; \
+	  $(MPIRUN) -n $(RANKS) $(MPI_DIR)/bdpm render scenes/cornell_paper.scene --out $$out/render_R$$radius \
+	    --camera-map $$out/optimal_R$$radius/optimal.exr --light-paths $$light_paths \
+	    --iterations $(PAPER_RENDER_ITERATIONS) --seed 3 $$common || exit $$?; \
 	done
 
 # libFuzzer on every reader of outside input for FUZZ_SECONDS each (needs clang: apt-get install -y clang).
