@@ -1,7 +1,10 @@
 // The flat scan: edge functions of kLanes triangles per step, then the hit distance for the few that pass.
+// The packet scan: a float prefilter over 16 rays, then the double test on each ray's candidates.
 #include "ref/geometry/flat_triangles.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "ref/geometry/triangle_block.h"
@@ -11,12 +14,153 @@ namespace bdpm {
 
 using namespace watertight;
 
-FlatTriangles::FlatTriangles(const std::vector<Triangle>& triangles) {
+// The packets' float prefilter.
+//
+// Why a rejection is exact. For a ray o + t d and a triangle p0 p1 p2 let A = p0 - o, B = p1 - o, C = p2 - o.
+// In exact arithmetic the double test's edge functions (hitTriangle: the dominant axis kz as z, the ray
+// sheared onto it) are u = P_u / d_kz, v = P_v / d_kz, w = P_w / d_kz with the triple products
+// P_u = (C x B).d, P_v = (A x C).d, P_w = (B x A).d: expand cx by - cy bx with cx = C_kx - (d_kx / d_kz) C_kz
+// and so on; (kx, ky, kz) is a cyclic permutation, so the cross products keep their signs. The common factor
+// 1 / d_kz makes "mixed signs", the double test's rejection, independent of the frame. As
+// (X - o) x (Y - o) = X x Y - (X - Y) x o, each is P = n.d - e.L for its edge (X, Y) = (p2, p1), (p0, p2),
+// (p1, p0), with the edge's moment n = X x Y and direction e = X - Y (per triangle) and the ray's moment
+// L = o x d (per ray): Pluecker coordinates, 6 products per edge and ray.
+//
+// The float frame: positions relative to the scene centre c0 times a power of two s, d times a power of two
+// that brings ||d||_inf into [1, 2); the scalings are exact and positive, so they keep every sign. n and e
+// are computed in double from p = fl(vertex - c0) s and rounded to float once; o_f = float(fl(o - c0) s), d_f
+// = float(d 2^-e) and L~ = float(o_f x d_f) (the products of floats are exact in double: one rounding). With
+// R = max |float(p_i)| (in [0.5, 1]), r = ||o_f||_inf, m = R + r, D = ||d_f||_inf and eps = 2^-24, to first
+// order in eps (the double roundings, 2^-53 each, add far less):
+// - inputs: |n_i| <= 2 R^2 and errs by <= 2 eps R^2, |e_i| <= 2 R and errs by <= 2 eps R, d_f by <= eps D;
+//   |L_i| <= 2 r D and L~ errs by <= 6 eps r D (4 from o_f and d_f, 2 from its rounding).
+// - n~.d_f errs by 12 eps R^2 D from its inputs and 16 eps R^2 D from its three products and two sums (terms
+//   of at most 2 R^2 D); e~.L~ by 48 eps R r D and 32 eps R r D (terms of at most 4 R r D); the last
+//   difference by eps (6 R^2 + 12 R r) D.
+// So |P~ - P| <= 34 eps R^2 D + 92 eps R r D <= 46 eps m^2 D. A triangle is rejected when some P~ > E and
+// some P~ < -E, with E = 2^-17 m^2 D = 128 eps m^2 D: a margin of more than 2x, which also covers the
+// second-order terms and the rounding of E. Then the exact P have mixed signs with |P| > 82 eps m^2 D, so |u|
+// > 82 eps m^2
+// (|d_kz| = ||d||_inf): far above the double test's own error in its frame (below 1e-14 m^2: differences of
+// at most 2 m, one product, one difference), so the double u, v, w have mixed signs too and the double test
+// rejects.
+//
+// Behind the origin. The double test's hitDistance takes az = shearZ * fl(p0 - o)_kz, and a double
+// subtraction has the exact sign of the true difference. When the three true differences all have the sign
+// opposite to d_kz, every term of u az + v bz + w cz has the sign opposite to det's (u, v, w share det's sign
+// when the sign test passes), so t = T / det <= 0 and the test rejects. In float, with q the vertex farthest
+// along d_kz (the largest float(p_kz) for d_kz > 0, the smallest for d_kz < 0: the triangle's bounds, picked
+// per lane by blends), sign(d_kz) fl(q - o_f,kz) < -E_z with E_z = 2^-22 m = 4 eps m proves it: rounding is
+// monotone, so that difference is the largest of the three vertices' (times sign(d_kz)), and each errs by at
+// most 2 eps m. (Monotone rounding and a subtraction that keeps the sign mean that these float differences
+// never even have the wrong sign, at worst they are 0: E_z = 0 would do, and E_z is a margin that no test can
+// show to be too small.) Neither test compares t with tMax or the best hit so far: that would need a bound on
+// t's error.
+//
+// Ranges. A ray takes the prefilter when its origin and direction are finite, ||d||_inf and the reach m / s
+// (in scene units) lie in [1e-15, 1e15], so that the double test neither under- nor overflows and its error
+// stays relative, and m <= 2^40 (origins within 2^40 scene radii). Then E >= 2^-19 and E_z >= 2^-23 are
+// normal floats and nothing overflows (|P~| < 2^50). A conversion or product that underflows, gradually or to
+// 0 under flush-to-zero, errs by at most 2^-126; carried by factors of at most 2 m D <= 2^42, a few dozen of
+// them stay below 2^-78, far inside E's margin. Other rays, and every ray of a scene whose reach
+// max ||vertex - c0||_inf is outside [1e-15, 1e15], take the single-ray scan.
+//
+// The candidates: each ray's are tested in double, in increasing index, keeping the strictly closer hit (so
+// equal t keeps the lower index, as in the scan), by hitTriangle's arithmetic operation for operation, in
+// registers whose lanes are the packet's rays of one dominant axis (testCandidates).
+
+namespace {
+
+constexpr double kMinMagnitude = 1e-15, kMaxMagnitude = 1e15;
+constexpr double kMaxScaledReach = 0x1p40;
+constexpr double kEdgeBoundFactor = 0x1p-17;    // E = 2^-17 m^2 D
+constexpr double kBehindBoundFactor = 0x1p-22;  // E_z = 2^-22 m
+
+bool inMagnitudeRange(double x) { return x >= kMinMagnitude && x <= kMaxMagnitude; }
+
+// 2^-floor(log2 x) for a normal positive x: multiplying by it is exact and brings x into [1, 2).
+double inversePowerOfTwo(double x) {
+    uint64_t bits;
+    std::memcpy(&bits, &x, sizeof bits);
+    const uint64_t biasedExponent = (bits >> 52) & 0x7ff;
+    const uint64_t inverseBits = (2046 - biasedExponent) << 52;
+    double inverse;
+    std::memcpy(&inverse, &inverseBits, sizeof inverse);
+    return inverse;
+}
+
+// One float lane per ray of a packet (GCC/Clang vector extension: one AVX-512 register, or two AVX2 / four
+// SSE registers on narrower targets).
+typedef float FloatV __attribute__((vector_size(FlatTriangles::kPacketSize * sizeof(float))));
+typedef int32_t MaskV __attribute__((vector_size(FlatTriangles::kPacketSize * sizeof(int32_t))));
+
+// The packet's per-ray set-up runs in double a register at a time (simd::DoubleV), rounding to float parts
+// of a FloatV. (GCC scalarizes conditionals on vectors wider than the target's registers.)
+typedef float FloatPart __attribute__((vector_size(simd::kVectorLanes * sizeof(float))));
+typedef int32_t MaskPart __attribute__((vector_size(simd::kVectorLanes * sizeof(int32_t))));
+typedef uint64_t UIntV __attribute__((vector_size(simd::kVectorLanes * sizeof(uint64_t))));
+static_assert(FlatTriangles::kPacketSize % simd::kVectorLanes == 0, "a packet is whole registers");
+
+// Vectors pass through references: a function returning one would change the ABI on narrower targets.
+template <class V, class T>
+inline void loadLanes(const T* lanes, V& v) {
+    std::memcpy(&v, lanes, sizeof v);
+}
+template <class V, class T>
+inline void storeLanes(const V& v, T* lanes) {
+    std::memcpy(lanes, &v, sizeof v);
+}
+
+}  // namespace
+
+FlatTriangles::FlatTriangles(const std::vector<Triangle>& triangles) : triangles_(triangles) {
     std::vector<uint32_t> order(triangles.size());
     for (size_t k = 0; k < order.size(); ++k) order[k] = static_cast<uint32_t>(k);
     for (size_t first = 0; first < triangles.size(); first += TriangleBlock::kLanes)
         blocks_.push_back(packTriangles(triangles.data() + first, order.data() + first,
                                         std::min<size_t>(TriangleBlock::kLanes, triangles.size() - first)));
+    // The prefilter's frame: centred on the bounds, scaled so that the farthest coordinate is in [0.5, 1).
+    Bounds3 bounds;
+    for (const Triangle& t : triangles) {
+        for (const Vec3& p : {t.p0, t.p1, t.p2}) {
+            if (!isFinite(p)) return;
+            bounds.extend(p);
+        }
+    }
+    if (triangles.empty()) return;
+    centre_ = bounds.lower * 0.5 + bounds.upper * 0.5;
+    double reach = 0;
+    for (const Triangle& t : triangles)
+        for (const Vec3& p : {t.p0, t.p1, t.p2}) reach = std::max(reach, maxComponent(absolute(p - centre_)));
+    if (!inMagnitudeRange(reach)) return;
+    scale_ = 0.5 * inversePowerOfTwo(reach);
+    for (const Triangle& t : triangles) {
+        // The double difference, then the exact scaling; one rounding to float for each stored value.
+        const Vec3 p[3] = {(t.p0 - centre_) * scale_, (t.p1 - centre_) * scale_, (t.p2 - centre_) * scale_};
+        FloatTriangle f;
+        // The edges (p2, p1), (p0, p2), (p1, p0): moment n = a x b and direction e = a - b.
+        const int edgeEnds[3][2] = {{2, 1}, {0, 2}, {1, 0}};
+        for (int edge = 0; edge < 3; ++edge) {
+            const Vec3& a = p[edgeEnds[edge][0]];
+            const Vec3& b = p[edgeEnds[edge][1]];
+            const Vec3 moment = cross(a, b), direction = a - b;
+            for (int axis = 0; axis < 3; ++axis) {
+                f.moment[edge][axis] = static_cast<float>(moment[axis]);
+                f.edge[edge][axis] = static_cast<float>(direction[axis]);
+            }
+        }
+        for (int axis = 0; axis < 3; ++axis) {
+            float vertex[3];
+            for (int v = 0; v < 3; ++v) {
+                vertex[v] = static_cast<float>(p[v][axis]);
+                radius_ = std::max(radius_, std::fabs(static_cast<double>(vertex[v])));
+            }
+            f.upper[axis] = std::max({vertex[0], vertex[1], vertex[2]});
+            f.lower[axis] = std::min({vertex[0], vertex[1], vertex[2]});
+        }
+        floatTriangles_.push_back(f);
+    }
+    prefilter_ = true;
 }
 
 template <int Kz, bool AnyHit>
@@ -76,6 +220,320 @@ bool FlatTriangles::occluded(const Ray& ray) const {
     Hit unused;
     return withDominantAxis(ray.direction,
                             [&](auto axis) { return scan<decltype(axis)::value, true>(ray, unused); });
+}
+
+// One lane per ray: the prefilter's inputs in the float frame (d_f, L~ = o_f x d_f, o_f's kz component,
+// sign(d_kz), which axis kz is and whether d_kz > 0, E and E_z); the double test's (the origin,
+// makeShearFrame's shear for the lane's own kz, tMax, the triangle the ray leaves); which lanes take the
+// prefilter, by axis.
+struct alignas(64) FlatTriangles::PacketLanes {
+    float direction[3][kPacketSize];
+    float moment[3][kPacketSize];
+    float originKz[kPacketSize];
+    float sign[kPacketSize];
+    int32_t axisY[kPacketSize], axisZ[kPacketSize], positive[kPacketSize];
+    float edgeBound[kPacketSize];
+    float behindBound[kPacketSize];
+    double origin[3][kPacketSize];
+    double shear[3][kPacketSize];
+    double tMax[kPacketSize];
+    int64_t originTriangle[kPacketSize];
+    uint32_t filtered;      // bit k: rays[k] takes the prefilter
+    uint32_t axisLanes[3];  // bit k of axisLanes[kz]: rays[k] has dominant axis kz
+};
+
+// Each lane's closest hit so far, t starting at the ray's tMax (for any hit: whether it has one).
+struct alignas(64) FlatTriangles::PacketHits {
+    double t[kPacketSize], v[kPacketSize], w[kPacketSize], det[kPacketSize];
+    int64_t index[kPacketSize];  // kNone: no hit yet
+    static constexpr int64_t kNone = std::numeric_limits<int64_t>::max();
+};
+
+bool FlatTriangles::prepareLanes(const Ray* rays, int count, PacketLanes& lanes) const {
+    lanes.filtered = 0;
+    lanes.axisLanes[0] = lanes.axisLanes[1] = lanes.axisLanes[2] = 0;
+    if (!prefilter_ || count <= 0) return false;
+    // One lane per ray; lanes past count repeat the last ray and are masked off at the end.
+    double direction[3][kPacketSize];
+    for (int lane = 0; lane < kPacketSize; ++lane) {
+        const Ray& ray = rays[std::min(lane, count - 1)];
+        for (int axis = 0; axis < 3; ++axis) {
+            lanes.origin[axis][lane] = ray.origin[axis];
+            direction[axis][lane] = ray.direction[axis];
+        }
+        lanes.tMax[lane] = ray.tMax;
+        lanes.originTriangle[lane] = ray.originTriangle;
+    }
+    // A register of lanes at a time, branch-free (the lanes' dominant axes are unpredictable).
+    using simd::DoubleV;
+    using simd::IntV;
+    const DoubleV zero{};
+    const double inverseScale = 1 / scale_;
+    for (int part = 0; part < kPacketSize; part += simd::kVectorLanes) {
+        DoubleV ox, oy, oz, dx, dy, dz;
+        loadLanes(lanes.origin[0] + part, ox);
+        loadLanes(lanes.origin[1] + part, oy);
+        loadLanes(lanes.origin[2] + part, oz);
+        loadLanes(direction[0] + part, dx);
+        loadLanes(direction[1] + part, dy);
+        loadLanes(direction[2] + part, dz);
+        const DoubleV adx = dx < 0 ? -dx : dx, ady = dy < 0 ? -dy : dy, adz = dz < 0 ? -dz : dz;
+        const DoubleV adxy = adx > ady ? adx : ady, directionMax = adxy > adz ? adxy : adz;
+        // The float frame, first in double: the scalings by powers of two are exact (inversePowerOfTwo's
+        // bits).
+        const DoubleV directionScale = (DoubleV)((2046 - (((UIntV)directionMax >> 52) & 0x7ff)) << 52);
+        DoubleV sox = (ox - centre_.x) * scale_, soy = (oy - centre_.y) * scale_,
+                soz = (oz - centre_.z) * scale_;
+        const DoubleV asox = sox < 0 ? -sox : sox, asoy = soy < 0 ? -soy : soy, asoz = soz < 0 ? -soz : soz;
+        // The ranges; comparisons with NaN are false, so these also reject non-finite components.
+        IntV valid = (adx <= kMaxMagnitude) & (ady <= kMaxMagnitude) & (adz <= kMaxMagnitude) &
+                     (directionMax >= kMinMagnitude) & (asox <= kMaxScaledReach) & (asoy <= kMaxScaledReach) &
+                     (asoz <= kMaxScaledReach);
+        // Lanes out of range are zeroed before rounding to float, so that every conversion is in range.
+        sox = valid ? sox : zero;
+        soy = valid ? soy : zero;
+        soz = valid ? soz : zero;
+        const DoubleV sdx = valid ? dx * directionScale : zero, sdy = valid ? dy * directionScale : zero,
+                      sdz = valid ? dz * directionScale : zero;
+        const FloatPart fox = __builtin_convertvector(sox, FloatPart),
+                        foy = __builtin_convertvector(soy, FloatPart),
+                        foz = __builtin_convertvector(soz, FloatPart);
+        const FloatPart fdx = __builtin_convertvector(sdx, FloatPart),
+                        fdy = __builtin_convertvector(sdy, FloatPart),
+                        fdz = __builtin_convertvector(sdz, FloatPart);
+        storeLanes(fdx, lanes.direction[0] + part);
+        storeLanes(fdy, lanes.direction[1] + part);
+        storeLanes(fdz, lanes.direction[2] + part);
+        // m = R + ||o_f||_inf and D = ||d_f||_inf from the float values (exact in double), then E and E_z.
+        const DoubleV rox = __builtin_convertvector(fox, DoubleV),
+                      roy = __builtin_convertvector(foy, DoubleV),
+                      roz = __builtin_convertvector(foz, DoubleV);
+        const DoubleV rdx = __builtin_convertvector(fdx, DoubleV),
+                      rdy = __builtin_convertvector(fdy, DoubleV),
+                      rdz = __builtin_convertvector(fdz, DoubleV);
+        const DoubleV arox = rox < 0 ? -rox : rox, aroy = roy < 0 ? -roy : roy, aroz = roz < 0 ? -roz : roz;
+        const DoubleV ardx = rdx < 0 ? -rdx : rdx, ardy = rdy < 0 ? -rdy : rdy, ardz = rdz < 0 ? -rdz : rdz;
+        const DoubleV aroxy = arox > aroy ? arox : aroy, ardxy = ardx > ardy ? ardx : ardy;
+        const DoubleV m = radius_ + (aroxy > aroz ? aroxy : aroz), d = ardxy > ardz ? ardxy : ardz;
+        const DoubleV unscaledM = m * inverseScale;
+        valid &= (m <= kMaxScaledReach) & (unscaledM >= kMinMagnitude) & (unscaledM <= kMaxMagnitude);
+        const DoubleV validM = valid ? m : zero;
+        storeLanes(__builtin_convertvector(kEdgeBoundFactor * validM * validM * d, FloatPart),
+                   lanes.edgeBound + part);
+        storeLanes(__builtin_convertvector(kBehindBoundFactor * validM, FloatPart), lanes.behindBound + part);
+        // The dominant axis kz as watertight::dominantAxis picks it, the shear, the sign of d_kz (not 0 in
+        // range) and the kz component of o_f.
+        const IntV xFirst = adx >= ady;
+        const IntV isX = xFirst & (adx >= adz), isY = ~xFirst & (ady >= adz), isZ = ~(isX | isY);
+        const DoubleV dKx = isX ? dy : (isY ? dz : dx), dKy = isX ? dz : (isY ? dx : dy);
+        const DoubleV dKz = isX ? dx : (isY ? dy : dz);
+        // makeShearFrame's arithmetic (out-of-range lanes may divide by 0: never read).
+        const DoubleV shearZ = 1 / dKz;
+        storeLanes(dKx * shearZ, lanes.shear[0] + part);
+        storeLanes(dKy * shearZ, lanes.shear[1] + part);
+        storeLanes(shearZ, lanes.shear[2] + part);
+        const IntV positive = dKz > 0;
+        storeLanes(__builtin_convertvector(positive ? zero + 1 : zero - 1, FloatPart), lanes.sign + part);
+        storeLanes(__builtin_convertvector(isY, MaskPart), lanes.axisY + part);
+        storeLanes(__builtin_convertvector(isZ, MaskPart), lanes.axisZ + part);
+        storeLanes(__builtin_convertvector(positive, MaskPart), lanes.positive + part);
+        storeLanes(__builtin_convertvector(isX ? rox : (isY ? roy : roz), FloatPart), lanes.originKz + part);
+        // o_f x d_f: the products of floats are exact in double, so this rounds once, to float.
+        storeLanes(__builtin_convertvector(roy * rdz - roz * rdy, FloatPart), lanes.moment[0] + part);
+        storeLanes(__builtin_convertvector(roz * rdx - rox * rdz, FloatPart), lanes.moment[1] + part);
+        storeLanes(__builtin_convertvector(rox * rdy - roy * rdx, FloatPart), lanes.moment[2] + part);
+        // The masks without branches, which the unpredictable axes would mispredict.
+        for (int lane = 0; lane < simd::kVectorLanes; ++lane) {
+            const uint32_t bit = static_cast<uint32_t>(valid[lane] & 1) << (part + lane);
+            lanes.filtered |= bit;
+            lanes.axisLanes[0] |= bit & static_cast<uint32_t>(isX[lane]);
+            lanes.axisLanes[1] |= bit & static_cast<uint32_t>(isY[lane]);
+            lanes.axisLanes[2] |= bit & static_cast<uint32_t>(isZ[lane]);
+        }
+    }
+    // Lanes past count are not rays.
+    const uint32_t real = count >= kPacketSize ? (1u << kPacketSize) - 1 : (1u << count) - 1;
+    lanes.filtered &= real;
+    for (uint32_t& axisLanes : lanes.axisLanes) axisLanes &= real;
+    return lanes.filtered != 0;
+}
+
+void FlatTriangles::candidateMasks(const PacketLanes& lanes, size_t first, size_t count,
+                                   uint64_t* candidates) const {
+    FloatV dx, dy, dz, lx, ly, lz, originKz, sign, bound, behindBound;
+    MaskV axisY, axisZ, positive;
+    loadLanes(lanes.direction[0], dx);
+    loadLanes(lanes.direction[1], dy);
+    loadLanes(lanes.direction[2], dz);
+    loadLanes(lanes.moment[0], lx);
+    loadLanes(lanes.moment[1], ly);
+    loadLanes(lanes.moment[2], lz);
+    loadLanes(lanes.originKz, originKz);
+    loadLanes(lanes.sign, sign);
+    loadLanes(lanes.axisY, axisY);
+    loadLanes(lanes.axisZ, axisZ);
+    loadLanes(lanes.positive, positive);
+    loadLanes(lanes.edgeBound, bound);
+    loadLanes(lanes.behindBound, behindBound);
+    const FloatV minusBound = -bound, minusBehindBound = -behindBound, zero{};
+    // Bits 0-31 and 32-63 of the masks, one 32-bit lane per ray (the test written out in the loop: a function
+    // returning a vector would change the ABI on narrower targets).
+    MaskV half[2] = {};
+    for (size_t part = 0; part < 2; ++part) {
+        MaskV bits{};
+        for (size_t k = 32 * part; k < std::min(count, 32 * part + 32); ++k) {
+            const FloatTriangle& t = floatTriangles_[first + k];
+            // P_u, P_v, P_w = n . d - e . (o x d) for the edges (p2, p1), (p0, p2), (p1, p0).
+            const FloatV pu = (t.moment[0][0] * dx + t.moment[0][1] * dy + t.moment[0][2] * dz) -
+                              (t.edge[0][0] * lx + t.edge[0][1] * ly + t.edge[0][2] * lz);
+            const FloatV pv = (t.moment[1][0] * dx + t.moment[1][1] * dy + t.moment[1][2] * dz) -
+                              (t.edge[1][0] * lx + t.edge[1][1] * ly + t.edge[1][2] * lz);
+            const FloatV pw = (t.moment[2][0] * dx + t.moment[2][1] * dy + t.moment[2][2] * dz) -
+                              (t.edge[2][0] * lx + t.edge[2][1] * ly + t.edge[2][2] * lz);
+            const MaskV above = (pu > bound) | (pv > bound) | (pw > bound);
+            const MaskV below = (pu < minusBound) | (pv < minusBound) | (pw < minusBound);
+            // Behind the origin along kz: the vertex farthest along the ray, its kz coordinate picked per
+            // lane.
+            const FloatV upper = axisZ ? t.upper[2] - zero : (axisY ? t.upper[1] - zero : t.upper[0] - zero);
+            const FloatV lower = axisZ ? t.lower[2] - zero : (axisY ? t.lower[1] - zero : t.lower[0] - zero);
+            const MaskV behind = ((positive ? upper : lower) - originKz) * sign < minusBehindBound;
+            const MaskV rejected = (above & below) | behind;
+            bits |= ~rejected & static_cast<int32_t>(1u << (k - 32 * part));
+        }
+        half[part] = bits;
+    }
+    for (int lane = 0; lane < kPacketSize; ++lane)
+        candidates[lane] = static_cast<uint32_t>(half[0][lane]) |
+                           static_cast<uint64_t>(static_cast<uint32_t>(half[1][lane])) << 32;
+}
+
+template <int Kz, bool AnyHit>
+void FlatTriangles::testCandidates(const PacketLanes& lanes, const uint64_t* candidates, size_t first,
+                                   uint32_t open, PacketHits& best) const {
+    using namespace simd;
+    constexpr int kx = (Kz + 1) % 3, ky = (Kz + 2) % 3;
+    for (int part = 0; part < kPacketSize; part += kVectorLanes) {
+        const uint32_t partLanes = (open & lanes.axisLanes[Kz]) >> part & ((1u << kVectorLanes) - 1);
+        if (partLanes == 0) continue;
+        // The triangles that are a candidate for any of these rays, and each ray's own.
+        uint64_t triangles = 0;
+        IntV laneCandidates;
+        for (int lane = 0; lane < kVectorLanes; ++lane) {
+            const uint64_t own = candidates[part + lane] & (0 - static_cast<uint64_t>(partLanes >> lane & 1));
+            laneCandidates[lane] = static_cast<int64_t>(own);
+            triangles |= own;
+        }
+        DoubleV ox, oy, oz, sx, sy, sz, laneT, laneV, laneW, laneDet;
+        IntV laneIndex, skipped;
+        loadLanes(lanes.origin[kx] + part, ox);
+        loadLanes(lanes.origin[ky] + part, oy);
+        loadLanes(lanes.origin[Kz] + part, oz);
+        loadLanes(lanes.shear[0] + part, sx);
+        loadLanes(lanes.shear[1] + part, sy);
+        loadLanes(lanes.shear[2] + part, sz);
+        loadLanes(lanes.originTriangle + part, skipped);
+        loadLanes(best.t + part, laneT);
+        loadLanes(best.v + part, laneV);
+        loadLanes(best.w + part, laneW);
+        loadLanes(best.det + part, laneDet);
+        loadLanes(best.index + part, laneIndex);
+        // In increasing index, strictly closer only: equal t keeps the lower index.
+        for (; triangles != 0; triangles &= triangles - 1) {
+            const int k = __builtin_ctzll(triangles);
+            const Triangle& triangle = triangles_[first + static_cast<size_t>(k)];
+            // hitTriangle<Kz>'s arithmetic operation for operation, one triangle against these rays.
+            const DoubleV az = component<Kz>(triangle.p0) - oz, bz = component<Kz>(triangle.p1) - oz,
+                          cz = component<Kz>(triangle.p2) - oz;
+            const DoubleV ax = (component<kx>(triangle.p0) - ox) - sx * az;
+            const DoubleV ay = (component<ky>(triangle.p0) - oy) - sy * az;
+            const DoubleV bx = (component<kx>(triangle.p1) - ox) - sx * bz;
+            const DoubleV by = (component<ky>(triangle.p1) - oy) - sy * bz;
+            const DoubleV cx = (component<kx>(triangle.p2) - ox) - sx * cz;
+            const DoubleV cy = (component<ky>(triangle.p2) - oy) - sy * cz;
+            const DoubleV u = cx * by - cy * bx, v = ax * cy - ay * cx, w = bx * ay - by * ax;
+            const IntV negative = (u < 0) | (v < 0) | (w < 0), positive = (u > 0) | (v > 0) | (w > 0);
+            const DoubleV det = u + v + w;
+            const DoubleV t = (u * (sz * az) + v * (sz * bz) + w * (sz * cz)) / det;
+            const IntV index = IntV{} + static_cast<int64_t>(first + static_cast<size_t>(k));
+            const IntV closer = ((laneCandidates >> k & 1) != 0) & ~(negative & positive) & (det != 0) &
+                                (t > 0) & (index != skipped) & (t < laneT);
+            laneIndex = closer ? index : laneIndex;
+            if constexpr (!AnyHit) {
+                laneT = closer ? t : laneT;
+                laneV = closer ? v : laneV;
+                laneW = closer ? w : laneW;
+                laneDet = closer ? det : laneDet;
+            }
+        }
+        storeLanes(laneT, best.t + part);
+        storeLanes(laneV, best.v + part);
+        storeLanes(laneW, best.w + part);
+        storeLanes(laneDet, best.det + part);
+        storeLanes(laneIndex, best.index + part);
+    }
+}
+
+template <bool AnyHit>
+void FlatTriangles::castPacket(const Ray* rays, int count, Hit* hits, uint8_t* found) const {
+    PacketLanes lanes;
+    prepareLanes(rays, count, lanes);
+    // Rays out of the prefilter's range: the single-ray scan.
+    for (int lane = 0; lane < count; ++lane) {
+        if (lanes.filtered >> lane & 1) continue;
+        if constexpr (AnyHit)
+            found[lane] = occluded(rays[lane]);
+        else
+            found[lane] = intersect(rays[lane], hits[lane]);
+    }
+    if (lanes.filtered == 0) return;
+    PacketHits best;
+    for (int lane = 0; lane < kPacketSize; ++lane) {
+        best.t[lane] = lanes.tMax[lane];
+        best.v[lane] = best.w[lane] = best.det[lane] = 0;
+        best.index[lane] = PacketHits::kNone;
+    }
+    // The lanes still searching: any-hit lanes leave after the group of their first hit.
+    uint32_t open = lanes.filtered;
+    for (size_t first = 0; first < triangles_.size() && open != 0; first += kGroupSize) {
+        uint64_t candidates[kPacketSize];
+        candidateMasks(lanes, first, std::min(kGroupSize, triangles_.size() - first), candidates);
+        // The rays of one dominant axis after another, so that the axis is a template argument.
+        testCandidates<0, AnyHit>(lanes, candidates, first, open, best);
+        testCandidates<1, AnyHit>(lanes, candidates, first, open, best);
+        testCandidates<2, AnyHit>(lanes, candidates, first, open, best);
+        if constexpr (AnyHit)
+            for (int lane = 0; lane < kPacketSize; ++lane)
+                if (best.index[lane] != PacketHits::kNone) open &= ~(1u << lane);
+    }
+    for (int lane = 0; lane < count; ++lane) {
+        if (!(lanes.filtered >> lane & 1)) continue;
+        found[lane] = best.index[lane] != PacketHits::kNone;
+        if constexpr (!AnyHit) {
+            // The record the scalar test fills from the same edge functions.
+            const EdgeFunctions e{0, best.v[lane], best.w[lane], best.det[lane], best.t[lane]};
+            if (found[lane]) fillHit(e, static_cast<uint32_t>(best.index[lane]), hits[lane]);
+        }
+    }
+}
+
+void FlatTriangles::intersectPacket(const Ray* rays, int count, Hit* hits, uint8_t* found) const {
+    castPacket<false>(rays, count, hits, found);
+}
+
+void FlatTriangles::occludedPacket(const Ray* rays, int count, uint8_t* occluded) const {
+    castPacket<true>(rays, count, nullptr, occluded);
+}
+
+void FlatTriangles::countCandidates(const Ray* rays, int count, int* candidates) const {
+    PacketLanes lanes;
+    prepareLanes(rays, count, lanes);
+    for (int lane = 0; lane < count; ++lane) candidates[lane] = lanes.filtered >> lane & 1 ? 0 : -1;
+    for (size_t first = 0; first < triangles_.size() && lanes.filtered != 0; first += kGroupSize) {
+        uint64_t masks[kPacketSize];
+        candidateMasks(lanes, first, std::min(kGroupSize, triangles_.size() - first), masks);
+        for (int lane = 0; lane < count; ++lane)
+            if (lanes.filtered >> lane & 1) candidates[lane] += __builtin_popcountll(masks[lane]);
+    }
 }
 
 }  // namespace bdpm

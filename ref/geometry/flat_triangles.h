@@ -2,6 +2,12 @@
 // at a time (triangle_block.h: structure-of-arrays doubles, one AVX-512 register per coordinate). The
 // arithmetic is the watertight test's, so the hits are those of the scalar linear scan (intersectLinear) bit
 // for bit.
+//
+// Packets of 16 rays: a float prefilter over the 16 rays at once (16 float lanes: one AVX-512 register)
+// passes, per ray, the triangles the double test might hit; the double test then runs on those candidates
+// only. The prefilter rejects a triangle only when an error bound proves the double test misses it, so the
+// packet hits equal the single-ray ones bit for bit (the derivation is in flat_triangles.cpp). Scenes of more
+// than kGroupSize triangles are filtered and tested a group of kGroupSize after another, in index order.
 #pragma once
 
 #include <cstdint>
@@ -15,6 +21,11 @@ namespace bdpm {
 
 class FlatTriangles {
 public:
+    // Rays per packet: one float lane each.
+    static constexpr int kPacketSize = 16;
+    // Triangles per candidate mask (one uint64 per ray); larger scenes are scanned group after group.
+    static constexpr size_t kGroupSize = 64;
+
     FlatTriangles() = default;
     explicit FlatTriangles(const std::vector<Triangle>& triangles);
 
@@ -23,11 +34,52 @@ public:
     // True when any triangle is hit with t in (0, ray.tMax); ray.originTriangle is skipped.
     bool occluded(const Ray& ray) const;
 
+    // The same for rays[0, count), count <= kPacketSize: found[k] = intersect(rays[k], hits[k]) bit for bit
+    // (hits[k] untouched when found[k] = 0), occluded[k] = occluded(rays[k]).
+    void intersectPacket(const Ray* rays, int count, Hit* hits, uint8_t* found) const;
+    void occludedPacket(const Ray* rays, int count, uint8_t* occluded) const;
+
+    // Statistics for the tests and the benchmark: candidates[k] = the number of triangles the prefilter
+    // passes to the double test for rays[k] (count <= kPacketSize), -1 when that ray takes the single-ray
+    // scan.
+    void countCandidates(const Ray* rays, int count, int* candidates) const;
+
 private:
+    // A triangle for the prefilter, from its vertices p_v = (vertex - centre_) * scale_ in double: each
+    // edge's moment p_a x p_b and direction p_a - p_b, and per axis the largest and smallest float(p_v), in
+    // float.
+    struct FloatTriangle {
+        float moment[3][3];
+        float edge[3][3];
+        float upper[3], lower[3];
+    };
+    struct PacketLanes;
+    struct PacketHits;
+
     template <int Kz, bool AnyHit>
     bool scan(const Ray& ray, Hit& hit) const;
+    // The prefilter's per-ray inputs; false when no ray of the packet can use it.
+    bool prepareLanes(const Ray* rays, int count, PacketLanes& lanes) const;
+    // Bit k of candidates[lane] is set unless the prefilter proves that the double test misses triangle
+    // first + k (k < count <= kGroupSize) for that lane's ray.
+    void candidateMasks(const PacketLanes& lanes, size_t first, size_t count, uint64_t* candidates) const;
+    // The double test of the open rays (bits of open) of dominant axis Kz against their candidates in the
+    // group from triangle first: updates each one's closest hit (AnyHit: marks any hit before tMax).
+    template <int Kz, bool AnyHit>
+    void testCandidates(const PacketLanes& lanes, const uint64_t* candidates, size_t first, uint32_t open,
+                        PacketHits& best) const;
+    template <bool AnyHit>
+    void castPacket(const Ray* rays, int count, Hit* hits, uint8_t* found) const;
 
     std::vector<TriangleBlock> blocks_;
+    // The packet path: the triangles for the double test of the candidates, and for the prefilter in a frame
+    // centred on the scene, scaled by a power of two so that every float coordinate is at most radius_ <= 1.
+    std::vector<Triangle> triangles_;
+    std::vector<FloatTriangle> floatTriangles_;
+    Vec3 centre_;
+    double scale_ = 1;
+    double radius_ = 0;
+    bool prefilter_ = false;  // false: the scene is out of the prefilter's range, packets loop the scan
 };
 
 }  // namespace bdpm

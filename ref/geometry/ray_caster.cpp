@@ -1,5 +1,7 @@
 #include "ref/geometry/ray_caster.h"
 
+#include <algorithm>
+
 namespace bdpm {
 
 RayCasterKind RayCaster::automaticKind(size_t triangleCount) {
@@ -23,6 +25,30 @@ RayCaster::RayCaster(const std::vector<Triangle>& triangles, RayCasterKind kind)
             binary_ = Bvh(triangles);
             break;
     }
+}
+
+void RayCaster::intersect(const Ray* rays, int count, Hit* hits, uint8_t* found) const {
+    if (kind_ == RayCasterKind::Flat) {
+        for (int first = 0; first < count; first += kPacketSize)
+            flat_.intersectPacket(rays + first, std::min(kPacketSize, count - first), hits + first,
+                                  found + first);
+        return;
+    }
+    for (int k = 0; k < count; ++k) {
+        // Through a copy, so that a miss leaves hits[k] as it was whatever the BVH writes on the way.
+        Hit hit;
+        found[k] = intersect(rays[k], hit);
+        if (found[k]) hits[k] = hit;
+    }
+}
+
+void RayCaster::occluded(const Ray* rays, int count, uint8_t* occluded) const {
+    if (kind_ == RayCasterKind::Flat) {
+        for (int first = 0; first < count; first += kPacketSize)
+            flat_.occludedPacket(rays + first, std::min(kPacketSize, count - first), occluded + first);
+        return;
+    }
+    for (int k = 0; k < count; ++k) occluded[k] = this->occluded(rays[k]);
 }
 
 }  // namespace bdpm

@@ -1,8 +1,10 @@
 // Ray casting sized to the scene: the flat SIMD scan below kFlatTriangleLimit triangles, the 8-wide BVH
 // above. Both return the hits of the scalar reference (Bvh, intersectLinear) bit for bit, so the choice
-// changes speed only.
+// changes speed only. Arrays of rays: the flat scan casts them in packets of kPacketSize, the BVHs one by
+// one.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "ref/geometry/flat_triangles.h"
@@ -17,6 +19,9 @@ public:
     // The crossover measured by `bdpm_bench bvh` (paper_notes.md, "Speed"): up to this many
     // triangles testing all of them beats the tree's traversal.
     static constexpr size_t kFlatTriangleLimit = 64;
+
+    // Rays per packet of the flat scan's float prefilter.
+    static constexpr int kPacketSize = FlatTriangles::kPacketSize;
 
     RayCaster() = default;
     explicit RayCaster(const std::vector<Triangle>& triangles, RayCasterKind kind = RayCasterKind::Automatic);
@@ -41,6 +46,12 @@ public:
                 return binary_.occluded(ray);
         }
     }
+
+    // Closest hits of rays[0, count), any count; the same hits as intersect(rays[k], hits[k]) bit for bit.
+    // found[k] = 1 when rays[k] hits (hits[k] is then filled), 0 otherwise (hits[k] untouched).
+    void intersect(const Ray* rays, int count, Hit* hits, uint8_t* found) const;
+    // occluded[k] = 1 when occluded(rays[k]).
+    void occluded(const Ray* rays, int count, uint8_t* occluded) const;
 
     // The kind in use (never Automatic).
     RayCasterKind kind() const { return kind_; }
