@@ -1,5 +1,5 @@
 // BVH against the linear scan, watertightness on closed meshes, and leak-free ray spawning far from the
-// origin.
+// origin; the flat scan's 16-ray packets against its single rays.
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -14,6 +14,7 @@
 #include "ref/geometry/flat_triangles.h"
 #include "ref/geometry/ray_caster.h"
 #include "ref/geometry/wide_bvh.h"
+#include "ref/scene/scene_parser.h"
 
 namespace bdpm {
 namespace {
@@ -148,21 +149,69 @@ std::vector<Triangle> placed(std::vector<Triangle> triangles, const Placement& p
 Vec3 place(const Vec3& p, const Placement& placement) { return p * placement.scale + placement.offset; }
 
 // Every ray caster over one triangle list: the scalar binary BVH (the reference), the 8-wide float-box BVH
-// collapsed from it, and the flat SIMD scan.
+// collapsed from it, and the flat SIMD scan, single rays and packets.
 struct Casters {
     explicit Casters(const std::vector<Triangle>& triangles, const BvhBuildOptions& options = {})
         : bvh(triangles, options),
           wide(bvh),
           wideOf8(Bvh(triangles, WideBvh::kLeafOptions)),
-          flat(triangles) {}
+          flat(triangles),
+          flatCaster(triangles, RayCasterKind::Flat) {}
     Bvh bvh;
     WideBvh wide;     // collapsed from the reference tree itself
     WideBvh wideOf8;  // as the ray caster builds it: leaves of up to 8 triangles, one block each
     FlatTriangles flat;
+    RayCaster flatCaster;  // the flat scan's packets behind RayCaster's arrays of rays
+    // The rays requireCastersAgree has checked one at a time, to be cast again as one packet, and the number
+    // of packets cast so far.
+    mutable std::vector<Ray> pending;
+    mutable int packets = 0;
 };
 
+// The packets cycle through every size from 1 to 16 (7 is prime to 16), so partial ones are tested as much as
+// full ones; their rays come from consecutive calls, so they mix dominant axes and origin triangles.
+size_t packetSize(int packet) { return static_cast<size_t>(1 + (7 * packet) % FlatTriangles::kPacketSize); }
+
+// The pending rays as one packet, through FlatTriangles and through RayCaster: the hits and occlusion of the
+// single-ray flat scan bit for bit (which requireCastersAgree has compared with the BVHs), and a miss leaves
+// its Hit untouched.
+void requirePacketAgrees(const Casters& casters) {
+    const std::vector<Ray>& rays = casters.pending;
+    const int count = static_cast<int>(rays.size());
+    if (count == 0) return;
+    const Hit untouched{-1, 12345, -1, -1};
+    std::vector<Hit> packetHits(rays.size(), untouched), casterHits(rays.size(), untouched);
+    std::vector<uint8_t> packetFound(rays.size(), 2), casterFound(rays.size(), 2);
+    std::vector<uint8_t> packetOccluded(rays.size(), 2), casterOccluded(rays.size(), 2);
+    casters.flat.intersectPacket(rays.data(), count, packetHits.data(), packetFound.data());
+    casters.flat.occludedPacket(rays.data(), count, packetOccluded.data());
+    casters.flatCaster.intersect(rays.data(), count, casterHits.data(), casterFound.data());
+    casters.flatCaster.occluded(rays.data(), count, casterOccluded.data());
+    for (size_t k = 0; k < rays.size(); ++k) {
+        INFO("packet " << casters.packets << " of " << count << " rays, lane " << k << ", origin "
+                       << rays[k].origin.x << " " << rays[k].origin.y << " " << rays[k].origin.z);
+        Hit hit;
+        const bool found = casters.flat.intersect(rays[k], hit);
+        const bool occluded = casters.flat.occluded(rays[k]);
+        for (const Hit* other : {&packetHits[k], &casterHits[k]}) {
+            const Hit& expected = found ? hit : untouched;
+            REQUIRE(other->triangle == expected.triangle);
+            REQUIRE(other->t == expected.t);
+            REQUIRE(other->b1 == expected.b1);
+            REQUIRE(other->b2 == expected.b2);
+        }
+        REQUIRE(packetFound[k] == (found ? 1 : 0));
+        REQUIRE(casterFound[k] == (found ? 1 : 0));
+        REQUIRE(packetOccluded[k] == (occluded ? 1 : 0));
+        REQUIRE(casterOccluded[k] == (occluded ? 1 : 0));
+    }
+    casters.pending.clear();
+    ++casters.packets;
+}
+
 // The wide BVH and the flat scan return exactly the binary BVH's hit (triangle, t, barycentrics): the same
-// double-precision triangle test decides, and the float boxes only ever cull what the ray cannot reach.
+// double-precision triangle test decides, and the float boxes only ever cull what the ray cannot reach. The
+// ray then waits for its packet (requirePacketAgrees; a test calls that once more at its end for the rest).
 void requireCastersAgree(const Casters& casters, const Ray& ray) {
     Hit bvhHit, wideHit, wideOf8Hit, flatHit;
     const bool bvhFound = casters.bvh.intersect(ray, bvhHit);
@@ -181,6 +230,8 @@ void requireCastersAgree(const Casters& casters, const Ray& ray) {
     REQUIRE(casters.wide.occluded(ray) == bvhOccluded);
     REQUIRE(casters.wideOf8.occluded(ray) == bvhOccluded);
     REQUIRE(casters.flat.occluded(ray) == bvhOccluded);
+    casters.pending.push_back(ray);
+    if (casters.pending.size() == packetSize(casters.packets)) requirePacketAgrees(casters);
 }
 
 // Checks the BVH against the linear scan for one ray; the same per-triangle arithmetic runs in both, so the
@@ -332,6 +383,7 @@ TEST_CASE("bvh: closest hit and any hit equal the linear scan on random soups", 
                 requireSameAsLinear(casters, triangles, ray);
                 ++rayCount;
             }
+            requirePacketAgrees(casters);
         }
     }
     CHECK(rayCount >= 100000);
@@ -369,6 +421,7 @@ TEST_CASE("bvh: rays aimed at shared edges and vertices of closed meshes hit (no
                 requireSameAsLinear(casters, triangles, ray);
                 ++rayCount;
             }
+            requirePacketAgrees(casters);
         }
     }
     CHECK(rayCount >= 30000);
@@ -455,6 +508,7 @@ TEST_CASE("bvh: spawned rays on a closed box never hit their own face and never 
             REQUIRE(bvh.intersect(ray, hit));
             REQUIRE(faceOf(hit.triangle) != faceOf(from));
         }
+        requirePacketAgrees(casters);
     }
 }
 
@@ -493,6 +547,269 @@ TEST_CASE("bvh: spawnRayTo reaches surface targets and the light, and is blocked
             const double margin = std::fabs(crossing.x + crossing.z - placement.scale);
             if (margin > 1e-6 * placement.scale) {
                 CHECK(blockedBvh.occluded(toCeiling) == (crossing.x + crossing.z < placement.scale));
+            }
+        }
+        requirePacketAgrees(blocked);
+    }
+}
+
+namespace {
+
+// A triangle has p as a vertex, bit for bit (closed meshes share their vertices exactly).
+bool hasVertex(const Triangle& triangle, const Vec3& p) {
+    return triangle.p0 == p || triangle.p1 == p || triangle.p2 == p;
+}
+
+Scene cornellBox() { return parseSceneFile(std::string(BDPM_SOURCE_DIR) + "/scenes/cornell_paper.scene"); }
+
+// Beside kPlacements: the Cornell box (555 units) moved a million units away and shrunk to 0.06 or grown to
+// 6e6 units, so that a bound taken relative to the world origin instead of the scene would be far too loose
+// and one in absolute units far too tight.
+const Placement kFarPlacements[] = {{1, {0, 0, 0}}, {1e-4, {1e6, 1e6, 1e6}}, {1e4, {1e6, 1e6, 1e6}}};
+
+}  // namespace
+
+TEST_CASE("flat packets: rays aimed at shared edges and vertices hit one of the triangles around them",
+          "[bvh]") {
+    // One edge function is then about 0 in both triangles beside the edge (or in all around the vertex), so
+    // the float rounding decides its sign: with a prefilter bound too small for that rounding, both triangles
+    // can be rejected and the ray slips through. The double test never lets it (watertight), so every ray
+    // must hit, a triangle around its aim, with the single-ray scan's exact hit.
+    const std::vector<std::vector<Triangle>> meshes = {icosphere(3), closedBox(4)};
+    const Vec3 interiorLower[] = {{-0.5, -0.5, -0.5}, {0.05, 0.05, 0.05}};
+    const Vec3 interiorUpper[] = {{0.5, 0.5, 0.5}, {0.95, 0.95, 0.95}};
+    std::vector<Placement> placements(std::begin(kPlacements), std::end(kPlacements));
+    placements.insert(placements.end(), std::begin(kFarPlacements) + 1, std::end(kFarPlacements));
+    int rayCount = 0;
+    for (size_t m = 0; m < meshes.size(); ++m) {
+        for (const Placement& placement : placements) {
+            const std::vector<Triangle> triangles = placed(meshes[m], placement);
+            const FlatTriangles flat(triangles);
+            for (uint32_t packet = 0; packet < 500; ++packet) {
+                const int count = 1 + static_cast<int>(packet % FlatTriangles::kPacketSize);
+                Ray rays[FlatTriangles::kPacketSize];
+                Vec3 ends[FlatTriangles::kPacketSize][2];
+                for (int lane = 0; lane < count; ++lane) {
+                    PathRng rng(200 + m, static_cast<uint64_t>(placement.scale * 1e4), RngRole::Test,
+                                packet * FlatTriangles::kPacketSize + lane);
+                    const Triangle& target = triangles[static_cast<size_t>(rng.uniform() * triangles.size())];
+                    const Vec3 corners[] = {target.p0, target.p1, target.p2};
+                    const int a = static_cast<int>(rng.uniform() * 3), b = (a + 1) % 3;
+                    // Even lanes aim at a vertex, odd ones at an edge's midpoint.
+                    const bool vertex = lane % 2 == 0;
+                    ends[lane][0] = corners[a];
+                    ends[lane][1] = vertex ? corners[a] : corners[b];
+                    const Vec3 aim = vertex ? corners[a] : (corners[a] + corners[b]) * 0.5;
+                    rays[lane].origin = place(uniformBox(rng, interiorLower[m], interiorUpper[m]), placement);
+                    rays[lane].direction = aim - rays[lane].origin;
+                }
+                Hit hits[FlatTriangles::kPacketSize];
+                uint8_t found[FlatTriangles::kPacketSize];
+                flat.intersectPacket(rays, count, hits, found);
+                for (int lane = 0; lane < count; ++lane) {
+                    INFO("mesh " << m << " scale " << placement.scale << " packet " << packet << " lane "
+                                 << lane);
+                    REQUIRE(found[lane] == 1);
+                    Hit hit;
+                    REQUIRE(flat.intersect(rays[lane], hit));
+                    REQUIRE(hits[lane].triangle == hit.triangle);
+                    REQUIRE(hits[lane].t == hit.t);
+                    REQUIRE(hits[lane].b1 == hit.b1);
+                    REQUIRE(hits[lane].b2 == hit.b2);
+                    // The meshes are convex: the ray leaves through a triangle that touches its aim.
+                    const Triangle& hitTriangle = triangles[hit.triangle];
+                    REQUIRE(hasVertex(hitTriangle, ends[lane][0]));
+                    REQUIRE(hasVertex(hitTriangle, ends[lane][1]));
+                    ++rayCount;
+                }
+            }
+        }
+    }
+    CHECK(rayCount >= 30000);
+}
+
+TEST_CASE("flat packets: the Cornell box far from the origin, small and large, gives the single-ray hits",
+          "[bvh]") {
+    // No tolerance anywhere: the packets must return the single-ray triangle, t and barycentrics bit for bit
+    // (requireCastersAgree, requirePacketAgrees), for rays from inside, rays aimed at the box's vertices and
+    // edges, diffuse bounces leaving a surface (originTriangle set) and shadow segments to the light.
+    const Scene base = cornellBox();
+    for (const Placement& placement : kFarPlacements) {
+        const std::vector<Triangle> triangles = placed(base.triangles, placement);
+        const Casters casters(triangles);
+        const Vec3 light = place(base.light.position, placement);
+        for (uint32_t i = 0; i < 8000; ++i) {
+            PathRng rng(300, static_cast<uint64_t>(placement.scale * 1e4), RngRole::Test, i);
+            Ray ray;
+            ray.origin = place(uniformBox(rng, {1, 1, 1}, {554, 554, 554}), placement);
+            ray.direction = uniformSphere(rng);
+            if (i % 4 == 1) {
+                const Triangle& target = triangles[static_cast<size_t>(rng.uniform() * triangles.size())];
+                const double s = i % 8 == 1 ? 0.0 : 0.5;
+                ray.direction = target.p0 + (target.p1 - target.p0) * s - ray.origin;
+            }
+            Hit hit;
+            if (i % 4 >= 2 && casters.flat.intersect(ray, hit)) {
+                // A bounce or a shadow ray from where the first ray lands.
+                const Triangle& triangle = triangles[hit.triangle];
+                const Vec3 point = hitPoint(triangle, hit);
+                Vec3 normal = geometricNormal(triangle);
+                if (dot(normal, ray.direction) > 0) normal = -normal;
+                Vec3 direction = uniformSphere(rng);
+                if (dot(direction, normal) < 0) direction = -direction;
+                ray = i % 4 == 2 ? spawnRay(point, normal, direction, hit.triangle)
+                                 : spawnRayTo(point, normal, light, hit.triangle);
+            }
+            INFO("scale " << placement.scale << " i " << i);
+            requireCastersAgree(casters, ray);
+        }
+        // Rays from just in front of a wall into it, nearly along its normal (the dominant axis): the wall's
+        // vertices lie 1e-8 to 1e-6 room sizes ahead along that axis, within the float rounding (6e-8 of the
+        // scene's reach) of the behind-the-origin test, which must still pass the wall. (It does even with
+        // E_z = 0, rounding being monotone, but not with a bound of the wrong sign.) Not closer: 1e6 away at
+        // scale 1e-4 a double's spacing is 2e-9 room sizes.
+        for (uint32_t i = 0; i < 4000; ++i) {
+            PathRng rng(301, static_cast<uint64_t>(placement.scale * 1e4), RngRole::Test, i);
+            const double gap = 555 * std::pow(10.0, -8 + 2 * rng.uniform());
+            const double u = 1 + 553 * rng.uniform(), v = 1 + 553 * rng.uniform();
+            const double sideways = 0.3 * (rng.uniform() - 0.5);
+            // The floor (y = 0), the back wall (z = 555) and the wall x = 555.
+            const Vec3 origins[] = {{u, gap, v}, {u, v, 555 - gap}, {555 - gap, u, v}};
+            const Vec3 directions[] = {{sideways, -1, 0.1}, {0.1, sideways, 1}, {1, 0.1, sideways}};
+            Ray ray;
+            ray.origin = place(origins[i % 3], placement);
+            ray.direction = directions[i % 3] * placement.scale;
+            INFO("scale " << placement.scale << " into a wall, i " << i);
+            Hit hit;
+            REQUIRE(casters.flat.intersect(ray, hit));
+            requireCastersAgree(casters, ray);
+        }
+        requirePacketAgrees(casters);
+    }
+}
+
+TEST_CASE("flat packets: the prefilter passes few of the Cornell box's triangles to the double test",
+          "[bvh]") {
+    // A prefilter that passed everything (or only rejected by one of its two tests) would still return the
+    // right hits; this keeps it honest. From inside the room a line meets about two surfaces, so about 2 of
+    // the 22 triangles pass the edge-function test and the behind-the-origin test drops some of those; 3
+    // leaves room for the block and for rays passing near edges.
+    const Scene scene = cornellBox();
+    const FlatTriangles flat(scene.triangles);
+    constexpr int kPackets = 4000;
+    double total = 0;
+    for (int packet = 0; packet < kPackets; ++packet) {
+        Ray rays[FlatTriangles::kPacketSize];
+        for (int lane = 0; lane < FlatTriangles::kPacketSize; ++lane) {
+            PathRng rng(400, 0, RngRole::Test,
+                        static_cast<uint64_t>(packet) * FlatTriangles::kPacketSize + lane);
+            rays[lane].origin = uniformBox(rng, {1, 1, 1}, {554, 554, 554});
+            rays[lane].direction = uniformSphere(rng);
+        }
+        int candidates[FlatTriangles::kPacketSize];
+        flat.countCandidates(rays, FlatTriangles::kPacketSize, candidates);
+        for (int lane = 0; lane < FlatTriangles::kPacketSize; ++lane) {
+            REQUIRE(candidates[lane] >= 0);  // every one of these rays is in the prefilter's range
+            Hit hit;
+            if (flat.intersect(rays[lane], hit)) REQUIRE(candidates[lane] >= 1);
+            total += candidates[lane];
+        }
+    }
+    const double mean = total / (kPackets * FlatTriangles::kPacketSize);
+    INFO("candidates per ray " << mean << " of " << scene.triangles.size() << " triangles");
+    CHECK(mean < 3);
+    CHECK(mean > 0.5);
+}
+
+TEST_CASE("flat packets: rays and scenes out of the prefilter's range take the single-ray scan", "[bvh]") {
+    // Each range check once, beside ordinary rays in the same packets: non-finite origins and directions,
+    // |direction| outside [1e-15, 1e15], origins beyond 2^40 scene radii or 1e15 units away, and tMax of 0
+    // or NaN (in range: the prefilter never looks at tMax).
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    for (const double scale : {1.0, 1e-20, 1e20}) {
+        const Placement placement{scale, {0, 0, 0}};
+        const Casters casters(placed(closedBox(2), placement));
+        const Vec3 centre = place({0.5, 0.5, 0.5}, placement);
+        std::vector<Ray> rays;
+        std::vector<bool> inRange;
+        auto add = [&](const Vec3& origin, const Vec3& direction, bool expected, double tMax) {
+            Ray ray;
+            ray.origin = origin;
+            ray.direction = direction;
+            ray.tMax = tMax;
+            rays.push_back(ray);
+            inRange.push_back(expected && scale == 1.0);  // scales 1e-20 and 1e20: the whole scene is out
+        };
+        for (int k = 0; k < 3; ++k) {
+            add(centre, Vec3{0.3, -0.2, 1.0 + k} * scale, true, inf);
+            add({nan, 0, 0}, {0, 0, 1}, false, inf);
+            add(centre, {0, inf, 1}, false, inf);
+            add(centre, {0, 0, 0}, false, inf);
+            add(centre, {0, 0, 1e-16}, false, inf);
+            add(centre, {1e16, 0, 1}, false, inf);
+            add(centre + Vec3{0, 0, 1e13} * scale, Vec3{0, 0, -1e13} * scale, false,
+                inf);  // 1e13 > 2^40 radii
+            add(centre + Vec3{0, 2e15, 0} * scale, Vec3{0, -1, 0}, false, inf);
+            add(centre, Vec3{1, 0.5, 0.25} * scale, true, 0.0);
+            add(centre, Vec3{-1, 0.5, 0.25} * scale, true, nan);
+        }
+        for (size_t first = 0; first < rays.size(); first += FlatTriangles::kPacketSize) {
+            const int count =
+                static_cast<int>(std::min<size_t>(FlatTriangles::kPacketSize, rays.size() - first));
+            int candidates[FlatTriangles::kPacketSize];
+            casters.flat.countCandidates(rays.data() + first, count, candidates);
+            for (int lane = 0; lane < count; ++lane) {
+                INFO("scale " << scale << " ray " << first + lane);
+                REQUIRE((candidates[lane] >= 0) == inRange[first + lane]);
+            }
+        }
+        // A packet of them all for the flat scan alone (the BVHs need not agree on non-finite rays).
+        for (const Ray& ray : rays) {
+            casters.pending.push_back(ray);
+            if (casters.pending.size() == packetSize(casters.packets)) requirePacketAgrees(casters);
+        }
+        requirePacketAgrees(casters);
+    }
+}
+
+TEST_CASE("ray caster: arrays of rays give the single-ray hits for every kind and any count", "[bvh]") {
+    // 40 triangles: one candidate mask; 200: four groups of 64 in order.
+    for (uint32_t size : {40u, 200u}) {
+        const std::vector<Triangle> triangles = randomSoup(size, size + 1);
+        std::vector<Ray> rays(50);
+        for (size_t i = 0; i < rays.size(); ++i) {
+            PathRng rng(500, size, RngRole::Test, i);
+            rays[i].origin = uniformBox(rng, {-1.5, -1.5, -1.5}, {1.5, 1.5, 1.5});
+            rays[i].direction = uniformSphere(rng);
+            if (i % 3 == 0) rays[i].tMax = 2 * rng.uniform();
+            if (i % 4 == 0) rays[i].originTriangle = static_cast<uint32_t>(rng.uniform() * triangles.size());
+        }
+        for (RayCasterKind kind : {RayCasterKind::Flat, RayCasterKind::WideBvh, RayCasterKind::BinaryBvh}) {
+            const RayCaster caster(triangles, kind);
+            for (int count : {0, 1, 7, 15, 16, 17, 31, 32, 33, 50}) {
+                const Hit untouched{-1, 12345, -1, -1};
+                std::vector<Hit> hits(rays.size(), untouched);
+                std::vector<uint8_t> found(rays.size(), 2), occluded(rays.size(), 2);
+                caster.intersect(rays.data(), count, hits.data(), found.data());
+                caster.occluded(rays.data(), count, occluded.data());
+                for (size_t k = 0; k < rays.size(); ++k) {
+                    INFO("kind " << static_cast<int>(kind) << " count " << count << " ray " << k);
+                    if (k >= static_cast<size_t>(count)) {
+                        // Past count nothing is written.
+                        REQUIRE(found[k] == 2);
+                        REQUIRE(occluded[k] == 2);
+                        REQUIRE(hits[k].triangle == untouched.triangle);
+                        continue;
+                    }
+                    Hit hit = untouched;
+                    REQUIRE(found[k] == (caster.intersect(rays[k], hit) ? 1 : 0));
+                    REQUIRE(hits[k].triangle == hit.triangle);
+                    REQUIRE(hits[k].t == hit.t);
+                    REQUIRE(hits[k].b1 == hit.b1);
+                    REQUIRE(hits[k].b2 == hit.b2);
+                    REQUIRE(occluded[k] == (caster.occluded(rays[k]) ? 1 : 0));
+                }
             }
         }
     }
