@@ -1,7 +1,8 @@
 // Ray-casting throughput on the same rays for every caster: the scalar binary BVH (the reference), the flat
-// SIMD scan, the 8-wide BVH, and Embree 3's rtcIntersect1 / rtcIntersect16 when it is installed; the Cornell
-// box (diffuse closest-hit and shadow any-hit rays), a 10^6-triangle height field, and the flat / wide
-// crossover on scenes of growing size.
+// SIMD scan (single rays and 16-ray packets), the 8-wide BVH, and Embree 3's rtcIntersect1 / rtcIntersect16
+// when it is installed; the Cornell box (diffuse closest-hit and shadow any-hit rays), a 10^6-triangle height
+// field, and the flat / wide crossover on scenes of growing size.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -176,6 +177,50 @@ Contender anyHit(const char* name, const Caster& caster) {
             }};
 }
 
+// The flat scan's packets: the rays in order, 16 at a time, as a wavefront would hand them over.
+Contender closestHitPackets(const char* name, const FlatTriangles& flat) {
+    return {name, [&flat](const std::vector<Ray>& rays) {
+                uint64_t hits = 0;
+                Hit hit[FlatTriangles::kPacketSize];
+                uint8_t found[FlatTriangles::kPacketSize];
+                for (size_t first = 0; first < rays.size(); first += FlatTriangles::kPacketSize) {
+                    const int count =
+                        static_cast<int>(std::min<size_t>(FlatTriangles::kPacketSize, rays.size() - first));
+                    flat.intersectPacket(rays.data() + first, count, hit, found);
+                    for (int k = 0; k < count; ++k) hits += found[k];
+                }
+                return hits;
+            }};
+}
+
+Contender anyHitPackets(const char* name, const FlatTriangles& flat) {
+    return {name, [&flat](const std::vector<Ray>& rays) {
+                uint64_t hits = 0;
+                uint8_t occluded[FlatTriangles::kPacketSize];
+                for (size_t first = 0; first < rays.size(); first += FlatTriangles::kPacketSize) {
+                    const int count =
+                        static_cast<int>(std::min<size_t>(FlatTriangles::kPacketSize, rays.size() - first));
+                    flat.occludedPacket(rays.data() + first, count, occluded);
+                    for (int k = 0; k < count; ++k) hits += occluded[k];
+                }
+                return hits;
+            }};
+}
+
+// The triangles the packets' float prefilter passes to the double test, per ray on average (rays out of its
+// range, which take the single-ray scan, count as all of them).
+double candidatesPerRay(const FlatTriangles& flat, const std::vector<Ray>& rays, size_t triangleCount) {
+    double total = 0;
+    int candidates[FlatTriangles::kPacketSize];
+    for (size_t first = 0; first < rays.size(); first += FlatTriangles::kPacketSize) {
+        const int count = static_cast<int>(std::min<size_t>(FlatTriangles::kPacketSize, rays.size() - first));
+        flat.countCandidates(rays.data() + first, count, candidates);
+        for (int k = 0; k < count; ++k)
+            total += candidates[k] >= 0 ? candidates[k] : static_cast<double>(triangleCount);
+    }
+    return rays.empty() ? 0 : total / rays.size();
+}
+
 const char* verdict(bool pass) { return pass ? "PASS" : "FAIL"; }
 
 // Two threads casting halves of the rays with the given caster: rays/s.
@@ -233,14 +278,19 @@ void benchBvh(const BenchContext& context) {
     };
     std::vector<Contender> closest = embreeContenders(true);
     closest.push_back(closestHit("flat SIMD scan", flat));
+    closest.push_back(closestHitPackets("flat scan, 16-ray packets", flat));
     closest.push_back(closestHit("8-wide BVH", wide));
     closest.push_back(closestHit("binary BVH (scalar reference)", binary));
     const std::vector<double> diffuseRatios = compare("diffuse rays, closest hit", diffuse, closest, 0, runs);
     std::vector<Contender> any = embreeContenders(false);
     any.push_back(anyHit("flat SIMD scan", flat));
+    any.push_back(anyHitPackets("flat scan, 16-ray packets", flat));
     any.push_back(anyHit("8-wide BVH", wide));
     any.push_back(anyHit("binary BVH (scalar reference)", binary));
     const std::vector<double> shadowRatios = compare("shadow rays, any hit", shadow, any, 0, runs);
+    std::printf("packet prefilter: %.2f candidates per diffuse ray, %.2f per shadow ray, of %zu triangles\n",
+                candidatesPerRay(flat, diffuse, scene.triangles.size()),
+                candidatesPerRay(flat, shadow, scene.triangles.size()), scene.triangles.size());
     const double twoThreads = twoThreadRate(automatic, diffuse, runs);
     std::printf("diffuse rays, closest hit, 2 threads, the scene's caster: %.2f Mrays/s\n",
                 twoThreads * 1e-6);
@@ -302,11 +352,12 @@ void benchBvh(const BenchContext& context) {
                 RayCaster::kFlatTriangleLimit);
 
     if (withEmbree) {
-        // Index 2 is the flat scan, the Cornell box's caster; index 2 of the mesh list is the wide BVH.
-        std::printf("target: Cornell box diffuse rays >= 4x rtcIntersect1: %s (x%.2f)\n",
-                    verdict(diffuseRatios[2] >= 4), diffuseRatios[2]);
-        std::printf("target: Cornell box shadow rays >= 4x rtcOccluded1: %s (x%.2f)\n",
-                    verdict(shadowRatios[2] >= 4), shadowRatios[2]);
+        // Index 2 is the flat scan, the Cornell box's caster, 3 its packets; index 2 of the mesh list is the
+        // wide BVH.
+        std::printf("target: Cornell box diffuse rays >= 4x rtcIntersect1: %s (x%.2f; packets x%.2f)\n",
+                    verdict(diffuseRatios[2] >= 4), diffuseRatios[2], diffuseRatios[3]);
+        std::printf("target: Cornell box shadow rays >= 4x rtcOccluded1: %s (x%.2f; packets x%.2f)\n",
+                    verdict(shadowRatios[2] >= 4), shadowRatios[2], shadowRatios[3]);
         std::printf("target: 10^6 triangles within 2x of rtcIntersect1: %s (x%.2f)\n",
                     verdict(meshRatios[2] >= 0.5), meshRatios[2]);
     }
