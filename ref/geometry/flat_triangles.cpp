@@ -65,9 +65,10 @@ using namespace watertight;
 // them stay below 2^-78, far inside E's margin. Other rays, and every ray of a scene whose reach
 // max ||vertex - c0||_inf is outside [1e-15, 1e15], take the single-ray scan.
 //
-// The candidates: each ray's are tested in double, in increasing index, keeping the strictly closer hit (so
-// equal t keeps the lower index, as in the scan), by hitTriangle's arithmetic operation for operation, in
-// registers whose lanes are the packet's rays of one dominant axis (testCandidates).
+// The candidates (the triangle a ray leaves never is one): each ray's are tested in double, in increasing
+// index, keeping the strictly closer hit (so equal t keeps the lower index, as in the scan), by hitTriangle's
+// arithmetic operation for operation, in registers whose lanes are the packet's rays of one dominant axis
+// (testCandidates).
 
 namespace {
 
@@ -402,9 +403,14 @@ void FlatTriangles::candidateMasks(const PacketLanes& lanes, size_t first, size_
         }
         half[part] = bits;
     }
-    for (int lane = 0; lane < kPacketSize; ++lane)
-        candidates[lane] = static_cast<uint32_t>(half[0][lane]) |
-                           static_cast<uint64_t>(static_cast<uint32_t>(half[1][lane])) << 32;
+    // The triangle a ray leaves is never hit (the double test skips it), so it is no candidate either.
+    for (int lane = 0; lane < kPacketSize; ++lane) {
+        const uint64_t leaves = static_cast<uint64_t>(lanes.originTriangle[lane]) - first;
+        const uint64_t leavesBit = leaves < count ? uint64_t(1) << leaves : 0;
+        candidates[lane] = (static_cast<uint32_t>(half[0][lane]) |
+                            static_cast<uint64_t>(static_cast<uint32_t>(half[1][lane])) << 32) &
+                           ~leavesBit;
+    }
 }
 
 template <int Kz, bool AnyHit>
@@ -424,14 +430,13 @@ void FlatTriangles::testCandidates(const PacketLanes& lanes, const uint64_t* can
             triangles |= own;
         }
         DoubleV ox, oy, oz, sx, sy, sz, laneT, laneV, laneW, laneDet;
-        IntV laneIndex, skipped;
+        IntV laneIndex;
         loadLanes(lanes.origin[kx] + part, ox);
         loadLanes(lanes.origin[ky] + part, oy);
         loadLanes(lanes.origin[Kz] + part, oz);
         loadLanes(lanes.shear[0] + part, sx);
         loadLanes(lanes.shear[1] + part, sy);
         loadLanes(lanes.shear[2] + part, sz);
-        loadLanes(lanes.originTriangle + part, skipped);
         loadLanes(best.t + part, laneT);
         loadLanes(best.v + part, laneV);
         loadLanes(best.w + part, laneW);
@@ -456,7 +461,7 @@ void FlatTriangles::testCandidates(const PacketLanes& lanes, const uint64_t* can
             const DoubleV t = (u * (sz * az) + v * (sz * bz) + w * (sz * cz)) / det;
             const IntV index = IntV{} + static_cast<int64_t>(first + static_cast<size_t>(k));
             const IntV closer = ((laneCandidates >> k & 1) != 0) & ~(negative & positive) & (det != 0) &
-                                (t > 0) & (index != skipped) & (t < laneT);
+                                (t > 0) & (t < laneT);
             laneIndex = closer ? index : laneIndex;
             if constexpr (!AnyHit) {
                 laneT = closer ? t : laneT;

@@ -61,7 +61,7 @@ private:
     // The prefilter's per-ray inputs; false when no ray of the packet can use it.
     bool prepareLanes(const Ray* rays, int count, PacketLanes& lanes) const;
     // Bit k of candidates[lane] is set unless the prefilter proves that the double test misses triangle
-    // first + k (k < count <= kGroupSize) for that lane's ray.
+    // first + k (k < count <= kGroupSize) for that lane's ray, or it is the triangle the ray leaves.
     void candidateMasks(const PacketLanes& lanes, size_t first, size_t count, uint64_t* candidates) const;
     // The double test of the open rays (bits of open) of dominant axis Kz against their candidates in the
     // group from triangle first: updates each one's closest hit (AnyHit: marks any hit before tMax).
