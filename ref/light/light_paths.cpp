@@ -23,6 +23,7 @@ struct LightWavefront {
     std::vector<Photon>
         photonsByGeneration;             // generation-major: every path's first photon, then the second...
     std::vector<uint32_t> photonOffset;  // per path of the call: where its photons go, then a cursor
+    std::vector<uint32_t> pathOrder;     // photonsByGeneration's indices in path order
 };
 
 thread_local LightWavefront wavefront;
@@ -83,12 +84,13 @@ void traceLightPaths(const SceneGeometry& geometry, uint64_t seed, uint64_t iter
         std::swap(w.rays, w.survivingRays);
     }
     // Back to path order: a path's photons are its generations 1, 2, ... in turn, after the photons of the
-    // paths before it (the prefix sum of the counts).
+    // paths before it (the prefix sum of the counts). The order is built as indices first, so that the
+    // photons are copied once, appended without being constructed before.
     for (uint32_t path = 0; path < pathCount; ++path) w.photonOffset[path + 1] += w.photonOffset[path];
-    const size_t base = photons.size();
-    photons.resize(base + w.photonsByGeneration.size());
-    for (const Photon& photon : w.photonsByGeneration)
-        photons[base + w.photonOffset[photon.lightPathIndex - firstPath]++] = photon;
+    w.pathOrder.resize(w.photonsByGeneration.size());
+    for (uint32_t k = 0; k < w.photonsByGeneration.size(); ++k)
+        w.pathOrder[w.photonOffset[w.photonsByGeneration[k].lightPathIndex - firstPath]++] = k;
+    for (uint32_t k : w.pathOrder) photons.push_back(w.photonsByGeneration[k]);
 }
 
 }  // namespace bdpm
