@@ -316,7 +316,8 @@ void benchBvh(const BenchContext& context) {
     const std::vector<double> meshRatios =
         compare("rays onto the field, closest hit", meshRays, meshContenders, 0, runs);
 
-    // The crossover: the Cornell box subdivided, flat scan against wide BVH on its diffuse rays.
+    // The crossover: the Cornell box subdivided, flat scan (single rays, and the packets the wavefronts cast)
+    // against wide BVH on its diffuse rays.
     std::printf("\n== Flat scan / wide BVH crossover: the Cornell box subdivided, diffuse rays ==\n");
     for (int split = 0; split <= 2; ++split) {
         // Halving the box's triangles in one pass and subdividing: 32, 64, 128, 256, 512 triangles.
@@ -344,8 +345,10 @@ void benchBvh(const BenchContext& context) {
             const WideBvh wideN(Bvh(triangles, WideBvh::kLeafOptions));
             char title[96];
             std::snprintf(title, sizeof title, "%zu triangles", triangles.size());
-            compare(title, rays, {closestHit("8-wide BVH", wideN), closestHit("flat SIMD scan", flatN)}, 0,
-                    runs);
+            compare(title, rays,
+                    {closestHit("8-wide BVH", wideN), closestHit("flat SIMD scan", flatN),
+                     closestHitPackets("flat scan, 16-ray packets", flatN)},
+                    0, runs);
         }
     }
     std::printf("the scenes use the flat scan up to %zu triangles (RayCaster::kFlatTriangleLimit)\n",
