@@ -1,12 +1,15 @@
 // Camera paths (BMCRT, backward) with diffuse depth BDD and their merging with the photons
 // [paper_notes.md section 1, "Camera paths" and "Merging"], in two steps so that a batch of paths is traced
-// (T_C) before its grid queries run (T_M): traceCameraJob (camera_wavefront.h) records where the paths
-// merge, mergeAtVertex runs one such query.
+// (T_C) before its grid queries run (T_M): traceCameraVertices records where a path merges,
+// mergeAtVertex runs one such query.
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
+#include "ref/core/rng.h"
+#include "ref/core/sampling.h"
+#include "ref/light/direct_light.h"
 #include "ref/photon/photon_grid.h"
 #include "ref/scene/scene_geometry.h"
 
@@ -48,6 +51,40 @@ struct MergeVertex {
     double scale = 0;
     int vertex = 1;  // k, 1-based
 };
+
+// Traces the camera path starting at primaryRay up to x_{BDD+1}, appending its merge vertices in vertex
+// order to `merges`. Returns the direct light of x_1..x_BDD by shadow rays (DirectLight::NextEvent; 0 with
+// photons): a part of every F(l_i, c) alike, W_k (rho/pi) (Phi/(4 pi)) cos / d^2 summed over k.
+inline double traceCameraVertices(const SceneGeometry& geometry, const MergeSettings& settings, Ray ray,
+                                  PathRng& rng, CameraTraceCounters& counters,
+                                  std::vector<MergeVertex>& merges) {
+    const double kernel = 1.0 / (kPi * settings.radius * settings.radius);
+    const bool directByShadowRay = settings.directLight == DirectLight::NextEvent;
+    double throughput = 1.0;
+    double direct = 0.0;
+    for (int vertex = 1; vertex <= settings.diffuseDepth + 1; ++vertex) {
+        // Find the next vertex x_k.
+        ++counters.rays;
+        SurfacePoint surface;
+        if (!geometry.intersect(ray, surface)) break;
+        const bool lastVertex = vertex == settings.diffuseDepth + 1;
+        if (directByShadowRay && !lastVertex) {
+            // Direct light at x_k by a shadow ray: the same for every light path.
+            direct += throughput * directRadiance(geometry, surface, counters.shadowRays);
+        } else {
+            // Merge with the photons in the integration sphere around x_k (later, in mergeAtVertex).
+            merges.push_back({surface.position, surface.frontNormal,
+                              throughput * surface.albedo * kInvPi * kernel, vertex});
+        }
+        if (lastVertex) break;
+        // Scatter diffusely: the cosine-weighted Lambert bounce multiplies the throughput by rho.
+        const double u0 = rng.uniform(), u1 = rng.uniform();
+        throughput *= surface.albedo;
+        ray = spawnRay(surface.position, surface.frontNormal,
+                       sampleCosineHemisphere(surface.frontNormal, u0, u1), surface.triangle);
+    }
+    return direct;
+}
 
 // The grid query of one merge vertex. Calls onContribution(lightPathIndex, value) for every merged photon,
 // value = scale * power being its part of F(l_i, c); returns the sum of the values.

@@ -17,10 +17,8 @@ enum class RayCasterKind { Automatic, Flat, WideBvh, BinaryBvh };
 class RayCaster {
 public:
     // The crossover measured by `bdpm_bench bvh` (paper_notes.md, "Speed"): up to this many
-    // triangles testing all of them in 16-ray packets, as the wavefronts cast them, beats the tree's
-    // traversal (x1.39 at 220 triangles, x1.04 at 352). Single rays cross over near 88 triangles; they
-    // come from the reference path tracer and the first-hit pass, not from the timed pipeline.
-    static constexpr size_t kFlatTriangleLimit = 256;
+    // triangles testing all of them beats the tree's traversal.
+    static constexpr size_t kFlatTriangleLimit = 64;
 
     // Rays per packet of the flat scan's float prefilter.
     static constexpr int kPacketSize = FlatTriangles::kPacketSize;

@@ -19,9 +19,7 @@ struct LightTraceCounters {
 
 // Traces light paths [firstPath, firstPath + pathCount) of the iteration and appends their photons
 // in path order. Each path starts at the point light with power Phi, leaves a photon at every hit
-// (generation 1 at the first) and survives each bounce with probability rho, power unchanged. The paths
-// advance together, one bounce at a time, their rays cast in packets (a wavefront); the photons are those
-// of tracing the paths one by one.
+// (generation 1 at the first) and survives each bounce with probability rho, power unchanged.
 void traceLightPaths(const SceneGeometry& geometry, uint64_t seed, uint64_t iteration, uint32_t firstPath,
                      uint32_t pathCount, std::vector<Photon>& photons, LightTraceCounters& counters);
 

@@ -1,11 +1,11 @@
 #include "ref/render/bdpm_renderer.h"
 
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
-
-#include "ref/core/thread_cpu_clock.h"
 
 namespace bdpm {
 namespace {
@@ -14,6 +14,13 @@ using Clock = std::chrono::steady_clock;
 
 double secondsBetween(Clock::time_point start, Clock::time_point end) {
     return std::chrono::duration<double>(end - start).count();
+}
+
+// CPU time of the calling thread (a system call of well under a microsecond: read per job, never per query).
+double threadCpuSeconds() {
+    timespec now;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+    return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
 }
 
 // What two consecutive readings of threadCpuSeconds() measure: the median of 101 pairs.
@@ -51,25 +58,6 @@ struct alignas(64) ThreadTally {
     CameraTraceCounters cameraCounters;
     uint64_t cameraPaths = 0;
 };
-
-// Adds to each pixel of the job its share of the job's camera time: its closest-hit rays times the job's CPU
-// time per closest-hit ray (the time outside the shadow stages: primary rays, bounces, hit points, merge
-// vertices) plus its shadow rays times the shadow stages' time per shadow ray.
-void apportionCameraTime(const CameraWavefront& wavefront, int firstPixel,
-                         std::vector<double>& cameraSeconds) {
-    uint64_t rays = 0, shadowRays = 0;
-    for (size_t k = 0; k < wavefront.pixelRays.size(); ++k) {
-        rays += wavefront.pixelRays[k];
-        shadowRays += wavefront.pixelShadowRays[k];
-    }
-    const double shadowSeconds = std::max(0.0, wavefront.shadowCpuSeconds);
-    const double hitSeconds = std::max(0.0, wavefront.cpuSeconds - shadowSeconds);
-    const double perRay = rays > 0 ? hitSeconds / static_cast<double>(rays) : 0.0;
-    const double perShadowRay = shadowRays > 0 ? shadowSeconds / static_cast<double>(shadowRays) : 0.0;
-    for (size_t k = 0; k < wavefront.pixelRays.size(); ++k)
-        cameraSeconds[firstPixel + k] +=
-            perRay * wavefront.pixelRays[k] + perShadowRay * wavefront.pixelShadowRays[k];
-}
 
 }  // namespace
 
@@ -120,9 +108,13 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
         expectedPhotons += photons;
     }
     grid_.reserve(expectedPhotons, static_cast<size_t>(pool_.threadCount()));
-    wavefronts_.resize(pool_.threadCount());
-    for (CameraWavefront& wavefront : wavefronts_)
-        wavefront.reserve(pathsPerJob, kPixelsPerJob, settings_.diffuseDepth);
+    scratch_.resize(pool_.threadCount());
+    for (CameraScratch& scratch : scratch_) {
+        scratch.merges.reserve(pathsPerJob * (settings_.diffuseDepth + 1));
+        scratch.pathMergeEnd.reserve(pathsPerJob);
+        scratch.pathDirect.reserve(pathsPerJob);
+        scratch.pixelPathCount.reserve(kPixelsPerJob);
+    }
 }
 
 size_t BdpmRenderer::largestJobCameraPaths(const std::vector<double>& cameraRays) {
@@ -182,7 +174,8 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     grid_.build(photonChunks_, merge_.radius, static_cast<size_t>(pool_.threadCount()), parallelFor);
 
     // Camera paths and merging, a job of pixels at a time: first every camera path of the job up to its merge
-    // vertices, as a wavefront (T_C), then the grid queries in pixel and path order (T_M).
+    // vertices (T_C), then the grid queries in pixel and path order (T_M).
+    const int width = scene.camera.width;
     const int pixelCount = scene.pixelCount();
     const bool timePixels = settings_.timePixels;
     const double inverseLightPaths = 1.0 / static_cast<double>(lightPathCount);
@@ -190,44 +183,62 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     progress.beginPhase(IterationProgress::Phase::CameraPaths, cameraJobs);
     pool_.run(cameraJobs, [&](size_t job, int thread) {
         ThreadTally& tally = tallies[thread];
-        CameraWavefront& wavefront = wavefronts_[thread];
+        CameraScratch& scratch = scratch_[thread];
         const int firstPixel = static_cast<int>(job) * kPixelsPerJob;
         const int endPixel = std::min(pixelCount, firstPixel + kPixelsPerJob);
+        scratch.merges.clear();
+        scratch.pathMergeEnd.clear();
+        scratch.pathDirect.clear();
+        scratch.pixelPathCount.clear();
         tally.camera.time([&] {
-            wavefront.pixelPathCount.clear();
-            for (int pixel = firstPixel; pixel < endPixel; ++pixel)
-                wavefront.pixelPathCount.push_back(cameraPathsOfPixel(pixel, iteration));
-            traceCameraJob(geometry_, merge_, camera_, settings_.seed, static_cast<uint64_t>(iteration),
-                           firstPixel, timePixels, wavefront, tally.cameraCounters);
+            for (int pixel = firstPixel; pixel < endPixel; ++pixel) {
+                const int pathCount = cameraPathsOfPixel(pixel, iteration);
+                scratch.pixelPathCount.push_back(pathCount);
+                // The per-pixel timers cover the pixel's camera paths (here) and its queries (below) in
+                // thread CPU time, which a busy machine does not inflate, less what reading the clock costs;
+                // what a pixel costs whatever its rays (rounding, accumulating) is the iteration's fixed
+                // cost.
+                const bool timePixel = timePixels && pathCount > 0;
+                const double pixelStart = timePixel ? threadCpuSeconds() : 0.0;
+                for (int path = 0; path < pathCount; ++path) {
+                    PathRng rng(settings_.seed, static_cast<uint64_t>(iteration), RngRole::CameraPath,
+                                (static_cast<uint64_t>(pixel) << 32) | static_cast<uint64_t>(path));
+                    const double jitterX = rng.uniform(), jitterY = rng.uniform();
+                    const Ray primary =
+                        camera_.generateRay((pixel % width) + jitterX, (pixel / width) + jitterY);
+                    scratch.pathDirect.push_back(traceCameraVertices(geometry_, merge_, primary, rng,
+                                                                     tally.cameraCounters, scratch.merges));
+                    scratch.pathMergeEnd.push_back(static_cast<uint32_t>(scratch.merges.size()));
+                }
+                if (timePixel)
+                    accumulators_.cameraSeconds[pixel] +=
+                        std::max(0.0, threadCpuSeconds() - pixelStart - cpuClockCost_);
+            }
         });
-        // t_C(p) from counted work: the rays of a pixel's camera paths cross the job in packets with other
-        // pixels' rays, so they cannot be clocked one pixel at a time. Each pixel takes its closest-hit and
-        // its shadow rays times the job's measured thread CPU time per ray of each kind.
-        if (timePixels) apportionCameraTime(wavefront, firstPixel, accumulators_.cameraSeconds);
         tally.merge.time([&] {
             const bool directByShadowRay = merge_.directLight == DirectLight::NextEvent;
             size_t path = 0;
             uint32_t merge = 0;
             for (int pixel = firstPixel; pixel < endPixel; ++pixel) {
-                const int pathCount = wavefront.pixelPathCount[pixel - firstPixel];
+                const int pathCount = scratch.pixelPathCount[pixel - firstPixel];
                 if (observer) observer->beginPixel(thread, pixel, pathCount);
                 const bool timePixel = timePixels && pathCount > 0;
                 const double pixelStart = timePixel ? threadCpuSeconds() : 0.0;
                 double pixelSum = 0.0;
                 for (int k = 0; k < pathCount; ++k, ++path) {
                     // sum_i F(l_i, c): the direct light is a part of every F(l_i, c) alike.
-                    const double direct = wavefront.pathDirect[path];
+                    const double direct = scratch.pathDirect[path];
                     double pathSum = lightPathCount * direct;
                     if (observer && directByShadowRay) observer->addToCameraPath(thread, direct);
-                    for (; merge < wavefront.pathMergeEnd[path]; ++merge) {
+                    for (; merge < scratch.pathMergeEnd[path]; ++merge) {
                         if (observer) {
                             pathSum +=
-                                mergeAtVertex(grid_, merge_, wavefront.merges[merge], tally.cameraCounters,
+                                mergeAtVertex(grid_, merge_, scratch.merges[merge], tally.cameraCounters,
                                               [&](uint32_t lightPath, double value) {
                                                   observer->addContribution(thread, lightPath, value);
                                               });
                         } else {
-                            pathSum += mergeAtVertex(grid_, merge_, wavefront.merges[merge],
+                            pathSum += mergeAtVertex(grid_, merge_, scratch.merges[merge],
                                                      tally.cameraCounters, [](uint32_t, double) {});
                         }
                     }

@@ -8,7 +8,6 @@
 #include <vector>
 
 #include "ref/camera/camera_paths.h"
-#include "ref/camera/camera_wavefront.h"
 #include "ref/camera/pinhole.h"
 #include "ref/io/run_schema.h"
 #include "ref/light/light_paths.h"
@@ -109,6 +108,15 @@ public:
     double radius() const { return merge_.radius; }
     int cameraPathsOfPixel(int pixelIndex, int iteration) const;
 
+    // Per-thread buffers of the camera phase: the merge vertices of one job's camera paths, in path order.
+    // A cache line of its own (the threads grow their vectors in the hot loop: no false sharing).
+    struct alignas(64) CameraScratch {
+        std::vector<MergeVertex> merges;
+        std::vector<uint32_t> pathMergeEnd;  // per camera path of the job: end of its merges
+        std::vector<double> pathDirect;      // per camera path: its direct light by shadow rays
+        std::vector<int> pixelPathCount;     // per pixel of the job: N_C of this iteration
+    };
+
 private:
     const SceneGeometry& geometry_;
     RenderSettings settings_;
@@ -117,7 +125,7 @@ private:
     MergeSettings merge_;
     PhotonGrid grid_;
     std::vector<std::vector<Photon>> photonChunks_;
-    std::vector<CameraWavefront> wavefronts_;  // one per thread
+    std::vector<CameraScratch> scratch_;
     PixelAccumulators accumulators_;
     double cpuClockCost_ = 0;  // taken off every per-pixel CPU time
 };

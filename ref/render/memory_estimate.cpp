@@ -212,18 +212,9 @@ MemoryEstimate rendererMemory(const Scene& scene, const RenderSettings& settings
     // PixelAccumulators, and N_C(p) held by the settings of the command and of the renderer.
     estimate.add(kPixelState, pixelCount(scene) * (accumulatorBytesPerPixel() + 2 * sizeof(double)));
     const double pathsPerJob = static_cast<double>(BdpmRenderer::largestJobCameraPaths(settings.cameraRays));
-    // Per path of a job: its merges, merge end, direct light, pixel and index in the pixel; per pixel: N_C
-    // and the two ray counts; and the wavefront's state of at most kWavefrontPaths paths.
-    const double perPath =
-        mergesPerPath(settings) * sizeof(MergeVertex) + 3 * sizeof(uint32_t) + sizeof(double);
-    using Wavefront = CameraWavefront;
-    const double perWavefrontPath = 2 * sizeof(Wavefront::ActivePath) + 3 * sizeof(Ray) +
-                                    sizeof(SurfacePoint) + 2 * sizeof(uint8_t) +
-                                    sizeof(Wavefront::PendingShadow) + sizeof(uint32_t) +
-                                    (settings.diffuseDepth + 1) * sizeof(Wavefront::PendingMerge);
-    const double wavefrontPaths = std::min(pathsPerJob, static_cast<double>(kWavefrontPaths));
-    estimate.add(kCameraBuffers, threads * (pathsPerJob * perPath + wavefrontPaths * perWavefrontPath +
-                                            BdpmRenderer::kPixelsPerJob * 3 * sizeof(int)));
+    const double perPath = mergesPerPath(settings) * sizeof(MergeVertex) + sizeof(uint32_t) + sizeof(double);
+    estimate.add(kCameraBuffers,
+                 threads * (pathsPerJob * perPath + BdpmRenderer::kPixelsPerJob * sizeof(int)));
     return estimate;
 }
 
