@@ -447,21 +447,14 @@ void FlatTriangles::testCandidates(const PacketLanes& lanes, const uint64_t* can
             const int k = __builtin_ctzll(triangles);
             const Triangle& triangle = triangles_[first + static_cast<size_t>(k)];
             // hitTriangle<Kz>'s arithmetic operation for operation, one triangle against these rays.
-            const DoubleV az = component<Kz>(triangle.p0) - oz, bz = component<Kz>(triangle.p1) - oz,
-                          cz = component<Kz>(triangle.p2) - oz;
-            const DoubleV ax = (component<kx>(triangle.p0) - ox) - sx * az;
-            const DoubleV ay = (component<ky>(triangle.p0) - oy) - sy * az;
-            const DoubleV bx = (component<kx>(triangle.p1) - ox) - sx * bz;
-            const DoubleV by = (component<ky>(triangle.p1) - oy) - sy * bz;
-            const DoubleV cx = (component<kx>(triangle.p2) - ox) - sx * cz;
-            const DoubleV cy = (component<ky>(triangle.p2) - oy) - sy * cz;
-            const DoubleV u = cx * by - cy * bx, v = ax * cy - ay * cx, w = bx * ay - by * ax;
-            const IntV negative = (u < 0) | (v < 0) | (w < 0), positive = (u > 0) | (v > 0) | (w > 0);
-            const DoubleV det = u + v + w;
-            const DoubleV t = (u * (sz * az) + v * (sz * bz) + w * (sz * cz)) / det;
+            DoubleV t, v, w, det;
+            const IntV hit = shearedHitLanes(component<kx>(triangle.p0) - ox, component<ky>(triangle.p0) - oy,
+                                             component<Kz>(triangle.p0) - oz, component<kx>(triangle.p1) - ox,
+                                             component<ky>(triangle.p1) - oy, component<Kz>(triangle.p1) - oz,
+                                             component<kx>(triangle.p2) - ox, component<ky>(triangle.p2) - oy,
+                                             component<Kz>(triangle.p2) - oz, sx, sy, sz, t, v, w, det);
             const IntV index = IntV{} + static_cast<int64_t>(first + static_cast<size_t>(k));
-            const IntV closer = ((laneCandidates >> k & 1) != 0) & ~(negative & positive) & (det != 0) &
-                                (t > 0) & (t < laneT);
+            const IntV closer = ((laneCandidates >> k & 1) != 0) & hit & (t < laneT);
             laneIndex = closer ? index : laneIndex;
             if constexpr (!AnyHit) {
                 laneT = closer ? t : laneT;

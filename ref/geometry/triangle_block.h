@@ -79,32 +79,47 @@ struct BlockRay {
     IntV skipped;
 };
 
-// One register's worth of a block, lanes [first, first + kVectorLanes): the hit distance t and the edge
-// functions v, w, det of each lane; the result is the mask of lanes the ray hits with t > 0 (inside, edge
-// functions of one sign with zeros inside; not edge-on; not the ray's origin triangle).
-template <int Kz>
-inline IntV testLanes(const TriangleBlock& block, int first, const BlockRay<Kz>& r, DoubleV& t, DoubleV& v,
-                      DoubleV& w, DoubleV& det, IntV& index) {
-    constexpr int kx = (Kz + 1) % 3, ky = (Kz + 2) % 3;
-    const double sx = r.frame.shearX, sy = r.frame.shearY, sz = r.frame.shearZ;
-    const DoubleV az = load<DoubleV>(block.coordinate[0][Kz] + first) - r.oz;
-    const DoubleV bz = load<DoubleV>(block.coordinate[1][Kz] + first) - r.oz;
-    const DoubleV cz = load<DoubleV>(block.coordinate[2][Kz] + first) - r.oz;
-    const DoubleV ax = (load<DoubleV>(block.coordinate[0][kx] + first) - r.ox) - sx * az;
-    const DoubleV ay = (load<DoubleV>(block.coordinate[0][ky] + first) - r.oy) - sy * az;
-    const DoubleV bx = (load<DoubleV>(block.coordinate[1][kx] + first) - r.ox) - sx * bz;
-    const DoubleV by = (load<DoubleV>(block.coordinate[1][ky] + first) - r.oy) - sy * bz;
-    const DoubleV cx = (load<DoubleV>(block.coordinate[2][kx] + first) - r.ox) - sx * cz;
-    const DoubleV cy = (load<DoubleV>(block.coordinate[2][ky] + first) - r.oy) - sy * cz;
-    const DoubleV u = cx * by - cy * bx;
-    v = ax * cy - ay * cx;
-    w = bx * ay - by * ax;
+// watertight.h's test in lanes, operation for operation (hitTriangle after the translation): from the
+// vertices a, b, c translated to the ray origin, components along kx, ky and Kz, and the shear. Sets the edge
+// functions v, w, det and the hit distance t of each lane and returns the mask of lanes hit with t > 0 (edge
+// functions of one sign with zeros inside; not edge-on). The flat scan's lanes are triangles (one ray), the
+// packets' lanes are rays (one triangle).
+inline IntV shearedHitLanes(DoubleV ax, DoubleV ay, DoubleV az, DoubleV bx, DoubleV by, DoubleV bz,
+                            DoubleV cx, DoubleV cy, DoubleV cz, DoubleV sx, DoubleV sy, DoubleV sz,
+                            DoubleV& t, DoubleV& v, DoubleV& w, DoubleV& det) {
+    const DoubleV shearedAx = ax - sx * az, shearedAy = ay - sy * az;
+    const DoubleV shearedBx = bx - sx * bz, shearedBy = by - sy * bz;
+    const DoubleV shearedCx = cx - sx * cz, shearedCy = cy - sy * cz;
+    const DoubleV u = shearedCx * shearedBy - shearedCy * shearedBx;
+    v = shearedAx * shearedCy - shearedAy * shearedCx;
+    w = shearedBx * shearedAy - shearedBy * shearedAx;
     const IntV negative = (u < 0) | (v < 0) | (w < 0);
     const IntV positive = (u > 0) | (v > 0) | (w > 0);
     det = u + v + w;
     t = (u * (sz * az) + v * (sz * bz) + w * (sz * cz)) / det;
+    return ~(negative & positive) & (det != 0) & (t > 0);
+}
+
+// One register's worth of a block, lanes [first, first + kVectorLanes): the hit distance t and the edge
+// functions v, w, det of each lane; the result is the mask of lanes the ray hits with t > 0 (shearedHitLanes)
+// that are not the ray's origin triangle.
+template <int Kz>
+inline IntV testLanes(const TriangleBlock& block, int first, const BlockRay<Kz>& r, DoubleV& t, DoubleV& v,
+                      DoubleV& w, DoubleV& det, IntV& index) {
+    constexpr int kx = (Kz + 1) % 3, ky = (Kz + 2) % 3;
+    const DoubleV shear[3] = {DoubleV{} + r.frame.shearX, DoubleV{} + r.frame.shearY,
+                              DoubleV{} + r.frame.shearZ};
+    DoubleV translated[3][3];  // [vertex][kx, ky, Kz]
+    for (int vertex = 0; vertex < 3; ++vertex) {
+        translated[vertex][0] = load<DoubleV>(block.coordinate[vertex][kx] + first) - r.ox;
+        translated[vertex][1] = load<DoubleV>(block.coordinate[vertex][ky] + first) - r.oy;
+        translated[vertex][2] = load<DoubleV>(block.coordinate[vertex][Kz] + first) - r.oz;
+    }
+    const IntV hit = shearedHitLanes(translated[0][0], translated[0][1], translated[0][2], translated[1][0],
+                                     translated[1][1], translated[1][2], translated[2][0], translated[2][1],
+                                     translated[2][2], shear[0], shear[1], shear[2], t, v, w, det);
     index = load<IntV>(block.index + first);
-    return ~(negative & positive) & (det != 0) & (t > 0) & (index != r.skipped);
+    return hit & (index != r.skipped);
 }
 
 }  // namespace simd
