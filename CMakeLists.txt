@@ -20,7 +20,8 @@ if(BDPM_NATIVE)
 endif()
 
 # AddressSanitizer + UndefinedBehaviorSanitizer for CI (build folder build-sanitize, `make test-sanitize`):
-# -O1 -g with assertions on, and the first error aborts the test (no recovery).
+# -O1 with line tables (-g1: the reports keep file and line, and the build takes far less than with full
+# debug information), assertions on, and the first error aborts the test (no recovery).
 # GCC's "undefined" leaves out float-cast-overflow (a NaN or huge float converted to an integer): named here.
 option(BDPM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 # libFuzzer (clang only): `make fuzz` configures build-fuzz with clang++ and BDPM_FUZZ=ON, builds bdpm_fuzz and
@@ -35,7 +36,7 @@ if(BDPM_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,${BDPM_SANITIZERS} -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${BDPM_SANITIZERS})
 elseif(BDPM_SANITIZE)
-  set(CMAKE_CXX_FLAGS_RELEASE "-O1 -g")
+  set(CMAKE_CXX_FLAGS_RELEASE "-O1 -g1")
   add_compile_options(-fsanitize=${BDPM_SANITIZERS} -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${BDPM_SANITIZERS})
 endif()
@@ -113,6 +114,10 @@ enable_testing()
 file(GLOB BDPM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
 add_executable(bdpm_tests ${BDPM_TEST_SOURCES})
 target_link_libraries(bdpm_tests PRIVATE bdpm_ref bdpm_verify bdpm_fuzz_targets Catch2::Catch2)
+# Catch2's single header parsed once, not in each of the test files (test_main.cpp defines the runner, so it
+# includes the header itself).
+target_precompile_headers(bdpm_tests PRIVATE <catch2/catch.hpp>)
+set_source_files_properties(${CMAKE_SOURCE_DIR}/tests/test_main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 target_compile_definitions(bdpm_tests PRIVATE BDPM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   BDPM_BINARY_DIR="${CMAKE_BINARY_DIR}")
 if(BDPM_MPI)
@@ -127,8 +132,11 @@ if(BDPM_SANITIZE)
   # under the sanitizers in the short render, determinism and command-line tests. [ci] is the timed gate.
   # A single allocation above 2 GiB aborts (no test needs one): what bounds the fuzz tests' allocations here,
   # where AddressSanitizer owns operator new and the allocation probe cannot count. [resident] compares the
-  # memory estimate with the measured peak resident memory, which ASan's shadow and redzones inflate.
-  catch_discover_tests(bdpm_tests TEST_SPEC "~[ci]~[analytic]~[bias]~[prediction]~[resident]"
+  # memory estimate with the measured peak resident memory, which ASan's shadow and redzones inflate. [edge]
+  # judges every claim at the edge of its band on three noise seeds (66 judgements, a third of the
+  # sanitizers' time): the same judging code runs under the sanitizers once per claim in the tests that break
+  # each claim.
+  catch_discover_tests(bdpm_tests TEST_SPEC "~[ci]~[analytic]~[bias]~[prediction]~[resident]~[edge]"
     PROPERTIES ENVIRONMENT "ASAN_OPTIONS=max_allocation_size_mb=2048")
 else()
   # The verifier's ci profile measures iteration times, so it runs alone (RUN_SERIAL): the CI gate.

@@ -316,8 +316,8 @@ void benchBvh(const BenchContext& context) {
     const std::vector<double> meshRatios =
         compare("rays onto the field, closest hit", meshRays, meshContenders, 0, runs);
 
-    // The crossover: the Cornell box subdivided, flat scan (single rays, and the 16-ray packets a wavefront
-    // would cast) against wide BVH on its diffuse rays.
+    // The crossover: the Cornell box subdivided, flat scan (single rays, and the packets the wavefronts cast)
+    // against wide BVH on its diffuse rays.
     std::printf("\n== Flat scan / wide BVH crossover: the Cornell box subdivided, diffuse rays ==\n");
     for (int split = 0; split <= 2; ++split) {
         // Halving the box's triangles in one pass and subdividing: 32, 64, 128, 256, 512 triangles.

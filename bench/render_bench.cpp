@@ -1,8 +1,9 @@
 // Whole BDPM iterations at the speed settings (paper_notes.md section 8) (Cornell box 256x256, N_L = 65536,
 // one camera path per pixel, direct light by shadow rays, R = 0.0026): rays/s, iterations/s, the phase split,
 // the 1 -> 2 thread speed-up, the first iteration against a steady one, the pipeline with each ray caster,
-// and, given a baseline `bdpm` (BDPM_BASELINE=/path/to/old/bdpm), the ratio of iterations/s to it measured in
-// interleaved runs of both binaries.
+// each for the one-path renderer (--pipeline paths) and the wavefront, interleaved; and, given a baseline
+// `bdpm` (BDPM_BASELINE=/path/to/old/bdpm), the ratio of iterations/s to it measured in interleaved runs of
+// the binaries.
 #include <time.h>
 
 #include <cstdio>
@@ -24,8 +25,9 @@ constexpr double kRadiusFraction = 0.0026;
 constexpr int kSteadyIterations = 8;  // measured after the first
 constexpr int kBaselineIterations = 12;
 
-RenderSettings pipelineSettings(const Scene& scene, uint64_t seed) {
+RenderSettings pipelineSettings(const Scene& scene, uint64_t seed, RenderPipeline pipeline) {
     RenderSettings settings;
+    settings.pipeline = pipeline;
     settings.lightPathCount = kLightPaths;
     settings.radiusFraction = kRadiusFraction;
     settings.diffuseDepth = 1;
@@ -48,9 +50,9 @@ struct RunResult {
     IterationRecord steady;  // one steady iteration's record (counters, phase times)
 };
 
-RunResult renderRun(const SceneGeometry& geometry, int threads, uint64_t seed) {
+RunResult renderRun(const SceneGeometry& geometry, int threads, uint64_t seed, RenderPipeline pipeline) {
     ThreadPool pool(threads);
-    BdpmRenderer renderer(geometry, pipelineSettings(geometry.scene(), seed), pool);
+    BdpmRenderer renderer(geometry, pipelineSettings(geometry.scene(), seed, pipeline), pool);
     RunResult result;
     result.firstWall = renderer.renderIteration(0).wallSeconds;
     std::vector<double> walls, cpus;
@@ -66,13 +68,14 @@ RunResult renderRun(const SceneGeometry& geometry, int threads, uint64_t seed) {
 }
 
 // Median steady iteration wall time of one `bdpm render` run of the given binary (iteration 0 left out).
-double binaryIterationSeconds(const std::string& binary, const std::string& sourceDir, int threads) {
+double binaryIterationSeconds(const std::string& binary, const std::string& sourceDir, int threads,
+                              const std::string& extraOptions = "") {
     const std::string out = "/tmp/bdpm_bench_pipeline";
     const std::string command =
         "'" + binary + "' render '" + sourceDir + "/scenes/cornell_paper.scene' --out " + out +
         " --iterations " + std::to_string(kBaselineIterations) + " --light-paths " +
         std::to_string(kLightPaths) + " --camera-paths 1 --direct shadow --radius 0.0026 --threads " +
-        std::to_string(threads) + " > /dev/null 2>&1";
+        std::to_string(threads) + extraOptions + " > /dev/null 2>&1";
     const int status = std::system(command.c_str());
     if (status != 0) throw std::runtime_error("pipeline benchmark: failed: " + command);
     const Json summary = readJsonFile(out + "/render.json");
@@ -82,21 +85,11 @@ double binaryIterationSeconds(const std::string& binary, const std::string& sour
     return median(walls);
 }
 
-}  // namespace
-
-void benchRender(const BenchContext& context) {
-    Scene scene = parseSceneFile(context.sourceDir + "/scenes/cornell_paper.scene");
-    scene.camera.width = scene.camera.height = 256;
-    const SceneGeometry geometry(scene);
-    std::printf(
-        "\n== BDPM pipeline: Cornell box 256x256, BDD = 1, --direct shadow, R = %.4f, N_L = %u, N_C = 1; "
-        "first iteration + %d steady per run, medians of %d runs ==\n",
-        kRadiusFraction, kLightPaths, kSteadyIterations, context.runs);
+// The steady-state figures of one pipeline over the runs.
+struct PipelineFigures {
     std::vector<double> wall1, wall2, cpu1, speedup, firstRatio, rays1, shareL, shareC, shareM, tested, found;
-    for (int run = 0; run < context.runs; ++run) {
-        // One run on 1 thread then on 2: the speed-up is measured within one run.
-        const RunResult single = renderRun(geometry, 1, 100 + run);
-        const RunResult dual = renderRun(geometry, 2, 100 + run);
+
+    void add(const RunResult& single, const RunResult& dual) {
         wall1.push_back(single.steadyWall);
         wall2.push_back(dual.steadyWall);
         cpu1.push_back(single.steadyCpu);
@@ -111,32 +104,75 @@ void benchRender(const BenchContext& context) {
         tested.push_back(static_cast<double>(s.photonsTested) / s.queries);
         found.push_back(static_cast<double>(s.photonsFound) / s.queries);
     }
-    std::printf(
-        "1 thread:  %.4f s per iteration, %.1f iterations/s (CPU %.4f s per iteration), %.2f Mrays/s "
-        "(light + camera + shadow)\n",
-        median(wall1), 1 / median(wall1), median(cpu1), median(rays1) * 1e-6);
-    std::printf("2 threads: %.4f s per iteration, %.1f iterations/s\n", median(wall2), 1 / median(wall2));
-    std::printf("phase split T_L / T_C / T_M (1 thread): %.1f%% / %.1f%% / %.1f%%\n", 100 * median(shareL),
-                100 * median(shareC), 100 * median(shareM));
-    std::printf("photons tested per query %.2f, found per query %.2f\n", median(tested), median(found));
-    std::printf("1 -> 2 thread speed-up: %.2f; first iteration / steady one (1 thread): %.2f\n",
-                median(speedup), median(firstRatio));
-    std::printf("target: 2 threads >= 1.9x one: %s\n", median(speedup) >= 1.9 ? "PASS" : "FAIL");
-    std::printf("target: first iteration <= 1.5x a steady one: %s\n",
-                median(firstRatio) <= 1.5 ? "PASS" : "FAIL");
 
-    // The same pipeline with each ray caster, interleaved: the crossover as the pipeline sees it.
+    void print(const char* name) const {
+        std::printf("-- %s\n", name);
+        std::printf(
+            "1 thread:  %.4f s per iteration, %.1f iterations/s (CPU %.4f s per iteration), %.2f Mrays/s "
+            "(light + camera + shadow)\n",
+            median(wall1), 1 / median(wall1), median(cpu1), median(rays1) * 1e-6);
+        std::printf("2 threads: %.4f s per iteration, %.1f iterations/s\n", median(wall2), 1 / median(wall2));
+        std::printf("phase split T_L / T_C / T_M (1 thread): %.1f%% / %.1f%% / %.1f%%\n", 100 * median(shareL),
+                    100 * median(shareC), 100 * median(shareM));
+        std::printf("photons tested per query %.2f, found per query %.2f\n", median(tested), median(found));
+        std::printf("1 -> 2 thread speed-up: %.2f; first iteration / steady one (1 thread): %.2f\n",
+                    median(speedup), median(firstRatio));
+        std::printf("target: 2 threads >= 1.9x one: %s\n", median(speedup) >= 1.9 ? "PASS" : "FAIL");
+        std::printf("target: first iteration <= 1.5x a steady one: %s\n",
+                    median(firstRatio) <= 1.5 ? "PASS" : "FAIL");
+    }
+};
+
+constexpr RenderPipeline kPipelines[] = {RenderPipeline::Paths, RenderPipeline::Wavefront};
+constexpr const char* kPipelineNames[] = {"one path at a time (--pipeline paths, the default)",
+                                          "wavefront (--pipeline wavefront)"};
+
+}  // namespace
+
+void benchRender(const BenchContext& context) {
+    Scene scene = parseSceneFile(context.sourceDir + "/scenes/cornell_paper.scene");
+    scene.camera.width = scene.camera.height = 256;
+    const SceneGeometry geometry(scene);
+    std::printf(
+        "\n== BDPM pipeline: Cornell box 256x256, BDD = 1, --direct shadow, R = %.4f, N_L = %u, N_C = 1; "
+        "first iteration + %d steady per run, medians of %d runs, the two pipelines interleaved ==\n",
+        kRadiusFraction, kLightPaths, kSteadyIterations, context.runs);
+    PipelineFigures figures[2];
+    std::vector<double> wavefrontOverPaths1, wavefrontOverPaths2;
+    for (int run = 0; run < context.runs; ++run) {
+        // One run on 1 thread then on 2 of each pipeline: the speed-ups are measured within one run.
+        RunResult single[2], dual[2];
+        for (int k = 0; k < 2; ++k) {
+            single[k] = renderRun(geometry, 1, 100 + run, kPipelines[k]);
+            dual[k] = renderRun(geometry, 2, 100 + run, kPipelines[k]);
+            figures[k].add(single[k], dual[k]);
+        }
+        wavefrontOverPaths1.push_back(single[0].steadyWall / single[1].steadyWall);
+        wavefrontOverPaths2.push_back(dual[0].steadyWall / dual[1].steadyWall);
+    }
+    for (int k = 0; k < 2; ++k) figures[k].print(kPipelineNames[k]);
+    std::printf(
+        "wavefront / one-path iterations per second: x%.2f on 1 thread, x%.2f on 2 (medians of "
+        "per-run ratios)\n",
+        median(wavefrontOverPaths1), median(wavefrontOverPaths2));
+
+    // The same pipelines with each ray caster, interleaved: the crossover as the pipeline sees it.
     std::printf("pipeline CPU time per iteration (1 thread) with each ray caster, interleaved:\n");
     const RayCasterKind kinds[] = {RayCasterKind::Flat, RayCasterKind::WideBvh, RayCasterKind::BinaryBvh};
     const char* names[] = {"flat SIMD scan", "8-wide BVH", "binary BVH"};
-    std::vector<std::vector<double>> kindCpu(3);
+    std::vector<std::vector<double>> kindCpu(6);
     std::vector<std::unique_ptr<SceneGeometry>> geometries;
     for (RayCasterKind kind : kinds) geometries.emplace_back(new SceneGeometry(scene, kind));
     for (int run = 0; run < context.runs; ++run)
-        for (int k = 0; k < 3; ++k) kindCpu[k].push_back(renderRun(*geometries[k], 1, 300 + run).steadyCpu);
-    for (int k = 0; k < 3; ++k) std::printf("  %-16s %.4f s\n", names[k], median(kindCpu[k]));
+        for (int k = 0; k < 3; ++k)
+            for (int p = 0; p < 2; ++p)
+                kindCpu[2 * k + p].push_back(
+                    renderRun(*geometries[k], 1, 300 + run, kPipelines[p]).steadyCpu);
+    for (int k = 0; k < 3; ++k)
+        std::printf("  %-16s paths %.4f s, wavefront %.4f s\n", names[k], median(kindCpu[2 * k]),
+                    median(kindCpu[2 * k + 1]));
 
-    // Against a baseline binary, interleaved runs of both.
+    // Against a baseline binary, interleaved runs of the three.
     const char* baseline = std::getenv("BDPM_BASELINE");
     const std::string current = context.binaryDir + "/bdpm";
     if (!baseline) {
@@ -144,19 +180,26 @@ void benchRender(const BenchContext& context) {
         return;
     }
     for (int threads : {1, 2}) {
-        std::vector<double> ratios, baseWalls, ourWalls;
+        std::vector<double> baseWalls, ourWalls[2], ratios[2];
         for (int run = 0; run < context.runs; ++run) {
             const double base = binaryIterationSeconds(baseline, context.sourceDir, threads);
-            const double ours = binaryIterationSeconds(current, context.sourceDir, threads);
             baseWalls.push_back(base);
-            ourWalls.push_back(ours);
-            ratios.push_back(base / ours);
+            for (int k = 0; k < 2; ++k) {
+                const std::string option = k == 0 ? " --pipeline paths" : " --pipeline wavefront";
+                const double ours = binaryIterationSeconds(current, context.sourceDir, threads, option);
+                ourWalls[k].push_back(ours);
+                ratios[k].push_back(base / ours);
+            }
         }
-        std::printf(
-            "bdpm render vs %s, %d thread(s): %.1f vs %.1f iterations/s, x%.2f (median of per-run ratios)\n",
-            baseline, threads, 1 / median(ourWalls), 1 / median(baseWalls), median(ratios));
-        std::printf("target: >= 2.5x the baseline's iterations/s on %d thread(s): %s\n", threads,
-                    median(ratios) >= 2.5 ? "PASS" : "FAIL");
+        for (int k = 0; k < 2; ++k) {
+            std::printf(
+                "bdpm render%s vs %s, %d thread(s): %.1f vs %.1f iterations/s, x%.2f (median of "
+                "per-run ratios)\n",
+                k == 0 ? " --pipeline paths" : " --pipeline wavefront", baseline, threads,
+                1 / median(ourWalls[k]), 1 / median(baseWalls), median(ratios[k]));
+            std::printf("target: >= 2.5x the baseline's iterations/s on %d thread(s): %s\n", threads,
+                        median(ratios[k]) >= 2.5 ? "PASS" : "FAIL");
+        }
     }
 }
 

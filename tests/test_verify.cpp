@@ -520,15 +520,15 @@ void checkEdgeCases(size_t part) {
 }  // namespace
 
 TEST_CASE("verify: every claim with its truth on the edge of its band is undecided, never failed (1 of 3)",
-          "[verify]") {
+          "[verify][edge]") {
     checkEdgeCases(0);
 }
 TEST_CASE("verify: every claim with its truth on the edge of its band is undecided, never failed (2 of 3)",
-          "[verify]") {
+          "[verify][edge]") {
     checkEdgeCases(1);
 }
 TEST_CASE("verify: every claim with its truth on the edge of its band is undecided, never failed (3 of 3)",
-          "[verify]") {
+          "[verify][edge]") {
     checkEdgeCases(2);
 }
 

@@ -178,14 +178,16 @@ int runExperiment(const Profile& profile, const std::string& scene, const std::s
     manifest["paper_sweep"] = Json(profile.paperSweep);
     manifest["fractional_sweep"] = Json(profile.fractionalSweep);
     manifest["direct"] = profile.direct;
+    manifest["pipeline"] = profile.pipeline;
     manifest["eps"] = profile.eps;
 
     for (double radius : profile.radii) {
         const std::string dir = radiusFolder(out, radius);
         const std::string at = " (R = " + number(radius) + ")";
         makeFolder(dir + "/" + kMaps);
-        const std::vector<std::string> common = {"--radius", number(radius), "--bdd",     "1",
-                                                 "--direct", profile.direct, "--threads", threads};
+        const std::vector<std::string> common = {"--radius",   number(radius),  "--bdd",     "1",
+                                                 "--direct",   profile.direct,  "--threads", threads,
+                                                 "--pipeline", profile.pipeline};
         auto with = [&](std::vector<std::string> args) {
             args.insert(args.end(), common.begin(), common.end());
             return args;

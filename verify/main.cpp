@@ -32,9 +32,11 @@ double numberOption(const std::string& option, const std::string& text) {
 const char* kUsage =
     "usage: bdpm-verify run --profile {ci,default,paper} SCENE OUT [--seed S] [--bdpm PATH]\n"
     "                       [--direct shadow|photons] [--smooth R] [--smooth-tolerance K]\n"
+    "                       [--pipeline paths|wavefront]\n"
     "       bdpm-verify check OUT\n"
     "       bdpm-verify report OUT\n"
-    "check prints one line per sub-claim (PASS, FAIL, UNDECIDED or SKIP, the statistic, the band, the power)\n"
+    "check prints one line per sub-claim (PASS, FAIL, UNDECIDED or SKIP, the statistic, the band, the "
+    "power)\n"
     "and exits 0 when every sub-claim is PASS or SKIP, 1 when one FAILs, 3 when none FAILs but one is\n"
     "UNDECIDED, 2 when an input is missing, malformed or not what its role says, 4 on an internal error.\n";
 
@@ -50,8 +52,9 @@ std::string defaultBdpm() {
 int check(const std::string& out) {
     const bdpm::verify::CheckResult result = bdpm::verify::evaluateClaims(out);
     for (const bdpm::verify::ClaimResult& c : result.claims)
-        std::cout << bdpm::verify::verdictName(c.verdict) << "  " << c.id << (c.where.empty() ? "" : " " + c.where)
-                  << "  " << c.title << "\n    statistic: " << c.statistic << "\n    band: " << c.band
+        std::cout << bdpm::verify::verdictName(c.verdict) << "  " << c.id
+                  << (c.where.empty() ? "" : " " + c.where) << "  " << c.title
+                  << "\n    statistic: " << c.statistic << "\n    band: " << c.band
                   << "\n    power: " << c.power << "\n    " << c.why << "\n";
     const int status = bdpm::verify::checkStatus(result);
     std::cout << (status == 0   ? "every claim PASS or SKIP"
@@ -71,12 +74,13 @@ int main(int argc, char** argv) {
             return args.empty() ? bdpm::kExitInputError : 0;
         }
         const std::string command = args[0];
-        std::string profile = "ci", bdpmPath = defaultBdpm(), direct, smooth, smoothTolerance;
+        std::string profile = "ci", bdpmPath = defaultBdpm(), direct, smooth, smoothTolerance, pipeline;
         unsigned seed = 1;
         std::vector<std::string> positional;
         for (size_t i = 1; i < args.size(); ++i) {
             auto value = [&]() {
-                if (i + 1 >= args.size()) throw bdpm::InputError("command line", 0, args[i] + " needs a value");
+                if (i + 1 >= args.size())
+                    throw bdpm::InputError("command line", 0, args[i] + " needs a value");
                 return args[++i];
             };
             if (args[i] == "--profile")
@@ -85,7 +89,12 @@ int main(int argc, char** argv) {
                 bdpmPath = value();
             else if (args[i] == "--direct")
                 direct = value();
-            else if (args[i] == "--smooth")
+            else if (args[i] == "--pipeline") {
+                pipeline = value();
+                if (pipeline != "paths" && pipeline != "wavefront")
+                    throw bdpm::InputError("command line", 0,
+                                           "--pipeline '" + pipeline + "': expected paths or wavefront");
+            } else if (args[i] == "--smooth")
                 smooth = value();
             else if (args[i] == "--smooth-tolerance")
                 smoothTolerance = value();
@@ -99,8 +108,10 @@ int main(int argc, char** argv) {
         if (command == "run" && positional.size() == 2) {
             bdpm::verify::Profile chosen = bdpm::verify::profileByName(profile);
             if (!direct.empty()) chosen.direct = direct;
+            if (!pipeline.empty()) chosen.pipeline = pipeline;
             if (!smooth.empty()) chosen.smoothRadius = static_cast<int>(numberOption("--smooth", smooth));
-            if (!smoothTolerance.empty()) chosen.smoothTolerance = numberOption("--smooth-tolerance", smoothTolerance);
+            if (!smoothTolerance.empty())
+                chosen.smoothTolerance = numberOption("--smooth-tolerance", smoothTolerance);
             return bdpm::verify::runExperiment(chosen, positional[0], positional[1], bdpmPath, seed);
         }
         if (command == "check" && positional.size() == 1) return check(positional[0]);

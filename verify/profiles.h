@@ -27,8 +27,9 @@ struct Profile {
     double convergedCpuSeconds = 40;
     int referenceSamples = 2048;
     int threads = 2;
-    std::string direct = "shadow";  // direct light at x_1..x_BDD: where C/N_L is negligible
-    int smoothRadius = 2;           // coefficient smoothing before (5) (paper_notes.md section 5)
+    std::string direct = "shadow";   // direct light at x_1..x_BDD: where C/N_L is negligible
+    std::string pipeline = "paths";  // bdpm --pipeline: the one-path renderer the time model was validated on
+    int smoothRadius = 2;            // coefficient smoothing before (5) (paper_notes.md section 5)
     double smoothTolerance = 2;
 };
 

@@ -1,7 +1,8 @@
 // Camera paths (BMCRT, backward) with diffuse depth BDD and their merging with the photons
 // [paper_notes.md section 1, "Camera paths" and "Merging"], in two steps so that a batch of paths is traced
-// (T_C) before its grid queries run (T_M): traceCameraVertices records where a path merges,
-// mergeAtVertex runs one such query.
+// (T_C) before its grid queries run (T_M): traceCameraVertices records where a path merges (one path at a
+// time; traceCameraJob of camera_wavefront.h does the same for a job's paths as a wavefront), mergeAtVertex
+// runs one such query.
 #pragma once
 
 #include <cstdint>

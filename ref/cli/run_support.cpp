@@ -73,6 +73,10 @@ std::vector<OptionSpec> bdpmRenderOptions(const std::string& defaultIterations,
          "integer N_C(p): paper = max(1, round(x)); fractional = floor/ceil averaging x over iterations; "
          "stochastic"},
         {"time-pixels", "", "also time each pixel's camera paths and merges (t_C, t_M channels)", true},
+        {"pipeline", "paths",
+         "paths = one camera or light path at a time, one ray at a time (the reference); wavefront = a job's "
+         "paths one bounce at a time, rays in 16-ray packets: the same image bits, faster, t_C(p) from "
+         "counted rays"},
         maxMemoryOption(),
         {"progress-after", "1",
          "seconds an iteration runs before progress within it is printed (phase and jobs done)"},
@@ -119,6 +123,9 @@ RenderSettings renderSettingsFrom(const Arguments& args) {
         throw InputError("command line: --rounding '" + args.text("rounding") +
                          "': expected paper, fractional or stochastic");
     settings.timePixels = args.flag("time-pixels");
+    if (!pipelineFromName(args.text("pipeline"), settings.pipeline))
+        throw InputError("command line: --pipeline '" + args.text("pipeline") +
+                         "': expected paths or wavefront");
     return settings;
 }
 

@@ -17,7 +17,8 @@ enum class RayCasterKind { Automatic, Flat, WideBvh, BinaryBvh };
 class RayCaster {
 public:
     // The crossover measured by `bdpm_bench bvh` (paper_notes.md, "Speed"): up to this many
-    // triangles testing all of them beats the tree's traversal.
+    // triangles testing all of them beats the tree's traversal for single rays, which the default pipeline
+    // casts (the wavefront's 16-ray packets would cross over near 352).
     static constexpr size_t kFlatTriangleLimit = 64;
 
     // Rays per packet of the flat scan's float prefilter.

@@ -157,8 +157,9 @@ std::vector<std::string> iterationRecordKeys() {
 std::vector<std::string> runParameterKeys() {
     using namespace key;
     return {
-        kOptions,      kScene,       kWidth, kHeight,  kSceneSize, kRadiusFraction,      kRadius, kLightPaths,
-        kDiffuseDepth, kDirectLight, kSeed,  kThreads, kRounding,  kMeanCameraRaysTarget};
+        kOptions,    kScene,        kWidth,       kHeight, kSceneSize, kRadiusFraction, kRadius,
+        kLightPaths, kDiffuseDepth, kDirectLight, kSeed,   kThreads,   kRounding,       kMeanCameraRaysTarget,
+        kPipeline};
 }
 
 }  // namespace bdpm::run_schema

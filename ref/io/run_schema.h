@@ -152,6 +152,7 @@ inline constexpr char kDirectLight[] = "direct";  // "shadow" or "photons"
 inline constexpr char kSeed[] = "seed";           // coeffs.json after merge: the list of merged seeds
 inline constexpr char kThreads[] = "threads";
 inline constexpr char kRounding[] = "rounding";
+inline constexpr char kPipeline[] = "pipeline";  // "paths" or "wavefront"
 inline constexpr char kMeanCameraRaysTarget[] = "mean_camera_rays_target";
 // render.json
 inline constexpr char kMemberName[] = "name";          // the member of a render set

@@ -19,8 +19,15 @@ struct LightTraceCounters {
 
 // Traces light paths [firstPath, firstPath + pathCount) of the iteration and appends their photons
 // in path order. Each path starts at the point light with power Phi, leaves a photon at every hit
-// (generation 1 at the first) and survives each bounce with probability rho, power unchanged.
+// (generation 1 at the first) and survives each bounce with probability rho, power unchanged. One path at a
+// time, one ray at a time: the reference.
 void traceLightPaths(const SceneGeometry& geometry, uint64_t seed, uint64_t iteration, uint32_t firstPath,
                      uint32_t pathCount, std::vector<Photon>& photons, LightTraceCounters& counters);
+
+// The same photons, in the same order, bit for bit, with the paths advanced together one bounce at a time
+// and their rays cast in packets (a wavefront).
+void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, uint64_t iteration,
+                                uint32_t firstPath, uint32_t pathCount, std::vector<Photon>& photons,
+                                LightTraceCounters& counters);
 
 }  // namespace bdpm

@@ -1,11 +1,11 @@
 #include "ref/render/bdpm_renderer.h"
 
-#include <time.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+
+#include "ref/core/thread_cpu_clock.h"
 
 namespace bdpm {
 namespace {
@@ -14,13 +14,6 @@ using Clock = std::chrono::steady_clock;
 
 double secondsBetween(Clock::time_point start, Clock::time_point end) {
     return std::chrono::duration<double>(end - start).count();
-}
-
-// CPU time of the calling thread (a system call of well under a microsecond: read per job, never per query).
-double threadCpuSeconds() {
-    timespec now;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
-    return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
 }
 
 // What two consecutive readings of threadCpuSeconds() measure: the median of 101 pairs.
@@ -58,6 +51,23 @@ struct alignas(64) ThreadTally {
     CameraTraceCounters cameraCounters;
     uint64_t cameraPaths = 0;
 };
+
+// Adds to each pixel of the job its share of the job's camera time: its closest-hit rays times the job's CPU
+// time per closest-hit ray (the time outside the shadow stages: primary rays, bounces, hit points, merge
+// vertices) plus its shadow rays times the shadow stages' time per shadow ray.
+void apportionCameraTime(const CameraJob& job, int firstPixel, std::vector<double>& cameraSeconds) {
+    uint64_t rays = 0, shadowRays = 0;
+    for (size_t k = 0; k < job.pixelRays.size(); ++k) {
+        rays += job.pixelRays[k];
+        shadowRays += job.pixelShadowRays[k];
+    }
+    const double shadowSeconds = std::max(0.0, job.shadowCpuSeconds);
+    const double hitSeconds = std::max(0.0, job.cpuSeconds - shadowSeconds);
+    const double perRay = rays > 0 ? hitSeconds / static_cast<double>(rays) : 0.0;
+    const double perShadowRay = shadowRays > 0 ? shadowSeconds / static_cast<double>(shadowRays) : 0.0;
+    for (size_t k = 0; k < job.pixelRays.size(); ++k)
+        cameraSeconds[firstPixel + k] += perRay * job.pixelRays[k] + perShadowRay * job.pixelShadowRays[k];
+}
 
 }  // namespace
 
@@ -108,12 +118,38 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
         expectedPhotons += photons;
     }
     grid_.reserve(expectedPhotons, static_cast<size_t>(pool_.threadCount()));
-    scratch_.resize(pool_.threadCount());
-    for (CameraScratch& scratch : scratch_) {
-        scratch.merges.reserve(pathsPerJob * (settings_.diffuseDepth + 1));
-        scratch.pathMergeEnd.reserve(pathsPerJob);
-        scratch.pathDirect.reserve(pathsPerJob);
-        scratch.pixelPathCount.reserve(kPixelsPerJob);
+    cameraJobs_.resize(pool_.threadCount());
+    for (CameraJob& job : cameraJobs_)
+        job.reserve(pathsPerJob, kPixelsPerJob, settings_.diffuseDepth,
+                    settings_.pipeline == RenderPipeline::Wavefront);
+}
+
+void BdpmRenderer::traceCameraPathsOneByOne(int iteration, int firstPixel, CameraJob& job,
+                                            CameraTraceCounters& counters) {
+    const int width = geometry_.scene().camera.width;
+    job.merges.clear();
+    job.pathMergeEnd.clear();
+    job.pathDirect.clear();
+    for (size_t k = 0; k < job.pixelPathCount.size(); ++k) {
+        const int pixel = firstPixel + static_cast<int>(k);
+        const int pathCount = job.pixelPathCount[k];
+        // The per-pixel timers cover the pixel's camera paths (here) and its queries (in the merge step) in
+        // thread CPU time, which a busy machine does not inflate, less what reading the clock costs; what a
+        // pixel costs whatever its rays (rounding, accumulating) is the iteration's fixed cost.
+        const bool timePixel = settings_.timePixels && pathCount > 0;
+        const double pixelStart = timePixel ? threadCpuSeconds() : 0.0;
+        for (int path = 0; path < pathCount; ++path) {
+            PathRng rng(settings_.seed, static_cast<uint64_t>(iteration), RngRole::CameraPath,
+                        (static_cast<uint64_t>(pixel) << 32) | static_cast<uint64_t>(path));
+            const double jitterX = rng.uniform(), jitterY = rng.uniform();
+            const Ray primary = camera_.generateRay((pixel % width) + jitterX, (pixel / width) + jitterY);
+            job.pathDirect.push_back(
+                traceCameraVertices(geometry_, merge_, primary, rng, counters, job.merges));
+            job.pathMergeEnd.push_back(static_cast<uint32_t>(job.merges.size()));
+        }
+        if (timePixel)
+            accumulators_.cameraSeconds[pixel] +=
+                std::max(0.0, threadCpuSeconds() - pixelStart - cpuClockCost_);
     }
 }
 
@@ -159,8 +195,12 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
             const uint32_t first = static_cast<uint32_t>(job) * kLightPathsPerJob;
             const uint32_t count = std::min(kLightPathsPerJob, lightPathCount - first);
             photonChunks_[job].clear();
-            traceLightPaths(geometry_, settings_.seed, static_cast<uint64_t>(iteration), first, count,
-                            photonChunks_[job], tally.lightCounters);
+            if (settings_.pipeline == RenderPipeline::Wavefront)
+                traceLightPathsAsWavefront(geometry_, settings_.seed, static_cast<uint64_t>(iteration), first,
+                                           count, photonChunks_[job], tally.lightCounters);
+            else
+                traceLightPaths(geometry_, settings_.seed, static_cast<uint64_t>(iteration), first, count,
+                                photonChunks_[job], tally.lightCounters);
         });
         progress.finishJob();
     });
@@ -175,71 +215,55 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
 
     // Camera paths and merging, a job of pixels at a time: first every camera path of the job up to its merge
     // vertices (T_C), then the grid queries in pixel and path order (T_M).
-    const int width = scene.camera.width;
     const int pixelCount = scene.pixelCount();
     const bool timePixels = settings_.timePixels;
+    const bool asWavefront = settings_.pipeline == RenderPipeline::Wavefront;
     const double inverseLightPaths = 1.0 / static_cast<double>(lightPathCount);
     const size_t cameraJobs = (pixelCount + kPixelsPerJob - 1) / kPixelsPerJob;
     progress.beginPhase(IterationProgress::Phase::CameraPaths, cameraJobs);
     pool_.run(cameraJobs, [&](size_t job, int thread) {
         ThreadTally& tally = tallies[thread];
-        CameraScratch& scratch = scratch_[thread];
+        CameraJob& paths = cameraJobs_[thread];
         const int firstPixel = static_cast<int>(job) * kPixelsPerJob;
         const int endPixel = std::min(pixelCount, firstPixel + kPixelsPerJob);
-        scratch.merges.clear();
-        scratch.pathMergeEnd.clear();
-        scratch.pathDirect.clear();
-        scratch.pixelPathCount.clear();
         tally.camera.time([&] {
-            for (int pixel = firstPixel; pixel < endPixel; ++pixel) {
-                const int pathCount = cameraPathsOfPixel(pixel, iteration);
-                scratch.pixelPathCount.push_back(pathCount);
-                // The per-pixel timers cover the pixel's camera paths (here) and its queries (below) in
-                // thread CPU time, which a busy machine does not inflate, less what reading the clock costs;
-                // what a pixel costs whatever its rays (rounding, accumulating) is the iteration's fixed
-                // cost.
-                const bool timePixel = timePixels && pathCount > 0;
-                const double pixelStart = timePixel ? threadCpuSeconds() : 0.0;
-                for (int path = 0; path < pathCount; ++path) {
-                    PathRng rng(settings_.seed, static_cast<uint64_t>(iteration), RngRole::CameraPath,
-                                (static_cast<uint64_t>(pixel) << 32) | static_cast<uint64_t>(path));
-                    const double jitterX = rng.uniform(), jitterY = rng.uniform();
-                    const Ray primary =
-                        camera_.generateRay((pixel % width) + jitterX, (pixel / width) + jitterY);
-                    scratch.pathDirect.push_back(traceCameraVertices(geometry_, merge_, primary, rng,
-                                                                     tally.cameraCounters, scratch.merges));
-                    scratch.pathMergeEnd.push_back(static_cast<uint32_t>(scratch.merges.size()));
-                }
-                if (timePixel)
-                    accumulators_.cameraSeconds[pixel] +=
-                        std::max(0.0, threadCpuSeconds() - pixelStart - cpuClockCost_);
-            }
+            paths.pixelPathCount.clear();
+            for (int pixel = firstPixel; pixel < endPixel; ++pixel)
+                paths.pixelPathCount.push_back(cameraPathsOfPixel(pixel, iteration));
+            if (asWavefront)
+                traceCameraJob(geometry_, merge_, camera_, settings_.seed, static_cast<uint64_t>(iteration),
+                               firstPixel, timePixels, paths, tally.cameraCounters);
+            else
+                traceCameraPathsOneByOne(iteration, firstPixel, paths, tally.cameraCounters);
         });
+        // The wavefront's t_C(p) from counted work: a pixel's rays cross the job in packets with other
+        // pixels' rays, so they cannot be clocked one pixel at a time. Each pixel takes its closest-hit and
+        // its shadow rays times the job's measured thread CPU time per ray of each kind.
+        if (timePixels && asWavefront) apportionCameraTime(paths, firstPixel, accumulators_.cameraSeconds);
         tally.merge.time([&] {
             const bool directByShadowRay = merge_.directLight == DirectLight::NextEvent;
             size_t path = 0;
             uint32_t merge = 0;
             for (int pixel = firstPixel; pixel < endPixel; ++pixel) {
-                const int pathCount = scratch.pixelPathCount[pixel - firstPixel];
+                const int pathCount = paths.pixelPathCount[pixel - firstPixel];
                 if (observer) observer->beginPixel(thread, pixel, pathCount);
                 const bool timePixel = timePixels && pathCount > 0;
                 const double pixelStart = timePixel ? threadCpuSeconds() : 0.0;
                 double pixelSum = 0.0;
                 for (int k = 0; k < pathCount; ++k, ++path) {
                     // sum_i F(l_i, c): the direct light is a part of every F(l_i, c) alike.
-                    const double direct = scratch.pathDirect[path];
+                    const double direct = paths.pathDirect[path];
                     double pathSum = lightPathCount * direct;
                     if (observer && directByShadowRay) observer->addToCameraPath(thread, direct);
-                    for (; merge < scratch.pathMergeEnd[path]; ++merge) {
+                    for (; merge < paths.pathMergeEnd[path]; ++merge) {
                         if (observer) {
-                            pathSum +=
-                                mergeAtVertex(grid_, merge_, scratch.merges[merge], tally.cameraCounters,
-                                              [&](uint32_t lightPath, double value) {
-                                                  observer->addContribution(thread, lightPath, value);
-                                              });
+                            pathSum += mergeAtVertex(grid_, merge_, paths.merges[merge], tally.cameraCounters,
+                                                     [&](uint32_t lightPath, double value) {
+                                                         observer->addContribution(thread, lightPath, value);
+                                                     });
                         } else {
-                            pathSum += mergeAtVertex(grid_, merge_, scratch.merges[merge],
-                                                     tally.cameraCounters, [](uint32_t, double) {});
+                            pathSum += mergeAtVertex(grid_, merge_, paths.merges[merge], tally.cameraCounters,
+                                                     [](uint32_t, double) {});
                         }
                     }
                     if (observer) observer->endCameraPath(thread);

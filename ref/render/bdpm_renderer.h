@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "ref/camera/camera_paths.h"
+#include "ref/camera/camera_wavefront.h"
 #include "ref/camera/pinhole.h"
 #include "ref/io/run_schema.h"
 #include "ref/light/light_paths.h"
@@ -19,6 +20,12 @@
 
 namespace bdpm {
 
+// How the camera and light paths meet the ray caster. Paths: one path at a time, one ray at a time (the
+// reference, and the default: the verifier's time model was validated on it). Wavefront: a job's paths
+// advanced together one bounce at a time, their rays cast in 16-ray packets; the same photons, merge vertices
+// and images bit for bit, faster, with t_C(p) from counted rays (paper_notes.md section 8).
+enum class RenderPipeline { Paths, Wavefront };
+
 struct RenderSettings {
     uint32_t lightPathCount = 10000;                 // N_L
     double radiusFraction = 0.0083;                  // R as a fraction of the scene size
@@ -29,6 +36,7 @@ struct RenderSettings {
     std::vector<double> cameraRays;
     RoundingRule rounding = RoundingRule::Paper;
     bool timePixels = false;  // per-pixel timers t_C(p), t_M(p) (the section-7 cross-check)
+    RenderPipeline pipeline = RenderPipeline::Paths;
 };
 
 // What one iteration measured. Phase times are per-thread timers summed over threads.
@@ -108,16 +116,12 @@ public:
     double radius() const { return merge_.radius; }
     int cameraPathsOfPixel(int pixelIndex, int iteration) const;
 
-    // Per-thread buffers of the camera phase: the merge vertices of one job's camera paths, in path order.
-    // A cache line of its own (the threads grow their vectors in the hot loop: no false sharing).
-    struct alignas(64) CameraScratch {
-        std::vector<MergeVertex> merges;
-        std::vector<uint32_t> pathMergeEnd;  // per camera path of the job: end of its merges
-        std::vector<double> pathDirect;      // per camera path: its direct light by shadow rays
-        std::vector<int> pixelPathCount;     // per pixel of the job: N_C of this iteration
-    };
-
 private:
+    // The camera paths of one job, one path at a time, into the job's outputs; with per-pixel timers, each
+    // pixel's camera paths clocked.
+    void traceCameraPathsOneByOne(int iteration, int firstPixel, CameraJob& job,
+                                  CameraTraceCounters& counters);
+
     const SceneGeometry& geometry_;
     RenderSettings settings_;
     ThreadPool& pool_;
@@ -125,7 +129,7 @@ private:
     MergeSettings merge_;
     PhotonGrid grid_;
     std::vector<std::vector<Photon>> photonChunks_;
-    std::vector<CameraScratch> scratch_;
+    std::vector<CameraJob> cameraJobs_;  // one per thread: a job's camera paths and their outputs
     PixelAccumulators accumulators_;
     double cpuClockCost_ = 0;  // taken off every per-pixel CPU time
 };

@@ -212,9 +212,20 @@ MemoryEstimate rendererMemory(const Scene& scene, const RenderSettings& settings
     // PixelAccumulators, and N_C(p) held by the settings of the command and of the renderer.
     estimate.add(kPixelState, pixelCount(scene) * (accumulatorBytesPerPixel() + 2 * sizeof(double)));
     const double pathsPerJob = static_cast<double>(BdpmRenderer::largestJobCameraPaths(settings.cameraRays));
-    const double perPath = mergesPerPath(settings) * sizeof(MergeVertex) + sizeof(uint32_t) + sizeof(double);
-    estimate.add(kCameraBuffers,
-                 threads * (pathsPerJob * perPath + BdpmRenderer::kPixelsPerJob * sizeof(int)));
+    // Per path of a job: its merges, merge end and direct light; per pixel: N_C and the two ray counts. The
+    // wavefront adds each path's pixel and index in the pixel, and its state of at most kWavefrontPaths
+    // paths.
+    const bool wavefront = settings.pipeline == RenderPipeline::Wavefront;
+    const double perPath = mergesPerPath(settings) * sizeof(MergeVertex) + sizeof(uint32_t) + sizeof(double) +
+                           (wavefront ? 2 * sizeof(uint32_t) : 0);
+    using Job = CameraJob;
+    const double perWavefrontPath = 2 * sizeof(Job::ActivePath) + 3 * sizeof(Ray) + sizeof(SurfacePoint) +
+                                    2 * sizeof(uint8_t) + sizeof(Job::PendingShadow) + sizeof(uint32_t) +
+                                    (settings.diffuseDepth + 1) * sizeof(Job::PendingMerge);
+    const double wavefrontPaths =
+        wavefront ? std::min(pathsPerJob, static_cast<double>(kWavefrontPaths)) : 0.0;
+    estimate.add(kCameraBuffers, threads * (pathsPerJob * perPath + wavefrontPaths * perWavefrontPath +
+                                            BdpmRenderer::kPixelsPerJob * 3 * sizeof(int)));
     return estimate;
 }
 

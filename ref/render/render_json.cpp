@@ -15,6 +15,8 @@ constexpr NamedValue<DirectLight> kDirectLightNames[] = {{DirectLight::NextEvent
 constexpr NamedValue<RoundingRule> kRoundingNames[] = {{RoundingRule::Paper, "paper"},
                                                        {RoundingRule::Fractional, "fractional"},
                                                        {RoundingRule::Stochastic, "stochastic"}};
+constexpr NamedValue<RenderPipeline> kPipelineNames[] = {{RenderPipeline::Paths, "paths"},
+                                                         {RenderPipeline::Wavefront, "wavefront"}};
 
 template <class Enum, size_t N>
 const char* nameIn(const NamedValue<Enum> (&table)[N], Enum value) {
@@ -39,12 +41,18 @@ const char* directLightName(DirectLight directLight) { return nameIn(kDirectLigh
 
 const char* roundingName(RoundingRule rule) { return nameIn(kRoundingNames, rule); }
 
+const char* pipelineName(RenderPipeline pipeline) { return nameIn(kPipelineNames, pipeline); }
+
 bool directLightFromName(const std::string& name, DirectLight& directLight) {
     return valueIn(kDirectLightNames, name, directLight);
 }
 
 bool roundingFromName(const std::string& name, RoundingRule& rule) {
     return valueIn(kRoundingNames, name, rule);
+}
+
+bool pipelineFromName(const std::string& name, RenderPipeline& pipeline) {
+    return valueIn(kPipelineNames, name, pipeline);
 }
 
 Json iterationRecordsJson(const std::vector<IterationRecord>& records) {
@@ -90,6 +98,7 @@ Json renderParametersJson(const Scene& scene, const RenderSettings& settings, in
     parameters[kSeed] = settings.seed;
     parameters[kThreads] = threads;
     parameters[kRounding] = roundingName(settings.rounding);
+    parameters[kPipeline] = pipelineName(settings.pipeline);
     double targetSum = 0;
     for (double rays : settings.cameraRays) targetSum += rays;
     parameters[kMeanCameraRaysTarget] =

@@ -15,9 +15,12 @@ namespace bdpm {
 const char* directLightName(DirectLight directLight);
 // "paper", "fractional" or "stochastic" (--rounding).
 const char* roundingName(RoundingRule rule);
+// "paths" or "wavefront" (--pipeline).
+const char* pipelineName(RenderPipeline pipeline);
 // The inverses; false for an unknown name.
 bool directLightFromName(const std::string& name, DirectLight& directLight);
 bool roundingFromName(const std::string& name, RoundingRule& rule);
+bool pipelineFromName(const std::string& name, RenderPipeline& pipeline);
 
 // One record per iteration: T_L, T_C, T_M, their CPU times, wall time and the ray and query counts
 // (run_schema keys).

@@ -60,7 +60,8 @@ ExrImage renderImage(const Scene& scene, const RenderSettings& settings, const P
         std::vector<double> batchPaths(pixelCount, 0.0);
         for (int p = 0; p < pixelCount; ++p)
             if (count > 0) batchPaths[p] = batchStats[p].weightSum() / count;
-        addChannel(image, run_schema::channel::varianceBatch(batch), iterationVariance(batchStats, batchPaths));
+        addChannel(image, run_schema::channel::varianceBatch(batch),
+                   iterationVariance(batchStats, batchPaths));
     }
     if (settings.timePixels) {
         addChannel(image, run_schema::channel::kCameraTime, cameraTime);

@@ -13,9 +13,9 @@
 namespace bdpm {
 
 // The variance of one iteration's worth of camera paths of each pixel: its variance per camera path v(p)
-// (WeightedRunningStats) over the camera paths it had per iteration on average, xbar(p). With a fixed N_C(p) it
-// is the across-iteration variance of I_k(p); with N_C(p) changing between iterations (fractional allocation)
-// the image after K iterations still has variance D(p)/K, as the paper's (1) needs.
+// (WeightedRunningStats) over the camera paths it had per iteration on average, xbar(p). With a fixed N_C(p)
+// it is the across-iteration variance of I_k(p); with N_C(p) changing between iterations (fractional
+// allocation) the image after K iterations still has variance D(p)/K, as the paper's (1) needs.
 std::vector<double> iterationVariance(const std::vector<WeightedRunningStats>& pathEstimate,
                                       const std::vector<double>& meanCameraPaths);
 

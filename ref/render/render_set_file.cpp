@@ -4,8 +4,8 @@
 
 #include "ref/core/error.h"
 #include "ref/io/camera_ray_map.h"
-#include "ref/io/run_schema.h"
 #include "ref/io/json.h"
+#include "ref/io/run_schema.h"
 #include "ref/render/render_json.h"
 
 namespace bdpm {
@@ -33,8 +33,8 @@ std::vector<RenderSetMember> readRenderSetFile(const std::string& path, const Sc
     if (!file.isObject() || !file.contains("members") || !file.at("members").isArray() ||
         file.at("members").size() == 0)
         throw InputError(path, 0, "needs a non-empty array 'members'");
-    static const char* const kFields[] = {"name", "light_paths", "camera_paths", "camera_map",
-                                          "rounding", "seed", "iterations", "time_pixels"};
+    static const char* const kFields[] = {"name",     "light_paths", "camera_paths", "camera_map",
+                                          "rounding", "seed",        "iterations",   "time_pixels"};
     std::vector<RenderSetMember> members;
     for (const Json& entry : file.at("members").items()) {
         const std::string where = path + ": member " + std::to_string(members.size());
@@ -60,8 +60,9 @@ std::vector<RenderSetMember> readRenderSetFile(const std::string& path, const Sc
         if (entry.contains("camera_map")) {
             if (!entry.at("camera_map").isString()) throw InputError(where, 0, "'camera_map' must be a path");
             member.cameraMap = entry.at("camera_map").string();
-            member.settings.cameraRays = readCameraRayMap(member.cameraMap, run_schema::channel::kCameraRaysReal,
-                                                          scene.camera.width, scene.camera.height);
+            member.settings.cameraRays =
+                readCameraRayMap(member.cameraMap, run_schema::channel::kCameraRaysReal, scene.camera.width,
+                                 scene.camera.height);
         } else if (entry.contains("camera_paths")) {
             member.cameraMap.clear();
             member.settings.cameraRays.assign(scene.pixelCount(),
@@ -70,11 +71,13 @@ std::vector<RenderSetMember> readRenderSetFile(const std::string& path, const Sc
         if (entry.contains("rounding")) {
             if (!entry.at("rounding").isString()) throw InputError(where, 0, "'rounding' must be a name");
             if (!roundingFromName(entry.at("rounding").string(), member.settings.rounding))
-                throw InputError(where, 0, "rounding '" + entry.at("rounding").string() +
-                                               "': expected paper, fractional or stochastic");
+                throw InputError(where, 0,
+                                 "rounding '" + entry.at("rounding").string() +
+                                     "': expected paper, fractional or stochastic");
         }
         if (entry.contains("seed"))
-            member.settings.seed = static_cast<uint64_t>(wholeNumber(entry, "seed", 0, 9007199254740991.0, where));
+            member.settings.seed =
+                static_cast<uint64_t>(wholeNumber(entry, "seed", 0, 9007199254740991.0, where));
         if (entry.contains("time_pixels")) {
             if (entry.at("time_pixels").type() != Json::Type::Bool)
                 throw InputError(where, 0, "'time_pixels' must be true or false");

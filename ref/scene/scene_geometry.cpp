@@ -1,5 +1,7 @@
 #include "ref/scene/scene_geometry.h"
 
+#include <algorithm>
+
 namespace bdpm {
 
 SceneGeometry::SceneGeometry(const Scene& scene, RayCasterKind casterKind)
@@ -15,6 +17,22 @@ SceneGeometry::SceneGeometry(const Scene& scene, RayCasterKind casterKind)
 bool SceneGeometry::intersect(const Ray& ray, SurfacePoint& surface) const {
     Hit hit;
     if (!caster_.intersect(ray, hit)) return false;
+    fillSurface(ray, hit, surface);
+    return true;
+}
+
+void SceneGeometry::intersect(const Ray* rays, int count, SurfacePoint* surfaces, uint8_t* found) const {
+    constexpr int kPacket = RayCaster::kPacketSize;
+    Hit hits[kPacket];
+    for (int first = 0; first < count; first += kPacket) {
+        const int size = std::min(kPacket, count - first);
+        caster_.intersect(rays + first, size, hits, found + first);
+        for (int k = 0; k < size; ++k)
+            if (found[first + k]) fillSurface(rays[first + k], hits[k], surfaces[first + k]);
+    }
+}
+
+void SceneGeometry::fillSurface(const Ray& ray, const Hit& hit, SurfacePoint& surface) const {
     const Triangle& triangle = scene_.triangles[hit.triangle];
     surface.position = hitPoint(triangle, hit);
     const Vec3& normal = normals_[hit.triangle];
@@ -22,7 +40,6 @@ bool SceneGeometry::intersect(const Ray& ray, SurfacePoint& surface) const {
     surface.albedo = albedos_[hit.triangle];
     surface.triangle = hit.triangle;
     surface.objectIndex = triangle.objectIndex;
-    return true;
 }
 
 }  // namespace bdpm

@@ -27,8 +27,16 @@ public:
     bool intersect(const Ray& ray, SurfacePoint& surface) const;
     // Any hit along the segment (a shadow ray).
     bool occluded(const Ray& ray) const { return caster_.occluded(ray); }
+    // The same for rays[0, count), cast in packets: found[k] / occluded[k] = 1 or 0, surfaces[k] filled
+    // where found.
+    void intersect(const Ray* rays, int count, SurfacePoint* surfaces, uint8_t* found) const;
+    void occluded(const Ray* rays, int count, uint8_t* occluded) const {
+        caster_.occluded(rays, count, occluded);
+    }
 
 private:
+    void fillSurface(const Ray& ray, const Hit& hit, SurfacePoint& surface) const;
+
     const Scene& scene_;
     RayCaster caster_;
     std::vector<Vec3> normals_;

@@ -1,0 +1,156 @@
+#include "ref/camera/camera_wavefront.h"
+
+#include <algorithm>
+#include <utility>
+
+#include "ref/core/sampling.h"
+#include "ref/core/thread_cpu_clock.h"
+#include "ref/light/direct_light.h"
+
+namespace bdpm {
+
+void CameraJob::reserve(size_t paths, size_t pixels, int diffuseDepth, bool withWavefrontState) {
+    pixelPathCount.reserve(pixels);
+    merges.reserve(paths * static_cast<size_t>(diffuseDepth + 1));
+    pathMergeEnd.reserve(paths);
+    pathDirect.reserve(paths);
+    pixelRays.reserve(pixels);
+    pixelShadowRays.reserve(pixels);
+    if (!withWavefrontState) return;
+    const size_t state = std::min<size_t>(paths, kWavefrontPaths);
+    for (auto* buffer : {&active, &surviving}) buffer->reserve(state);
+    for (auto* buffer : {&rays, &survivingRays, &shadowRays}) buffer->reserve(state);
+    surfaces.reserve(state);
+    found.reserve(state);
+    occluded.reserve(state);
+    pendingMerges.reserve(state * static_cast<size_t>(diffuseDepth + 1));
+    pendingShadows.reserve(state);
+    mergeCursor.reserve(state + 1);
+    pathPixel.reserve(paths);
+    pathInPixel.reserve(paths);
+}
+
+namespace {
+
+// The paths [firstPath, endPath) of the job: traced vertex by vertex, their
+// merges appended to w.merges in path order.
+void traceWavefront(const SceneGeometry& geometry, const MergeSettings& settings, const PinholeModel& camera,
+                    uint64_t seed, uint64_t iteration, int firstPixel, uint32_t firstPath, uint32_t endPath,
+                    bool measureCpu, CameraJob& w, CameraTraceCounters& counters) {
+    const int width = geometry.scene().camera.width;
+    const double kernel = 1.0 / (kPi * settings.radius * settings.radius);
+    const bool directByShadowRay = settings.directLight == DirectLight::NextEvent;
+    // Every path's primary ray through its jittered pixel position.
+    w.active.clear();
+    w.rays.clear();
+    w.pendingMerges.clear();
+    for (uint32_t path = firstPath; path < endPath; ++path) {
+        const int pixel = firstPixel + static_cast<int>(w.pathPixel[path]);
+        PathRng rng(seed, iteration, RngRole::CameraPath,
+                    (static_cast<uint64_t>(pixel) << 32) | static_cast<uint64_t>(w.pathInPixel[path]));
+        const double jitterX = rng.uniform(), jitterY = rng.uniform();
+        w.rays.push_back(camera.generateRay((pixel % width) + jitterX, (pixel / width) + jitterY));
+        w.active.push_back({rng, 1.0, path, w.pathPixel[path]});
+    }
+    for (int vertex = 1; vertex <= settings.diffuseDepth + 1 && !w.active.empty(); ++vertex) {
+        // Find the next vertex x_k of every path.
+        const int count = static_cast<int>(w.rays.size());
+        counters.rays += static_cast<uint64_t>(count);
+        w.surfaces.resize(w.rays.size());
+        w.found.resize(w.rays.size());
+        geometry.intersect(w.rays.data(), count, w.surfaces.data(), w.found.data());
+        const bool lastVertex = vertex == settings.diffuseDepth + 1;
+        w.surviving.clear();
+        w.survivingRays.clear();
+        w.shadowRays.clear();
+        w.pendingShadows.clear();
+        for (int k = 0; k < count; ++k) {
+            CameraJob::ActivePath& path = w.active[k];
+            ++w.pixelRays[path.pixel];
+            if (!w.found[k]) continue;
+            const SurfacePoint& surface = w.surfaces[k];
+            if (directByShadowRay && !lastVertex) {
+                // Direct light at x_k by a shadow ray (cast below with the others of this vertex).
+                Ray shadow;
+                double radiance = 0.0;
+                if (shadowRayToLight(geometry, surface, shadow, radiance)) {
+                    w.shadowRays.push_back(shadow);
+                    w.pendingShadows.push_back({path.path, path.pixel, path.throughput * radiance});
+                }
+            } else {
+                // Merge with the photons in the integration sphere around x_k (later, in mergeAtVertex).
+                w.pendingMerges.push_back({path.path,
+                                           {surface.position, surface.frontNormal,
+                                            path.throughput * surface.albedo * kInvPi * kernel, vertex}});
+            }
+            if (lastVertex) continue;
+            // Scatter diffusely: the cosine-weighted Lambert bounce multiplies the throughput by rho.
+            const double u0 = path.rng.uniform(), u1 = path.rng.uniform();
+            path.throughput *= surface.albedo;
+            w.surviving.push_back(path);
+            w.survivingRays.push_back(spawnRay(surface.position, surface.frontNormal,
+                                               sampleCosineHemisphere(surface.frontNormal, u0, u1),
+                                               surface.triangle));
+        }
+        // The shadow rays of x_k: the direct light is added in vertex order, as one path alone would.
+        if (!w.shadowRays.empty()) {
+            const double shadowStart = measureCpu ? threadCpuSeconds() : 0.0;
+            const int shadowCount = static_cast<int>(w.shadowRays.size());
+            counters.shadowRays += static_cast<uint64_t>(shadowCount);
+            w.occluded.resize(w.shadowRays.size());
+            geometry.occluded(w.shadowRays.data(), shadowCount, w.occluded.data());
+            for (int k = 0; k < shadowCount; ++k) {
+                const CameraJob::PendingShadow& shadow = w.pendingShadows[k];
+                ++w.pixelShadowRays[shadow.pixel];
+                if (!w.occluded[k]) w.pathDirect[shadow.path] += shadow.value;
+            }
+            if (measureCpu) w.shadowCpuSeconds += threadCpuSeconds() - shadowStart;
+        }
+        std::swap(w.active, w.surviving);
+        std::swap(w.rays, w.survivingRays);
+    }
+    // The merges in path order: a path's merges are its vertices in turn (at most one each), after those of
+    // the paths before it.
+    w.mergeCursor.assign(endPath - firstPath + 1, 0);
+    for (const CameraJob::PendingMerge& merge : w.pendingMerges) ++w.mergeCursor[merge.path - firstPath + 1];
+    const uint32_t base = static_cast<uint32_t>(w.merges.size());
+    w.mergeCursor[0] = base;
+    for (uint32_t path = firstPath; path < endPath; ++path) {
+        w.mergeCursor[path - firstPath + 1] += w.mergeCursor[path - firstPath];
+        w.pathMergeEnd.push_back(w.mergeCursor[path - firstPath + 1]);
+    }
+    w.merges.resize(base + w.pendingMerges.size());
+    for (const CameraJob::PendingMerge& merge : w.pendingMerges)
+        w.merges[w.mergeCursor[merge.path - firstPath]++] = merge.vertex;
+}
+
+}  // namespace
+
+void traceCameraJob(const SceneGeometry& geometry, const MergeSettings& settings, const PinholeModel& camera,
+                    uint64_t seed, uint64_t iteration, int firstPixel, bool measureCpu, CameraJob& w,
+                    CameraTraceCounters& counters) {
+    const double start = measureCpu ? threadCpuSeconds() : 0.0;
+    w.shadowCpuSeconds = 0.0;
+    const size_t pixels = w.pixelPathCount.size();
+    w.merges.clear();
+    w.pathMergeEnd.clear();
+    w.pixelRays.assign(pixels, 0);
+    w.pixelShadowRays.assign(pixels, 0);
+    // Each path's pixel and its index within the pixel, in pixel and path order.
+    w.pathPixel.clear();
+    w.pathInPixel.clear();
+    for (size_t pixel = 0; pixel < pixels; ++pixel)
+        for (int path = 0; path < w.pixelPathCount[pixel]; ++path) {
+            w.pathPixel.push_back(static_cast<uint32_t>(pixel));
+            w.pathInPixel.push_back(static_cast<uint32_t>(path));
+        }
+    const uint32_t pathCount = static_cast<uint32_t>(w.pathPixel.size());
+    w.pathDirect.assign(pathCount, 0.0);
+    // The paths in consecutive groups of kWavefrontPaths, so the state stays small.
+    for (uint32_t first = 0; first < pathCount; first += kWavefrontPaths)
+        traceWavefront(geometry, settings, camera, seed, iteration, firstPixel, first,
+                       std::min(pathCount, first + kWavefrontPaths), measureCpu, w, counters);
+    if (measureCpu) w.cpuSeconds = threadCpuSeconds() - start;
+}
+
+}  // namespace bdpm
