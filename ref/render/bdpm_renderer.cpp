@@ -189,7 +189,7 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     const size_t lightJobs = (lightPathCount + kLightPathsPerJob - 1) / kLightPathsPerJob;
     photonChunks_.resize(lightJobs);
     progress.beginPhase(IterationProgress::Phase::LightPaths, lightJobs);
-    pool_.run(lightJobs, [&](size_t job, int thread) {
+    pool_.runInBlocks(lightJobs, [&](size_t job, int thread) {
         ThreadTally& tally = tallies[thread];
         tally.light.time([&] {
             const uint32_t first = static_cast<uint32_t>(job) * kLightPathsPerJob;
@@ -207,8 +207,8 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
 
     // Photon grid over all photons of the iteration, one part per thread (part of T_L).
     const ParallelFor parallelFor = [&](size_t partCount, const std::function<void(size_t)>& body) {
-        pool_.run(partCount,
-                  [&](size_t part, int thread) { tallies[thread].light.time([&] { body(part); }); });
+        pool_.runInBlocks(partCount,
+                          [&](size_t part, int thread) { tallies[thread].light.time([&] { body(part); }); });
     };
     progress.beginPhase(IterationProgress::Phase::PhotonGrid, 0);
     grid_.build(photonChunks_, merge_.radius, static_cast<size_t>(pool_.threadCount()), parallelFor);

@@ -4,7 +4,8 @@
 
 namespace bdpm {
 
-ThreadPool::ThreadPool(int threadCount) : threadCount_(std::max(1, threadCount)) {
+ThreadPool::ThreadPool(int threadCount)
+    : threadCount_(std::max(1, threadCount)), blockNext_(static_cast<size_t>(threadCount_)) {
     for (int t = 1; t < threadCount_; ++t) workers_.emplace_back([this, t] { workerLoop(t); });
 }
 
@@ -20,17 +21,40 @@ ThreadPool::~ThreadPool() {
 int ThreadPool::hardwareThreads() { return std::max(1u, std::thread::hardware_concurrency()); }
 
 void ThreadPool::drainJobs(int threadIndex) {
+    if (inBlocks_) {
+        // The thread's own block first, then the others' leftovers; each job is taken once, by fetch_add.
+        const size_t threads = static_cast<size_t>(threadCount_);
+        for (size_t k = 0; k < threads; ++k) {
+            const size_t block = (static_cast<size_t>(threadIndex) + k) % threads;
+            const size_t end = (block + 1) * jobCount_ / threads;
+            for (size_t jobIndex = blockNext_[block].next.fetch_add(1); jobIndex < end;
+                 jobIndex = blockNext_[block].next.fetch_add(1))
+                (*job_)(jobIndex, threadIndex);
+        }
+        return;
+    }
     for (size_t jobIndex = nextJob_.fetch_add(1); jobIndex < jobCount_; jobIndex = nextJob_.fetch_add(1))
         (*job_)(jobIndex, threadIndex);
 }
 
 void ThreadPool::run(size_t jobCount, const std::function<void(size_t, int)>& job) {
+    start(jobCount, job, false);
+}
+
+void ThreadPool::runInBlocks(size_t jobCount, const std::function<void(size_t, int)>& job) {
+    start(jobCount, job, true);
+}
+
+void ThreadPool::start(size_t jobCount, const std::function<void(size_t, int)>& job, bool inBlocks) {
     if (jobCount == 0) return;
     {
         std::lock_guard<std::mutex> lock(mutex_);
         job_ = &job;
         jobCount_ = jobCount;
         nextJob_ = 0;
+        inBlocks_ = inBlocks;
+        for (size_t block = 0; block < blockNext_.size(); ++block)
+            blockNext_[block].next = block * jobCount / blockNext_.size();
         busyWorkers_ = static_cast<int>(workers_.size());
         ++generation_;
     }

@@ -24,6 +24,10 @@ public:
     // Runs job(jobIndex, threadIndex) for jobIndex in [0, jobCount); returns when all are done.
     // threadIndex is in [0, threadCount) and is for per-thread scratch and timers only.
     void run(size_t jobCount, const std::function<void(size_t, int)>& job);
+    // The same with thread t first running the jobs of block t, [t jobCount / T, (t + 1) jobCount / T), in
+    // order, then what is left of the other blocks: jobs whose outputs a later runInBlocks reads by the same
+    // blocks (light paths, then the photon grid's parts) mostly stay in one core's caches.
+    void runInBlocks(size_t jobCount, const std::function<void(size_t, int)>& job);
 
     static int hardwareThreads();
 
@@ -33,6 +37,7 @@ public:
 private:
     void workerLoop(int threadIndex);
     void drainJobs(int threadIndex);
+    void start(size_t jobCount, const std::function<void(size_t, int)>& job, bool inBlocks);
 
     int threadCount_;
     std::vector<std::thread> workers_;
@@ -42,6 +47,12 @@ private:
     const std::function<void(size_t, int)>* job_ = nullptr;
     size_t jobCount_ = 0;
     std::atomic<size_t> nextJob_{0};
+    // With runInBlocks: per block (one per thread), the next job of the block, on a cache line of its own.
+    struct alignas(64) BlockCursor {
+        std::atomic<size_t> next{0};
+    };
+    std::vector<BlockCursor> blockNext_;
+    bool inBlocks_ = false;
     int busyWorkers_ = 0;
     uint64_t generation_ = 0;
     bool stopping_ = false;
