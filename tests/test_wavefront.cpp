@@ -43,13 +43,10 @@ struct OnePath {
 OnePath cameraPathAlone(const SceneGeometry& geometry, const MergeSettings& settings,
                         const PinholeModel& camera, uint64_t seed, int pixel, int path) {
     OnePath result;
-    const int width = geometry.scene().camera.width;
-    PathRng rng(seed, 0, RngRole::CameraPath,
-                (static_cast<uint64_t>(pixel) << 32) | static_cast<uint64_t>(path));
-    const double jitterX = rng.uniform(), jitterY = rng.uniform();
-    const Ray primary = camera.generateRay((pixel % width) + jitterX, (pixel / width) + jitterY);
+    CameraPathStart start =
+        startCameraPath(camera, geometry.scene().camera.width, seed, 0, pixel, static_cast<uint32_t>(path));
     CameraTraceCounters counters;
-    result.direct = traceCameraVertices(geometry, settings, primary, rng, counters, result.merges);
+    result.direct = traceCameraVertices(geometry, settings, start.ray, start.rng, counters, result.merges);
     return result;
 }
 

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "ref/camera/pinhole.h"
 #include "ref/core/rng.h"
 #include "ref/core/sampling.h"
 #include "ref/light/direct_light.h"
@@ -53,6 +54,27 @@ struct MergeVertex {
     int vertex = 1;  // k, 1-based
 };
 
+// The start of camera path `path` of pixel `pixel` (row-major in an image `width` wide): its random stream,
+// keyed by (seed, iteration, CameraPath, pixel << 32 | path), and its primary ray through the pixel at the
+// jitter of the stream's first two numbers. Both pipelines start their paths here.
+struct CameraPathStart {
+    PathRng rng;
+    Ray ray;
+};
+inline CameraPathStart startCameraPath(const PinholeModel& camera, int width, uint64_t seed,
+                                       uint64_t iteration, int pixel, uint32_t path) {
+    PathRng rng(seed, iteration, RngRole::CameraPath,
+                (static_cast<uint64_t>(pixel) << 32) | static_cast<uint64_t>(path));
+    const double jitterX = rng.uniform(), jitterY = rng.uniform();
+    return {rng, camera.generateRay((pixel % width) + jitterX, (pixel / width) + jitterY)};
+}
+
+// The merge vertex at x_k of a path with throughput W_k: the photons around it are weighted by
+// W_k (rho/pi) times the kernel 1/(pi R^2).
+inline MergeVertex mergeVertexAt(const SurfacePoint& surface, double throughput, double kernel, int vertex) {
+    return {surface.position, surface.frontNormal, throughput * surface.albedo * kInvPi * kernel, vertex};
+}
+
 // Traces the camera path starting at primaryRay up to x_{BDD+1}, appending its merge vertices in vertex
 // order to `merges`. Returns the direct light of x_1..x_BDD by shadow rays (DirectLight::NextEvent; 0 with
 // photons): a part of every F(l_i, c) alike, W_k (rho/pi) (Phi/(4 pi)) cos / d^2 summed over k.
@@ -74,15 +96,13 @@ inline double traceCameraVertices(const SceneGeometry& geometry, const MergeSett
             direct += throughput * directRadiance(geometry, surface, counters.shadowRays);
         } else {
             // Merge with the photons in the integration sphere around x_k (later, in mergeAtVertex).
-            merges.push_back({surface.position, surface.frontNormal,
-                              throughput * surface.albedo * kInvPi * kernel, vertex});
+            merges.push_back(mergeVertexAt(surface, throughput, kernel, vertex));
         }
         if (lastVertex) break;
         // Scatter diffusely: the cosine-weighted Lambert bounce multiplies the throughput by rho.
         const double u0 = rng.uniform(), u1 = rng.uniform();
         throughput *= surface.albedo;
-        ray = spawnRay(surface.position, surface.frontNormal,
-                       sampleCosineHemisphere(surface.frontNormal, u0, u1), surface.triangle);
+        ray = diffuseBounce(surface, u0, u1);
     }
     return direct;
 }

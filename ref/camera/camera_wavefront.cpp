@@ -46,11 +46,10 @@ void traceWavefront(const SceneGeometry& geometry, const MergeSettings& settings
     w.pendingMerges.clear();
     for (uint32_t path = firstPath; path < endPath; ++path) {
         const int pixel = firstPixel + static_cast<int>(w.pathPixel[path]);
-        PathRng rng(seed, iteration, RngRole::CameraPath,
-                    (static_cast<uint64_t>(pixel) << 32) | static_cast<uint64_t>(w.pathInPixel[path]));
-        const double jitterX = rng.uniform(), jitterY = rng.uniform();
-        w.rays.push_back(camera.generateRay((pixel % width) + jitterX, (pixel / width) + jitterY));
-        w.active.push_back({rng, 1.0, path, w.pathPixel[path]});
+        const CameraPathStart start =
+            startCameraPath(camera, width, seed, iteration, pixel, w.pathInPixel[path]);
+        w.rays.push_back(start.ray);
+        w.active.push_back({start.rng, 1.0, path, w.pathPixel[path]});
     }
     for (int vertex = 1; vertex <= settings.diffuseDepth + 1 && !w.active.empty(); ++vertex) {
         // Find the next vertex x_k of every path.
@@ -79,18 +78,15 @@ void traceWavefront(const SceneGeometry& geometry, const MergeSettings& settings
                 }
             } else {
                 // Merge with the photons in the integration sphere around x_k (later, in mergeAtVertex).
-                w.pendingMerges.push_back({path.path,
-                                           {surface.position, surface.frontNormal,
-                                            path.throughput * surface.albedo * kInvPi * kernel, vertex}});
+                w.pendingMerges.push_back(
+                    {path.path, mergeVertexAt(surface, path.throughput, kernel, vertex)});
             }
             if (lastVertex) continue;
             // Scatter diffusely: the cosine-weighted Lambert bounce multiplies the throughput by rho.
             const double u0 = path.rng.uniform(), u1 = path.rng.uniform();
             path.throughput *= surface.albedo;
             w.surviving.push_back(path);
-            w.survivingRays.push_back(spawnRay(surface.position, surface.frontNormal,
-                                               sampleCosineHemisphere(surface.frontNormal, u0, u1),
-                                               surface.triangle));
+            w.survivingRays.push_back(diffuseBounce(surface, u0, u1));
         }
         // The shadow rays of x_k: the direct light is added in vertex order, as one path alone would.
         if (!w.shadowRays.empty()) {

@@ -49,8 +49,7 @@ bool photonAndBounce(const PointLight& light, const SurfacePoint& surface, const
     const double survive = rng.uniform();
     const double v0 = rng.uniform(), v1 = rng.uniform();
     if (survive >= surface.albedo) return false;
-    next = spawnRay(surface.position, surface.frontNormal,
-                    sampleCosineHemisphere(surface.frontNormal, v0, v1), surface.triangle);
+    next = diffuseBounce(surface, v0, v1);
     return true;
 }
 

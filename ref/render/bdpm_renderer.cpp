@@ -139,12 +139,11 @@ void BdpmRenderer::traceCameraPathsOneByOne(int iteration, int firstPixel, Camer
         const bool timePixel = settings_.timePixels && pathCount > 0;
         const double pixelStart = timePixel ? threadCpuSeconds() : 0.0;
         for (int path = 0; path < pathCount; ++path) {
-            PathRng rng(settings_.seed, static_cast<uint64_t>(iteration), RngRole::CameraPath,
-                        (static_cast<uint64_t>(pixel) << 32) | static_cast<uint64_t>(path));
-            const double jitterX = rng.uniform(), jitterY = rng.uniform();
-            const Ray primary = camera_.generateRay((pixel % width) + jitterX, (pixel / width) + jitterY);
+            CameraPathStart start =
+                startCameraPath(camera_, width, settings_.seed, static_cast<uint64_t>(iteration), pixel,
+                                static_cast<uint32_t>(path));
             job.pathDirect.push_back(
-                traceCameraVertices(geometry_, merge_, primary, rng, counters, job.merges));
+                traceCameraVertices(geometry_, merge_, start.ray, start.rng, counters, job.merges));
             job.pathMergeEnd.push_back(static_cast<uint32_t>(job.merges.size()));
         }
         if (timePixel)

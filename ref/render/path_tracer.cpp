@@ -28,8 +28,7 @@ double tracePath(const SceneGeometry& geometry, const PinholeModel& camera, doub
         const double survive = rng.uniform();
         const double u0 = rng.uniform(), u1 = rng.uniform();
         if (survive >= surface.albedo) break;
-        ray = spawnRay(surface.position, surface.frontNormal,
-                       sampleCosineHemisphere(surface.frontNormal, u0, u1), surface.triangle);
+        ray = diffuseBounce(surface, u0, u1);
     }
     return radiance;
 }

@@ -3,6 +3,7 @@
 
 #include <vector>
 
+#include "ref/core/sampling.h"
 #include "ref/geometry/ray_caster.h"
 #include "ref/scene/scene.h"
 
@@ -15,6 +16,13 @@ struct SurfacePoint {
     uint32_t triangle = kNoTriangle;
     uint32_t objectIndex = 0;
 };
+
+// The cosine-weighted Lambert bounce at a surface point from two uniform numbers: what every path (light,
+// camera, the path tracer's) does after a diffuse hit.
+inline Ray diffuseBounce(const SurfacePoint& surface, double u0, double u1) {
+    return spawnRay(surface.position, surface.frontNormal,
+                    sampleCosineHemisphere(surface.frontNormal, u0, u1), surface.triangle);
+}
 
 class SceneGeometry {
 public:
