@@ -194,6 +194,21 @@ TEST_CASE("verify: rounding that costs no time fails 5b alone", "[verify]") {
     requireVerdicts(judge(run, "break_5b"), {"5b R=0.0083"});
 }
 
+TEST_CASE("verify: rounding's time judged at the small n_C however dear the largest renders' work is",
+          "[verify]") {
+    // A machine whose caches no longer hold the largest render's photons: its camera and merge work costs
+    // 20 % more per unit than the small renders' (twice the 9 % of the Cornell box's n_C = 50 render on
+    // `make run` of 03c4bdf). (2) with counted work is linear, so no fit matches both ends. Fitted in
+    // seconds, the n_C = 50 render (100 times the time of n_C = 0.5) sets the unit costs, the constant goes
+    // negative and 5b's modelled ratio grows: beta 0.52 here at 10 %, 0.41 on that `make run`, FAIL here at
+    // 20 %. Fitted in relative residuals, the small members keep their say and beta stays near 1.
+    Run run = bdpm::fixture::makeRun({});
+    Member& largest = first(run).member("nc50_frac");
+    largest.cpuCamera *= 1.2;
+    largest.cpuMerge *= 1.2;
+    requireVerdicts(judge(run, "dear_large_5b"), {});
+}
+
 TEST_CASE("verify: (9) worse at n_C = 50 than at 5 fails 5c alone", "[verify]") {
     // n_C = 50 and its N_L variants 10 % slower: (9) stays within 25 % there, the ratios of 4b do not move.
     Run run = bdpm::fixture::makeRun({});

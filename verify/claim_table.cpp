@@ -116,8 +116,8 @@ const std::vector<ClaimSpec>& claimTable() {
          "beta = log(t_paper / t_fractional) measured over the same log ratio of (2) with counted work: the "
          "camera "
          "and merge phases as the camera rays and photons tested each render counted, times unit costs "
-         "fitted over "
-         "the timing runs and the fractional sweep of the same run",
+         "fitted (relative residuals) over the timing runs and the fractional sweep of the same run, "
+         "nc0.5_frac left out",
          "nc0.5 (paper rounding) and nc0.5_frac (fractional allocation) of one real map, the smallest n_C of "
          "the "
          "sweeps (where rounding raises the rays most), interleaved",

@@ -546,9 +546,9 @@ Judged claimTimeModel(const RadiusRun& d, const Manifest& m, const ReplicatedSum
 }
 
 // (2) with counted work: the camera and merge phases per iteration as a linear function of the camera rays
-// and the photons tested, plus a constant (the fixed cost); the unit costs by least
-// squares over the section-5 timing runs and the fractional sweep of the same interleaved run (members whose
-// times no other claim compares with a model, so that one render's odd time cannot move the fit).
+// and the photons tested, plus a constant (the fixed cost); the unit costs by least squares over the
+// section-5 timing runs and the fractional sweep of the same interleaved run, leaving out the render the
+// claim judges (an out-of-sample prediction, so that its own time cannot move the model).
 struct CountedWorkModel {
     std::vector<double> unitCosts;  // constant, per camera ray, per photon tested
     double predict(const RenderRun& run) const {
@@ -559,30 +559,35 @@ struct CountedWorkModel {
     }
 };
 
-CountedWorkModel fitCountedWork(const RadiusRun& d) {
-    // Normal equations of the least squares fit, in units that keep them well conditioned.
+CountedWorkModel fitCountedWork(const RadiusRun& d, const std::string& leftOut) {
     const size_t unknowns = 1 + RenderRun::kCounters;
     std::vector<std::vector<double>> normal(unknowns, std::vector<double>(unknowns + 1, 0.0));
-    std::vector<double> scale(unknowns, 1.0);
     std::vector<const RenderRun*> members;
     for (const auto& entry : d.renders)
-        if (entry.first.rfind("timing_", 0) == 0 || entry.first.find("_frac") != std::string::npos)
+        if (entry.first != leftOut &&
+            (entry.first.rfind("timing_", 0) == 0 || entry.first.find("_frac") != std::string::npos))
             members.push_back(&entry.second);
+    // Scale the unknowns so that the normal equations stay well conditioned.
+    std::vector<double> scale(unknowns, 1.0);
     for (const RenderRun* run : members) {
         const std::vector<double> x = run->meanCounters();
         for (size_t k = 0; k < x.size(); ++k) scale[k + 1] = std::max(scale[k + 1], x[k]);
     }
     for (const RenderRun* member : members) {
         const RenderRun& run = *member;
-        std::vector<double> row = {1.0};
-        for (double x : run.meanCounters()) row.push_back(x);
-        for (size_t k = 0; k < unknowns; ++k) row[k] /= scale[k];
         double y = 0;
         for (const IterationTime& it : run.iterations)
             y += (it.cpuCamera + it.cpuMerge) / run.iterations.size();
+        if (!(y > 0)) continue;  // no time to be relative to
+        // Residuals relative to the member's time: every member weighs the same, however long its iteration.
+        // In seconds, the n_C = 50 members (0.4 s) set the constant and the 5 ms members the claim compares
+        // have no say (paper_notes.md section 5.4, claim 5b).
+        std::vector<double> row = {1.0};
+        for (double x : run.meanCounters()) row.push_back(x);
+        for (size_t k = 0; k < unknowns; ++k) row[k] /= scale[k] * y;
         for (size_t a = 0; a < unknowns; ++a) {
             for (size_t b = 0; b < unknowns; ++b) normal[a][b] += row[a] * row[b];
-            normal[a][unknowns] += row[a] * y;
+            normal[a][unknowns] += row[a];
         }
     }
     // Gauss-Jordan with partial pivoting.
@@ -610,7 +615,7 @@ Judged claimRoundingTime(const RadiusRun& d, const Manifest& m, double alpha) {
     const RenderRun& fractional = d.render(fractionalMember(n));
     // [Eq. (2)] with counted work: what the rays paper rounding adds cost at the run's unit costs; the light
     // phase (the same N_L) as measured.
-    const CountedWorkModel model = fitCountedWork(d);
+    const CountedWorkModel model = fitCountedWork(d, fractionalMember(n));
     const double light = phaseCpuPerIteration(fractional, 0).value;
     const double implied = std::log((light + model.predict(paper)) / (light + model.predict(fractional)));
     const Replicated beta =
