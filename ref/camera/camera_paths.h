@@ -5,6 +5,7 @@
 // runs one such query.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -107,15 +108,48 @@ inline double traceCameraVertices(const SceneGeometry& geometry, const MergeSett
     return direct;
 }
 
-// The grid query of one merge vertex. Calls onContribution(lightPathIndex, value) for every merged photon,
-// value = scale * power being its part of F(l_i, c); returns the sum of the values.
+// The cells of a run of merge vertices queried in order (0, 1, 2, ...), located ahead of the queries with the
+// memory they read requested: the bucket starts kStartsAhead vertices ahead, the photons, whose addresses
+// are those starts, kPhotonsAhead ahead. The queries' random spread over a grid larger than the caches makes
+// them wait on memory otherwise; what each query visits, and in what order, does not change.
+class MergeLookahead {
+public:
+    MergeLookahead(const PhotonGrid& grid, const std::vector<MergeVertex>& merges)
+        : grid_(grid), merges_(merges) {
+        for (size_t m = 0; m < std::min(kStartsAhead, merges.size()); ++m) locate(m);
+        for (size_t m = 0; m < std::min(kPhotonsAhead, merges.size()); ++m) grid_.prefetchPhotons(slot(m));
+    }
+    // The cells of merge vertex m; m must be one more than at the last call (0 at the first).
+    PhotonGrid::Cells cells(size_t m) {
+        const PhotonGrid::Cells current = slot(m);
+        if (m + kStartsAhead < merges_.size()) locate(m + kStartsAhead);
+        if (m + kPhotonsAhead < merges_.size()) grid_.prefetchPhotons(slot(m + kPhotonsAhead));
+        return current;
+    }
+
+private:
+    static constexpr size_t kStartsAhead = 16, kPhotonsAhead = 8;
+    PhotonGrid::Cells& slot(size_t m) { return ring_[m % kStartsAhead]; }
+    void locate(size_t m) {
+        slot(m) = grid_.cellsAround(merges_[m].position);
+        grid_.prefetchBucketStarts(slot(m));
+    }
+    const PhotonGrid& grid_;
+    const std::vector<MergeVertex>& merges_;
+    PhotonGrid::Cells ring_[kStartsAhead];
+};
+
+// The grid query of one merge vertex, whose cells the grid located. Calls onContribution(lightPathIndex,
+// value) for every merged photon, value = scale * power being its part of F(l_i, c); returns the sum of the
+// values.
 template <class OnContribution>
-double mergeAtVertex(const PhotonGrid& grid, const MergeSettings& settings, const MergeVertex& merge,
-                     CameraTraceCounters& counters, OnContribution&& onContribution) {
+double mergeAtVertex(const PhotonGrid& grid, const PhotonGrid::Cells& cells, const MergeSettings& settings,
+                     const MergeVertex& merge, CameraTraceCounters& counters,
+                     OnContribution&& onContribution) {
     double sum = 0.0;
     ++counters.queries;
     counters.photonsTested +=
-        grid.query(merge.position, merge.frontNormal, settings.radius, [&](const Photon& photon) {
+        grid.query(cells, merge.position, merge.frontNormal, settings.radius, [&](const Photon& photon) {
             if (!mergesWithGeneration(merge.vertex, settings.diffuseDepth, photon.generation)) return;
             const double value = merge.scale * photon.power;
             sum += value;

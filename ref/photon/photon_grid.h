@@ -30,16 +30,44 @@ public:
     void build(const std::vector<std::vector<Photon>>& chunks, double queryRadius, size_t partCount,
                const ParallelFor& parallelFor);
 
-    // Calls visit(const Photon&) for every photon with |position - centre| <= radius, where
-    // radius <= the build radius, and dot(incidentDirection, frontNormal) < 0 (light arriving
-    // from the front side of the query surface). Order is deterministic: by cell of the 2x2x2 block, then
-    // by input order. Returns the number of photons whose distance was tested. Allocates nothing.
     // Sizes (and touches) the build's arrays for photonCount photons in partCount parts, so that a first
     // build of about that size pays no allocation or page faults.
     void reserve(size_t photonCount, size_t partCount);
 
+    // Calls visit(const Photon&) for every photon with |position - centre| <= radius, where
+    // radius <= the build radius, and dot(incidentDirection, frontNormal) < 0 (light arriving
+    // from the front side of the query surface). Order is deterministic: by cell of the 2x2x2 block, then
+    // by input order. Returns the number of photons whose distance was tested. Allocates nothing.
     template <class Visitor>
-    uint64_t query(const Vec3& centre, const Vec3& frontNormal, double radius, Visitor&& visit) const;
+    uint64_t query(const Vec3& centre, const Vec3& frontNormal, double radius, Visitor&& visit) const {
+        return query(cellsAround(centre), centre, frontNormal, radius, visit);
+    }
+
+    // A query in two steps, so that a caller can locate the cells of later queries and ask the memory for
+    // what they will read while it runs this one (query(centre, ...) is cellsAround, then query(cells, ...)).
+    struct Cells {
+        uint64_t buckets[8];  // the distinct buckets of the query's 2x2x2 block, in cell order (x slowest)
+        int count = 0;
+    };
+    Cells cellsAround(const Vec3& centre) const;
+    template <class Visitor>
+    uint64_t query(const Cells& cells, const Vec3& centre, const Vec3& frontNormal, double radius,
+                   Visitor&& visit) const;
+    // Prefetches the bucket starts of cells; once they have arrived, prefetchPhotons the first photons of
+    // each bucket. Both change nothing but the cache.
+    void prefetchBucketStarts(const Cells& cells) const {
+        for (int index = 0; index < cells.count; ++index)
+            __builtin_prefetch(&cellStart_[cells.buckets[index]]);
+    }
+    void prefetchPhotons(const Cells& cells) const {
+        for (int index = 0; index < cells.count; ++index) {
+            // A photon is 64 bytes but photons_ is aligned to 16: the first photon spans up to two lines.
+            const char* first =
+                reinterpret_cast<const char*>(photons_.data() + cellStart_[cells.buckets[index]]);
+            __builtin_prefetch(first);
+            __builtin_prefetch(first + sizeof(Photon) - 1);
+        }
+    }
 
     const std::vector<Photon>& photons() const { return photons_; }
     double cellSize() const { return cellSize_; }
@@ -115,11 +143,9 @@ inline int64_t PhotonGrid::cellCoordinate(double value, int axis) const {
     return floorToCell((value - origin_[axis]) * inverseCellSize_);
 }
 
-template <class Visitor>
-uint64_t PhotonGrid::query(const Vec3& centre, const Vec3& frontNormal, double radius,
-                           Visitor&& visit) const {
-    if (cellStart_.empty()) return 0;
-    assert(!(radius > buildRadius_));
+inline PhotonGrid::Cells PhotonGrid::cellsAround(const Vec3& centre) const {
+    Cells cells;
+    if (cellStart_.empty()) return cells;
 
     // Nearest cell corner per axis: the sphere lies in the cells corner - 1 and corner along each axis.
     int64_t corner[3];
@@ -145,8 +171,6 @@ uint64_t PhotonGrid::query(const Vec3& centre, const Vec3& frontNormal, double r
 
     // The distinct buckets of the 8 cells, in cell order (x slowest); two cells share a bucket only by a
     // collision of their hashes, and a shared bucket is visited once.
-    uint64_t buckets[8];
-    int bucketCount = 0;
     for (int cell = 0; cell < 8; ++cell) {
         const int dx = cell >> 2, dy = (cell >> 1) & 1, dz = cell & 1;
         const uint64_t subCell =
@@ -155,15 +179,21 @@ uint64_t PhotonGrid::query(const Vec3& centre, const Vec3& frontNormal, double r
         const uint64_t bucket =
             ((superHash[dx & upper[0]][dy & upper[1]][dz & upper[2]] << 3) | subCell) & tableMask_;
         bool seen = false;
-        for (int earlier = 0; earlier < bucketCount; ++earlier) seen |= buckets[earlier] == bucket;
-        if (!seen) buckets[bucketCount++] = bucket;
+        for (int earlier = 0; earlier < cells.count; ++earlier) seen |= cells.buckets[earlier] == bucket;
+        if (!seen) cells.buckets[cells.count++] = bucket;
     }
+    return cells;
+}
 
+template <class Visitor>
+uint64_t PhotonGrid::query(const Cells& cells, const Vec3& centre, const Vec3& frontNormal, double radius,
+                           Visitor&& visit) const {
+    assert(!(radius > buildRadius_));
     const double radiusSquared = radius * radius;
     uint64_t testedCount = 0;
-    for (int index = 0; index < bucketCount; ++index) {
-        const uint32_t begin = cellStart_[buckets[index]];
-        const uint32_t end = cellStart_[buckets[index] + 1];
+    for (int index = 0; index < cells.count; ++index) {
+        const uint32_t begin = cellStart_[cells.buckets[index]];
+        const uint32_t end = cellStart_[cells.buckets[index] + 1];
         testedCount += end - begin;
         for (uint32_t photonIndex = begin; photonIndex < end; ++photonIndex) {
             const Photon& photon = photons_[photonIndex];

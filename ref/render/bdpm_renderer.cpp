@@ -243,6 +243,7 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
             const bool directByShadowRay = merge_.directLight == DirectLight::NextEvent;
             size_t path = 0;
             uint32_t merge = 0;
+            MergeLookahead lookahead(grid_, paths.merges);
             for (int pixel = firstPixel; pixel < endPixel; ++pixel) {
                 const int pathCount = paths.pixelPathCount[pixel - firstPixel];
                 if (observer) observer->beginPixel(thread, pixel, pathCount);
@@ -255,14 +256,16 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
                     double pathSum = lightPathCount * direct;
                     if (observer && directByShadowRay) observer->addToCameraPath(thread, direct);
                     for (; merge < paths.pathMergeEnd[path]; ++merge) {
+                        const PhotonGrid::Cells cells = lookahead.cells(merge);
                         if (observer) {
-                            pathSum += mergeAtVertex(grid_, merge_, paths.merges[merge], tally.cameraCounters,
-                                                     [&](uint32_t lightPath, double value) {
-                                                         observer->addContribution(thread, lightPath, value);
-                                                     });
+                            pathSum +=
+                                mergeAtVertex(grid_, cells, merge_, paths.merges[merge], tally.cameraCounters,
+                                              [&](uint32_t lightPath, double value) {
+                                                  observer->addContribution(thread, lightPath, value);
+                                              });
                         } else {
-                            pathSum += mergeAtVertex(grid_, merge_, paths.merges[merge], tally.cameraCounters,
-                                                     [](uint32_t, double) {});
+                            pathSum += mergeAtVertex(grid_, cells, merge_, paths.merges[merge],
+                                                     tally.cameraCounters, [](uint32_t, double) {});
                         }
                     }
                     if (observer) observer->endCameraPath(thread);

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Two bdpm binaries side by side at the speed settings (paper_notes.md section 8), interleaved A, B, A, B...
+# so that the machine's drift falls on both alike; prints, per binary, the medians over the runs of each run's
+# median steady iteration (the first two left out): wall, and thread CPU of the light, camera and merge phases.
+# usage: scripts/ab_render.sh BDPM_A BDPM_B THREADS RUNS [extra bdpm render options, e.g. --pipeline wavefront]
+set -euo pipefail
+a=$1 b=$2 threads=$3 runs=$4
+shift 4
+scene="$(cd "$(dirname "$0")/.." && pwd)/scenes/cornell_paper.scene"
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+trap 'exit 130' INT TERM
+for ((run = 1; run <= runs; ++run)); do
+  for side in A B; do
+    binary=$a
+    [ "$side" = B ] && binary=$b
+    "$binary" render "$scene" --out "$out/$side" --iterations 12 --light-paths 65536 --camera-paths 1 \
+      --direct shadow --radius 0.0026 --threads "$threads" "$@" > /dev/null 2>&1
+    python3 - "$out/$side/render.json" "$side" >> "$out/runs.txt" << 'EOF'
+import json, statistics, sys
+iterations = json.load(open(sys.argv[1]))["iterations"][2:]
+print(sys.argv[2], *(statistics.median(i[k] for i in iterations) * 1e3 for k in ("wall", "cpu_L", "cpu_C", "cpu_M")))
+EOF
+    echo "run $run of $runs: $side" >&2
+  done
+done
+python3 - "$out/runs.txt" << 'EOF'
+import statistics, sys
+rows = {"A": [], "B": []}
+for line in open(sys.argv[1]):
+    side, *values = line.split()
+    rows[side].append([float(v) for v in values])
+print("ms per iteration   A        B        A/B")
+for k, name in enumerate(("wall", "cpu_L", "cpu_C", "cpu_M")):
+    a, b = (statistics.median(r[k] for r in rows[s]) for s in "AB")
+    print(f"{name:8s} {a:12.2f} {b:8.2f} {a / b:10.3f}")
+EOF
