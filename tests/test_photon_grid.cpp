@@ -580,25 +580,28 @@ TEST_CASE("photon grid: the merge lookahead hands out every vertex's own cells, 
           "[grid]") {
     // The lookahead keeps the located cells in a ring of kStartsAhead slots, filled ahead of the queries; a
     // slot handed out before it is filled, or overwritten too soon, gives some vertex another vertex's cells.
-    // Lengths around the ring's size and the prefetch distance, and an unbuilt grid (no cells at all).
+    // Lengths around the ring's size and the prefetch distance, and an unbuilt grid (no cells at all); and
+    // the same without running ahead (grids the caches hold).
     TestRandom random(17);
     const std::vector<Photon> photons = makeCloud(CloudKind::Uniform, 2000, {0, 0, 0}, 1, 0.02, random);
     PhotonGrid grid;
     grid.build(photons, 0.02);
     const PhotonGrid unbuilt;
-    for (const PhotonGrid* g : {static_cast<const PhotonGrid*>(&grid), &unbuilt})
-        for (size_t count : {0, 1, 7, 8, 9, 15, 16, 17, 31, 33, 200}) {
-            std::vector<MergeVertex> merges(count);
-            for (MergeVertex& merge : merges)
-                merge.position = Vec3(random.uniform(), random.uniform(), random.uniform());
-            MergeLookahead lookahead(*g, merges);
-            for (size_t m = 0; m < count; ++m) {
-                INFO("count " << count << ", vertex " << m);
-                const PhotonGrid::Cells handed = lookahead.cells(m), own = g->cellsAround(merges[m].position);
-                REQUIRE(handed.count == own.count);
-                REQUIRE(std::equal(handed.buckets, handed.buckets + handed.count, own.buckets));
+    for (bool runAhead : {true, false})
+        for (const PhotonGrid* g : {static_cast<const PhotonGrid*>(&grid), &unbuilt})
+            for (size_t count : {0, 1, 7, 8, 9, 15, 16, 17, 31, 33, 200}) {
+                std::vector<MergeVertex> merges(count);
+                for (MergeVertex& merge : merges)
+                    merge.position = Vec3(random.uniform(), random.uniform(), random.uniform());
+                MergeLookahead lookahead(*g, merges, runAhead);
+                for (size_t m = 0; m < count; ++m) {
+                    INFO("run ahead " << runAhead << ", count " << count << ", vertex " << m);
+                    const PhotonGrid::Cells handed = lookahead.cells(m),
+                                            own = g->cellsAround(merges[m].position);
+                    REQUIRE(handed.count == own.count);
+                    REQUIRE(std::equal(handed.buckets, handed.buckets + handed.count, own.buckets));
+                }
             }
-        }
 }
 
 }  // namespace bdpm

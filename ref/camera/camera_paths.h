@@ -108,19 +108,29 @@ inline double traceCameraVertices(const SceneGeometry& geometry, const MergeSett
     return direct;
 }
 
-// The cells of a run of merge vertices queried in order (0, 1, 2, ...), located ahead of the queries with the
-// memory they read requested: the bucket starts kStartsAhead vertices ahead, the photons, whose addresses
-// are those starts, kPhotonsAhead ahead. The queries' random spread over a grid larger than the caches makes
-// them wait on memory otherwise; what each query visits, and in what order, does not change.
+// The cells of a run of merge vertices queried in order (0, 1, 2, ...). Run ahead, it locates them ahead of
+// the queries with the memory they read requested: the bucket starts kStartsAhead vertices ahead, the
+// photons, whose addresses are those starts, kPhotonsAhead ahead. The queries' random spread over a grid
+// larger than the caches makes them wait on memory otherwise; a grid the caches hold gains nothing and pays
+// for the prefetches. What each query visits, and in what order, is the same either way.
 class MergeLookahead {
 public:
-    MergeLookahead(const PhotonGrid& grid, const std::vector<MergeVertex>& merges)
-        : grid_(grid), merges_(merges) {
+    // Grids from this size up run ahead. The crossover, measured with scripts/ab_render.sh at 1 thread (merge
+    // CPU without / with, paper_notes.md section 8): 0.82 at N_L = 10^4 (1.0 MB of photons and bucket starts)
+    // and 0.87 at 2 x 10^4 (2.1 MB), both with 2 camera paths per pixel; 1.15 at 4 x 10^4 (4.2 MB) and
+    // 1.2-1.4 at 65536 (7.0 MB), with 1.
+    static constexpr size_t kRunAheadBytes = size_t(3) << 20;
+    static bool worthRunningAhead(const PhotonGrid& grid) { return grid.footprintBytes() >= kRunAheadBytes; }
+
+    MergeLookahead(const PhotonGrid& grid, const std::vector<MergeVertex>& merges, bool runAhead)
+        : grid_(grid), merges_(merges), runAhead_(runAhead) {
+        if (!runAhead_) return;
         for (size_t m = 0; m < std::min(kStartsAhead, merges.size()); ++m) locate(m);
         for (size_t m = 0; m < std::min(kPhotonsAhead, merges.size()); ++m) grid_.prefetchPhotons(slot(m));
     }
     // The cells of merge vertex m; m must be one more than at the last call (0 at the first).
     PhotonGrid::Cells cells(size_t m) {
+        if (!runAhead_) return grid_.cellsAround(merges_[m].position);
         const PhotonGrid::Cells current = slot(m);
         if (m + kStartsAhead < merges_.size()) locate(m + kStartsAhead);
         if (m + kPhotonsAhead < merges_.size()) grid_.prefetchPhotons(slot(m + kPhotonsAhead));
@@ -136,6 +146,7 @@ private:
     }
     const PhotonGrid& grid_;
     const std::vector<MergeVertex>& merges_;
+    const bool runAhead_;
     PhotonGrid::Cells ring_[kStartsAhead];
 };
 

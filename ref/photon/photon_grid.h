@@ -73,6 +73,10 @@ public:
     double cellSize() const { return cellSize_; }
     double buildRadius() const { return buildRadius_; }
     size_t tableSize() const { return cellStart_.empty() ? 0 : cellStart_.size() - 1; }
+    // Bytes that queries read from: the sorted photons and the bucket starts.
+    size_t footprintBytes() const {
+        return photons_.size() * sizeof(Photon) + cellStart_.size() * sizeof(uint32_t);
+    }
     // The bucket table's size for photonCount photons: the smallest power of two >= 2 * photonCount. The
     // build holds it once for the bucket starts and once per part for the counting sort (4 bytes each).
     static uint64_t tableSizeFor(size_t photonCount);

@@ -243,7 +243,7 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
             const bool directByShadowRay = merge_.directLight == DirectLight::NextEvent;
             size_t path = 0;
             uint32_t merge = 0;
-            MergeLookahead lookahead(grid_, paths.merges);
+            MergeLookahead lookahead(grid_, paths.merges, MergeLookahead::worthRunningAhead(grid_));
             for (int pixel = firstPixel; pixel < endPixel; ++pixel) {
                 const int pathCount = paths.pixelPathCount[pixel - firstPixel];
                 if (observer) observer->beginPixel(thread, pixel, pathCount);
