@@ -192,6 +192,7 @@ inline PhotonGrid::Cells PhotonGrid::cellsAround(const Vec3& centre) const {
 template <class Visitor>
 uint64_t PhotonGrid::query(const Cells& cells, const Vec3& centre, const Vec3& frontNormal, double radius,
                            Visitor&& visit) const {
+    if (cellStart_.empty()) return 0;  // never built: no cells, no build radius
     assert(!(radius > buildRadius_));
     const double radiusSquared = radius * radius;
     uint64_t testedCount = 0;
