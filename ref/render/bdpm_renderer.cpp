@@ -243,7 +243,11 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
             const bool directByShadowRay = merge_.directLight == DirectLight::NextEvent;
             size_t path = 0;
             uint32_t merge = 0;
-            MergeLookahead lookahead(grid_, paths.merges, MergeLookahead::worthRunningAhead(grid_));
+            // Only the wavefront runs ahead: with it the one-path renderer's merge cost steps down at the 3
+            // MB grid, a change in the time per unit of work between N_L* and 3 N_L* that the paper's time
+            // model (2) does not have and claim 4b saw (paper_notes.md section 8).
+            MergeLookahead lookahead(grid_, paths.merges,
+                                     asWavefront && MergeLookahead::worthRunningAhead(grid_));
             for (int pixel = firstPixel; pixel < endPixel; ++pixel) {
                 const int pathCount = paths.pixelPathCount[pixel - firstPixel];
                 if (observer) observer->beginPixel(thread, pixel, pathCount);
