@@ -1,9 +1,9 @@
-// Direction sampling: the turn-based cosine and sine against the library's, and the directions' moments.
+// Direction sampling: the turn-based cosine and sine against a long double reference, and the directions'
+// moments.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
 #include <random>
-#include <vector>
 
 #include "ref/core/sampling.h"
 
@@ -16,7 +16,7 @@ namespace {
 constexpr double kTolerance = 4e-16;
 constexpr long double kPiLong = 3.141592653589793238462643383279502884L;
 
-void requireNearLibrary(double u) {
+void requireNearReference(double u) {
     const CosSin ours = cosSinOfTurn(u);
     const long double angle = 2 * kPiLong * static_cast<long double>(u);
     INFO("u = " << u);
@@ -32,13 +32,13 @@ TEST_CASE("sampling: cos and sin of a fraction of a turn agree with a long doubl
     // them by one ulp, both ends, and 10^6 uniform u.
     for (int eighth = 0; eighth <= 8; ++eighth) {
         const double u = eighth / 8.0;
-        requireNearLibrary(u);
-        if (u > 0) requireNearLibrary(std::nextafter(u, 0.0));
-        if (u < 1) requireNearLibrary(std::nextafter(u, 1.0));
+        requireNearReference(u);
+        if (u > 0) requireNearReference(std::nextafter(u, 0.0));
+        if (u < 1) requireNearReference(std::nextafter(u, 1.0));
     }
-    requireNearLibrary(0x1p-53);
+    requireNearReference(0x1p-53);
     std::mt19937_64 engine(11);
-    for (int k = 0; k < 1000000; ++k) requireNearLibrary(static_cast<double>(engine() >> 11) * 0x1.0p-53);
+    for (int k = 0; k < 1000000; ++k) requireNearReference(static_cast<double>(engine() >> 11) * 0x1.0p-53);
     // Exact values where the quarter turns land.
     REQUIRE(cosSinOfTurn(0).cos == 1);
     REQUIRE(cosSinOfTurn(0).sin == 0);
@@ -51,8 +51,9 @@ TEST_CASE("sampling: cos and sin of a fraction of a turn agree with a long doubl
 TEST_CASE("sampling: sphere and cosine directions have their distributions' first and second moments",
           "[sampling]") {
     // 10^6 directions: each moment's standard error is at most sqrt(1/3 / 10^6) = 5.8e-4; 5 of them (2.9e-3)
-    // leaves a chance below 10^-6 per moment of failing a right sampler, and a sine with the wrong sign or
-    // a quarter turn lost moves a moment by 0.1 or more.
+    // leaves a chance below 10^-6 per moment of failing a right sampler, while directions confined to part
+    // of the circle (a quarter turn lost in the split, a cosine and sine swapped in one quarter) move a mean
+    // or the quadrant fraction by 0.1 or more.
     std::mt19937_64 engine(5);
     auto uniform = [&]() { return static_cast<double>(engine() >> 11) * 0x1.0p-53; };
     const int count = 1000000;
