@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Two bdpm binaries side by side at the speed settings (paper_notes.md section 8), interleaved A, B, A, B...
 # so that the machine's drift falls on both alike; prints, per binary, the medians over the runs of each run's
-# median steady iteration (the first two left out): wall, and thread CPU of the light, camera and merge phases.
+# median steady iteration (the first two left out): wall, and thread CPU of the light, camera and merge phases;
+# and the median and quartiles of the per-pair ratios.
 # usage: scripts/ab_render.sh BDPM_A BDPM_B THREADS RUNS [extra bdpm render options, e.g. --pipeline wavefront]
 set -euo pipefail
 a=$1 b=$2 threads=$3 runs=$4
@@ -30,8 +31,12 @@ rows = {"A": [], "B": []}
 for line in open(sys.argv[1]):
     side, *values = line.split()
     rows[side].append([float(v) for v in values])
-print("ms per iteration   A        B        A/B")
+# Each pair's A/B ratio, run back to back, cancels the machine's drift between pairs; the median and the
+# quartiles of those ratios say how far the verdict can be trusted.
+print("ms per iteration   A        B      A/B of medians   pair A/B: median [quartiles]")
 for k, name in enumerate(("wall", "cpu_L", "cpu_C", "cpu_M")):
     a, b = (statistics.median(r[k] for r in rows[s]) for s in "AB")
-    print(f"{name:8s} {a:12.2f} {b:8.2f} {a / b:10.3f}")
+    pairs = sorted(x[k] / y[k] for x, y in zip(rows["A"], rows["B"]))
+    q = statistics.quantiles(pairs, n=4) if len(pairs) > 1 else [pairs[0]] * 3
+    print(f"{name:8s} {a:12.2f} {b:8.2f} {a / b:10.3f} {q[1]:16.3f} [{q[0]:.3f}, {q[2]:.3f}]")
 EOF

@@ -140,22 +140,23 @@ TEST_CASE("memory: the parts follow the settings", "[memory]") {
     CHECK(more.part(memory_part::kPixelState) == one.part(memory_part::kPixelState));
     // 65536 pixels of accumulators with 32 variance batches: over 1 KiB each.
     CHECK(one.part(memory_part::kPixelState) > 65536 * 1024.0);
-    // The camera buffers hold the largest job's paths: 256 pixels x 100 paths, one merge vertex each, their
-    // merge ends, direct light, pixels and indices; N_C and two ray counts per pixel; and with the wavefront
-    // its state of kWavefrontPaths paths, which does not grow with N_C.
+    // The camera buffers hold the largest job's paths: kPixelsPerJob pixels x 100 paths, one merge vertex
+    // each, their merge ends, direct light, pixels and indices; N_C and two ray counts per pixel; and with
+    // the wavefront its state of kWavefrontPaths paths, which does not grow with N_C.
+    const double jobPixels = BdpmRenderer::kPixelsPerJob;
     RenderSettings hundred = cliSettings(scene, 10000, 100);
     CHECK(rendererMemory(scene, hundred, 1).part(memory_part::kCameraBuffers) ==
-          Approx(256 * 100 * (sizeof(MergeVertex) + sizeof(uint32_t) + sizeof(double)) +
-                 256 * 3 * sizeof(int)));
+          Approx(jobPixels * 100 * (sizeof(MergeVertex) + sizeof(uint32_t) + sizeof(double)) +
+                 jobPixels * 3 * sizeof(int)));
     hundred.pipeline = RenderPipeline::Wavefront;
     const double perPath = sizeof(MergeVertex) + 3 * sizeof(uint32_t) + sizeof(double);
-    const double jobBuffers = 256 * 100 * perPath + 256 * 3 * sizeof(int);
+    const double jobBuffers = jobPixels * 100 * perPath + jobPixels * 3 * sizeof(int);
     RenderSettings twoHundred = cliSettings(scene, 10000, 200);
     twoHundred.pipeline = RenderPipeline::Wavefront;
     const MemoryEstimate paths = rendererMemory(scene, hundred, 1);
     const MemoryEstimate morePaths = rendererMemory(scene, twoHundred, 1);
     CHECK(morePaths.part(memory_part::kCameraBuffers) - paths.part(memory_part::kCameraBuffers) ==
-          Approx(256 * 100 * perPath));
+          Approx(jobPixels * 100 * perPath));
     const double wavefrontState = paths.part(memory_part::kCameraBuffers) - jobBuffers;
     CHECK(wavefrontState / kWavefrontPaths > 200);
     CHECK(wavefrontState / kWavefrontPaths < 1000);

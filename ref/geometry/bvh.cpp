@@ -1,4 +1,4 @@
-// Binned SAH build, ordered stack traversal, the watertight ray-triangle test and robust ray spawning.
+// Binned SAH build, ordered stack traversal and the watertight ray-triangle test.
 #include "ref/geometry/bvh.h"
 
 #include <algorithm>
@@ -34,10 +34,6 @@ constexpr int kStackSize = 64;
 constexpr int kMedianSplitDepth = 30;
 // SAH cost of testing the two child boxes of an interior node, relative to one triangle test.
 constexpr double kTraversalCost = 1.0;
-// Bound on the rounding error of a computed surface point: 16 u = 8 ulps of its largest |coordinate|.
-constexpr double kPointRelativeError = 16 * kUnitRoundoff;
-// Relative shortfall of a shadow segment, so a target lying on a surface is not occluded by that surface.
-constexpr double kShadowEpsilon = 1e-6;
 
 // Two doubles processed together, one per child of a node (GCC/Clang vector extension: SSE2 on x86-64).
 typedef double Double2 __attribute__((vector_size(16)));
@@ -280,47 +276,6 @@ private:
     std::vector<uint32_t> rightCounts_;
 };
 
-// std::nextafter(v, +-inf) without the library call (pbrt's NextFloatUp / NextFloatDown): the adjacent
-// double.
-double nextUp(double v) {
-    if (std::isinf(v) && v > 0) return v;
-    if (v == 0) v = 0;  // -0 -> +0
-    uint64_t bits;
-    std::memcpy(&bits, &v, sizeof bits);
-    bits = v >= 0 ? bits + 1 : bits - 1;
-    std::memcpy(&v, &bits, sizeof v);
-    return v;
-}
-
-double nextDown(double v) {
-    if (std::isinf(v) && v < 0) return v;
-    if (v == 0) v = -0.0;  // +0 -> -0
-    uint64_t bits;
-    std::memcpy(&bits, &v, sizeof bits);
-    bits = v > 0 ? bits - 1 : bits + 1;
-    std::memcpy(&v, &bits, sizeof v);
-    return v;
-}
-
-double pointErrorBound(const Vec3& point) { return kPointRelativeError * maxComponent(absolute(point)); }
-
-// pbrt-v4's OffsetRayOrigin: push the point along the normal, to the side of direction, past its error box.
-Vec3 offsetRayOrigin(const Vec3& point, const Vec3& normal, const Vec3& direction) {
-    const double error = pointErrorBound(point);
-    const double distance = error * (std::fabs(normal.x) + std::fabs(normal.y) + std::fabs(normal.z));
-    Vec3 offset = normal * distance;
-    if (dot(direction, normal) < 0) offset = -offset;
-    Vec3 origin = point + offset;
-    // Round away from the point so that rounding the sum cannot undo the offset.
-    for (int axis = 0; axis < 3; ++axis) {
-        if (offset[axis] > 0)
-            origin[axis] = nextUp(origin[axis]);
-        else if (offset[axis] < 0)
-            origin[axis] = nextDown(origin[axis]);
-    }
-    return origin;
-}
-
 }  // namespace
 
 Bvh::Bvh(const std::vector<Triangle>& triangles, const BvhBuildOptions& options) {
@@ -464,31 +419,8 @@ bool occludedLinear(const std::vector<Triangle>& triangles, const Ray& ray) {
     return dispatchLinear<true>(triangles, ray, unused);
 }
 
-Vec3 hitPoint(const Triangle& triangle, const Hit& hit) {
-    // Edge form: far from the origin the edges are exact and only the final sum rounds a large coordinate.
-    return triangle.p0 + (triangle.p1 - triangle.p0) * hit.b1 + (triangle.p2 - triangle.p0) * hit.b2;
-}
-
 Vec3 geometricNormal(const Triangle& triangle) {
     return normalize(cross(triangle.p1 - triangle.p0, triangle.p2 - triangle.p0));
-}
-
-Ray spawnRay(const Vec3& point, const Vec3& normal, const Vec3& direction, uint32_t originTriangle) {
-    Ray ray;
-    ray.origin = offsetRayOrigin(point, normal, direction);
-    ray.direction = direction;
-    ray.originTriangle = originTriangle;
-    return ray;
-}
-
-Ray spawnRayTo(const Vec3& point, const Vec3& normal, const Vec3& target, uint32_t originTriangle) {
-    Ray ray;
-    ray.origin = offsetRayOrigin(point, normal, target - point);
-    ray.direction = target - ray.origin;
-    // Stop short by a relative margin plus the target's own rounding error, in units of the segment.
-    ray.tMax = 1 - (kShadowEpsilon + 4 * pointErrorBound(target) / length(ray.direction));
-    ray.originTriangle = originTriangle;
-    return ray;
 }
 
 }  // namespace bdpm

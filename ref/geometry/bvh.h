@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "ref/geometry/ray.h"
+#include "ref/geometry/spawn_ray.h"
 #include "ref/scene/scene.h"
 
 namespace bdpm {
@@ -72,14 +73,7 @@ bool intersectTriangle(const Ray& ray, const Triangle& triangle, double& t, doub
 bool intersectLinear(const std::vector<Triangle>& triangles, const Ray& ray, Hit& hit);
 bool occludedLinear(const std::vector<Triangle>& triangles, const Ray& ray);
 
-// Geometric frame of a hit: the point and the unit geometric normal.
-Vec3 hitPoint(const Triangle& triangle, const Hit& hit);
+// The unit geometric normal of a triangle.
 Vec3 geometricNormal(const Triangle& triangle);
-
-// A ray leaving a surface point: the origin is pushed off the plane along the normal, on the side of
-// direction, by a bound on the rounding error of the point (so it works far from the origin).
-Ray spawnRay(const Vec3& point, const Vec3& normal, const Vec3& direction, uint32_t originTriangle);
-// A segment from a surface point towards a target point (for shadow rays), stopping short of it.
-Ray spawnRayTo(const Vec3& point, const Vec3& normal, const Vec3& target, uint32_t originTriangle);
 
 }  // namespace bdpm

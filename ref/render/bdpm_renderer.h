@@ -90,11 +90,15 @@ struct PixelAccumulators {
 
 class BdpmRenderer {
 public:
-    // Job sizes: large enough that the per-job clocks cost nothing, small enough for load balance on a few
-    // threads. Results do not depend on them: photons are concatenated in path order and pixels are
-    // independent.
-    static constexpr uint32_t kLightPathsPerJob = 1024;
-    static constexpr int kPixelsPerJob = 256;
+    // Job sizes: large enough that the per-job clocks cost little, small enough for load balance on a few
+    // threads. A job reads the thread CPU clock 2 (light) or 4 (camera, merge) times, a system call of 1.6 us
+    // on the 2-core VM: 1.8 ms of a 33 ms iteration at the speed settings with jobs of 1024 paths and 256
+    // pixels, 0.9 ms with these (paper_notes.md section 8). Camera jobs of 1024 pixels made the wavefront's
+    // counted t_C(p) maps predict 0.8 of the camera time in "camera time per pixel: maps from one camera map
+    // predict ..." (0.95-1.11 with 512). Results do not depend on the sizes: photons are concatenated in path
+    // order and pixels are independent.
+    static constexpr uint32_t kLightPathsPerJob = 4096;
+    static constexpr int kPixelsPerJob = 512;
     // The photon buffers hold this much more than 1 / (1 - rho_max) photons per light path.
     static constexpr double kPhotonMargin = 1.1;
 

@@ -16,14 +16,6 @@ RunningStats RunningStats::fromState(int64_t count, double mean, double sumSquar
     return stats;
 }
 
-void RunningStats::add(double value) {
-    // Welford: the update uses the deviation from the old and the new mean, never x^2.
-    ++count_;
-    const double delta = value - mean_;
-    mean_ += delta / static_cast<double>(count_);
-    m2_ += delta * (value - mean_);
-}
-
 void RunningStats::merge(const RunningStats& other) {
     if (other.count_ == 0) return;
     if (count_ == 0) {
@@ -38,16 +30,6 @@ void RunningStats::merge(const RunningStats& other) {
     mean_ += delta * (countB / total);
     m2_ += other.m2_ + delta * delta * (countA * countB / total);
     count_ += other.count_;
-}
-
-void WeightedRunningStats::add(double value, double weight) {
-    if (!(weight > 0)) return;
-    // West's update: like Welford's, with the weight in place of the count.
-    ++count_;
-    weightSum_ += weight;
-    const double delta = value - mean_;
-    mean_ += delta * (weight / weightSum_);
-    m2_ += weight * delta * (value - mean_);
 }
 
 void WeightedRunningStats::merge(const WeightedRunningStats& other) {

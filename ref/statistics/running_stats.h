@@ -56,4 +56,24 @@ private:
     double m2_ = 0;
 };
 
+// Inline: the renderer adds to three accumulators per pixel and iteration, and inlined their updates
+// overlap.
+inline void RunningStats::add(double value) {
+    // Welford: the update uses the deviation from the old and the new mean, never x^2.
+    ++count_;
+    const double delta = value - mean_;
+    mean_ += delta / static_cast<double>(count_);
+    m2_ += delta * (value - mean_);
+}
+
+inline void WeightedRunningStats::add(double value, double weight) {
+    if (!(weight > 0)) return;
+    // West's update: like Welford's, with the weight in place of the count.
+    ++count_;
+    weightSum_ += weight;
+    const double delta = value - mean_;
+    mean_ += delta * (weight / weightSum_);
+    m2_ += weight * delta * (value - mean_);
+}
+
 }  // namespace bdpm
