@@ -12,6 +12,9 @@ add_compile_options(-Wall -Wextra -Wpedantic -Wshadow)
 # No FMA contraction anywhere: the watertight triangle test needs a * b - c * d rounded as written, and the
 # images stay the same bits whatever -march allows.
 add_compile_options(-ffp-contract=off)
+# sqrt without errno (nothing reads it after a math call): a loop over a wavefront's paths can then vectorise
+# its square roots; the results are the same IEEE square roots.
+add_compile_options(-fno-math-errno)
 # The SIMD ray casters are plain loops over fixed-width arrays; -march=native lets the compiler use the
 # machine's full vector width (AVX-512 here). OFF gives a portable x86-64 build with the same results.
 option(BDPM_NATIVE "Compile for the building machine's instruction set (-march=native)" ON)

@@ -1,8 +1,9 @@
-// Direction sampling: the turn-based cosine and sine against a long double reference, and the directions'
-// moments.
+// Direction sampling: the turn-based cosine and sine against a long double reference and against its
+// selecting form, and the directions' moments.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <random>
 
 #include "ref/core/sampling.h"
@@ -83,6 +84,31 @@ TEST_CASE("sampling: sphere and cosine directions have their distributions' firs
     for (int axis = 0; axis < 3; ++axis) CHECK(std::fabs(cosineMean[axis] - expectedMean[axis]) <= tolerance);
     CHECK(std::fabs(cosineSquare - 0.5) <= tolerance);
     CHECK(std::fabs(cosineFirstQuadrant - 0.25) <= tolerance);
+}
+
+}  // namespace bdpm
+
+namespace bdpm {
+
+TEST_CASE("sampling: the selecting cos and sin of a turn equal the switching ones bit for bit",
+          "[sampling]") {
+    // The wavefront's bounce loop takes cosSinOfTurnSelected, the reference cosSinOfTurn: one value apart
+    // would change the images. The quarter and eighth turns, one ulp either side, and 10^6 uniform u.
+    const auto requireSame = [](double u) {
+        const CosSin switched = cosSinOfTurn(u), selected = cosSinOfTurnSelected(u);
+        INFO("u = " << u);
+        REQUIRE(std::memcmp(&switched.cos, &selected.cos, sizeof(double)) == 0);
+        REQUIRE(std::memcmp(&switched.sin, &selected.sin, sizeof(double)) == 0);
+    };
+    for (int eighth = 0; eighth <= 8; ++eighth) {
+        const double u = eighth / 8.0;
+        requireSame(u);
+        if (u > 0) requireSame(std::nextafter(u, 0.0));
+        if (u < 1) requireSame(std::nextafter(u, 1.0));
+    }
+    std::mt19937_64 engine(12);
+    std::uniform_real_distribution<double> uniform(0.0, 1.0);
+    for (int k = 0; k < 1000000; ++k) requireSame(uniform(engine));
 }
 
 }  // namespace bdpm

@@ -30,16 +30,19 @@ public:
         : key_(mix64(mix64(mix64(mix64(seed) ^ iteration) ^ static_cast<uint64_t>(role)) ^ pathIndex)) {}
 
     // Uniform in [0, 1) with 53 random bits.
-    double uniform() { return static_cast<double>(bits(dimension_++) >> 11) * 0x1.0p-53; }
+    double uniform() { return uniformOf(key_, dimension_++); }
     // The value of a given dimension, without advancing the stream.
-    double uniformAt(uint64_t dimension) const {
-        return static_cast<double>(bits(dimension) >> 11) * 0x1.0p-53;
-    }
+    double uniformAt(uint64_t dimension) const { return uniformOf(key_, dimension); }
     uint64_t dimension() const { return dimension_; }
+    // For code that draws many streams' values in one loop (a wavefront's lanes): the stream's key, the value
+    // of (key, dimension), and moving the stream on past values drawn that way.
+    uint64_t key() const { return key_; }
+    static double uniformOf(uint64_t key, uint64_t dimension) {
+        return static_cast<double>(mix64(key ^ mix64(dimension)) >> 11) * 0x1.0p-53;
+    }
+    void skip(uint64_t count) { dimension_ += count; }
 
 private:
-    uint64_t bits(uint64_t dimension) const { return mix64(key_ ^ mix64(dimension)); }
-
     uint64_t key_;
     uint64_t dimension_ = 0;
 };

@@ -40,17 +40,48 @@ inline double nextDown(double v) {
     return v;
 }
 
+// The same values by selection instead of branches, for loops over many paths, which then vectorise (the
+// branches are faster in scalar code, where they predict well).
+inline double nextUpSelected(double v) {
+    uint64_t bits;
+    std::memcpy(&bits, &v, sizeof bits);
+    bits = v == 0 ? 0 : bits;  // -0 -> +0
+    uint64_t next = v >= 0 ? bits + 1 : bits - 1;
+    next = v == std::numeric_limits<double>::infinity() ? bits : next;
+    double up;
+    std::memcpy(&up, &next, sizeof up);
+    return up;
+}
+
+inline double nextDownSelected(double v) {
+    uint64_t bits;
+    std::memcpy(&bits, &v, sizeof bits);
+    bits = v == 0 ? uint64_t(1) << 63 : bits;  // +0 -> -0
+    uint64_t next = v > 0 ? bits - 1 : bits + 1;
+    next = v == -std::numeric_limits<double>::infinity() ? bits : next;
+    double down;
+    std::memcpy(&down, &next, sizeof down);
+    return down;
+}
+
 inline double pointErrorBound(const Vec3& point) {
     return kPointRelativeError * maxComponent(absolute(point));
 }
 
-// Push the point along the normal, to the side of direction, past its error box.
-inline Vec3 offsetRayOrigin(const Vec3& point, const Vec3& normal, const Vec3& direction) {
+// The point pushed along the normal, to the side of direction, by its error bound, before rounding away.
+inline void pushedPoint(const Vec3& point, const Vec3& normal, const Vec3& direction, Vec3& offset,
+                        Vec3& sum) {
     const double error = pointErrorBound(point);
     const double distance = error * (std::fabs(normal.x) + std::fabs(normal.y) + std::fabs(normal.z));
-    Vec3 offset = normal * distance;
+    offset = normal * distance;
     if (dot(direction, normal) < 0) offset = -offset;
-    Vec3 origin = point + offset;
+    sum = point + offset;
+}
+
+// Push the point along the normal, to the side of direction, past its error box.
+inline Vec3 offsetRayOrigin(const Vec3& point, const Vec3& normal, const Vec3& direction) {
+    Vec3 offset, origin;
+    pushedPoint(point, normal, direction, offset, origin);
     // Round away from the point so that rounding the sum cannot undo the offset.
     for (int axis = 0; axis < 3; ++axis) {
         if (offset[axis] > 0)
@@ -59,6 +90,17 @@ inline Vec3 offsetRayOrigin(const Vec3& point, const Vec3& normal, const Vec3& d
             origin[axis] = nextDown(origin[axis]);
     }
     return origin;
+}
+
+// The same point by selection, for loops that vectorise.
+inline Vec3 offsetRayOriginSelected(const Vec3& point, const Vec3& normal, const Vec3& direction) {
+    Vec3 offset, sum;
+    pushedPoint(point, normal, direction, offset, sum);
+    const auto away = [](double value, double offsetPart) {
+        const double up = nextUpSelected(value), down = nextDownSelected(value);
+        return offsetPart > 0 ? up : (offsetPart < 0 ? down : value);
+    };
+    return {away(sum.x, offset.x), away(sum.y, offset.y), away(sum.z, offset.z)};
 }
 }  // namespace spawn
 

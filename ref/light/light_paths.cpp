@@ -4,6 +4,7 @@
 
 #include "ref/core/rng.h"
 #include "ref/core/sampling.h"
+#include "ref/geometry/spawn_ray.h"
 
 namespace bdpm {
 namespace {
@@ -24,6 +25,12 @@ struct LightWavefront {
         photonsByGeneration;             // generation-major: every path's first photon, then the second...
     std::vector<uint32_t> photonOffset;  // per path of the call: where its photons go, then a cursor
     std::vector<uint32_t> pathOrder;     // photonsByGeneration's indices in path order
+    // One generation's hits, structure of arrays, for the bounce loop: each hit's ray index, stream, albedo,
+    // point and normal in; survival and next ray out.
+    std::vector<uint32_t> hitRay;
+    std::vector<uint64_t> key, dimension;
+    std::vector<double> albedo, px, py, pz, nx, ny, nz, ox, oy, oz, dx, dy, dz;
+    std::vector<uint8_t> survives;
 };
 
 thread_local LightWavefront wavefront;
@@ -37,20 +44,51 @@ Ray emittedRay(const PointLight& light, PathRng& rng) {
     return ray;
 }
 
-// What a light path does at a hit: leaves a photon with the full power of the path, then survives Russian
-// roulette with the albedo and bounces cosine-distributed into `next`; false when it ends.
-bool photonAndBounce(const PointLight& light, const SurfacePoint& surface, const Ray& ray, uint32_t pathIndex,
-                     int generation, PathRng& rng, Photon& photon, Ray& next) {
+// The photon a light path leaves at a hit: the full power of the path.
+void leavePhoton(const PointLight& light, const SurfacePoint& surface, const Ray& ray, uint32_t pathIndex,
+                 int generation, Photon& photon) {
     photon.position = surface.position;
     photon.incidentDirection = ray.direction;
     photon.power = light.power;
     photon.lightPathIndex = pathIndex;
     photon.generation = static_cast<uint16_t>(generation);
+}
+
+// The random numbers a hit draws: roulette, then the bounce's two.
+constexpr uint64_t kRandomNumbersPerHit = 3;
+
+// What a light path does at a hit: leaves a photon, then survives Russian roulette with the albedo and
+// bounces cosine-distributed into `next`; false when it ends.
+bool photonAndBounce(const PointLight& light, const SurfacePoint& surface, const Ray& ray, uint32_t pathIndex,
+                     int generation, PathRng& rng, Photon& photon, Ray& next) {
+    leavePhoton(light, surface, ray, pathIndex, generation, photon);
     const double survive = rng.uniform();
     const double v0 = rng.uniform(), v1 = rng.uniform();
     if (survive >= surface.albedo) return false;
     next = diffuseBounce(surface, v0, v1);
     return true;
+}
+
+// Russian roulette and the bounce of `count` hits, one lane each, from arrays that alias nothing (the loop
+// vectorises, with the selecting forms of the cos/sin and the rounding away): the numbers and the values of
+// photonAndBounce, so the same bits.
+void bounceLanes(size_t count, const uint64_t* __restrict key, const uint64_t* __restrict dimension,
+                 const double* __restrict albedo, const double* __restrict px, const double* __restrict py,
+                 const double* __restrict pz, const double* __restrict nx, const double* __restrict ny,
+                 const double* __restrict nz, uint8_t* __restrict survives, double* __restrict ox,
+                 double* __restrict oy, double* __restrict oz, double* __restrict dx, double* __restrict dy,
+                 double* __restrict dz) {
+    for (size_t m = 0; m < count; ++m) {
+        const double survive = PathRng::uniformOf(key[m], dimension[m]);
+        const double v0 = PathRng::uniformOf(key[m], dimension[m] + 1);
+        const double v1 = PathRng::uniformOf(key[m], dimension[m] + 2);
+        const Vec3 normal{nx[m], ny[m], nz[m]};
+        const Vec3 direction = cosineHemisphereDirection(normal, v0, cosSinOfTurnSelected(v1));
+        const Vec3 origin = spawn::offsetRayOriginSelected({px[m], py[m], pz[m]}, normal, direction);
+        survives[m] = survive < albedo[m];
+        ox[m] = origin.x, oy[m] = origin.y, oz[m] = origin.z;
+        dx[m] = direction.x, dy[m] = direction.y, dz[m] = direction.z;
+    }
 }
 
 }  // namespace
@@ -100,20 +138,49 @@ void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, ui
         w.surfaces.resize(w.rays.size());
         w.found.resize(w.rays.size());
         geometry.intersect(w.rays.data(), count, w.surfaces.data(), w.found.data());
-        w.surviving.clear();
-        w.survivingRays.clear();
+        // Each hit leaves its photon, and its inputs to the bounce go into the structure of arrays.
+        w.hitRay.clear();
         for (int k = 0; k < count; ++k) {
             if (!w.found[k]) continue;
             const SurfacePoint& surface = w.surfaces[k];
-            ActiveLightPath& path = w.active[k];
+            const ActiveLightPath& path = w.active[k];
             Photon photon;
-            Ray next;
-            const bool survives = photonAndBounce(light, surface, w.rays[k], path.pathIndex, generation,
-                                                  path.rng, photon, next);
+            leavePhoton(light, surface, w.rays[k], path.pathIndex, generation, photon);
             w.photonsByGeneration.push_back(photon);
             ++w.photonOffset[path.pathIndex - firstPath + 1];
-            ++counters.photons;
-            if (!survives) continue;
+            w.hitRay.push_back(static_cast<uint32_t>(k));
+        }
+        const size_t hits = w.hitRay.size();
+        counters.photons += hits;
+        for (auto* lanes : {&w.key, &w.dimension}) lanes->resize(hits);
+        for (auto* lanes :
+             {&w.albedo, &w.px, &w.py, &w.pz, &w.nx, &w.ny, &w.nz, &w.ox, &w.oy, &w.oz, &w.dx, &w.dy, &w.dz})
+            lanes->resize(hits);
+        w.survives.resize(hits);
+        for (size_t m = 0; m < hits; ++m) {
+            const SurfacePoint& surface = w.surfaces[w.hitRay[m]];
+            const PathRng& rng = w.active[w.hitRay[m]].rng;
+            w.key[m] = rng.key();
+            w.dimension[m] = rng.dimension();
+            w.albedo[m] = surface.albedo;
+            w.px[m] = surface.position.x, w.py[m] = surface.position.y, w.pz[m] = surface.position.z;
+            w.nx[m] = surface.frontNormal.x, w.ny[m] = surface.frontNormal.y, w.nz[m] = surface.frontNormal.z;
+        }
+        // Russian roulette and the bounce of every hit, together.
+        bounceLanes(hits, w.key.data(), w.dimension.data(), w.albedo.data(), w.px.data(), w.py.data(),
+                    w.pz.data(), w.nx.data(), w.ny.data(), w.nz.data(), w.survives.data(), w.ox.data(),
+                    w.oy.data(), w.oz.data(), w.dx.data(), w.dy.data(), w.dz.data());
+        // The survivors carry on, in hit order.
+        w.surviving.clear();
+        w.survivingRays.clear();
+        for (size_t m = 0; m < hits; ++m) {
+            ActiveLightPath path = w.active[w.hitRay[m]];
+            path.rng.skip(kRandomNumbersPerHit);
+            if (!w.survives[m]) continue;
+            Ray next;
+            next.origin = {w.ox[m], w.oy[m], w.oz[m]};
+            next.direction = {w.dx[m], w.dy[m], w.dz[m]};
+            next.originTriangle = w.surfaces[w.hitRay[m]].triangle;
             w.surviving.push_back(path);
             w.survivingRays.push_back(next);
         }
