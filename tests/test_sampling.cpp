@@ -3,10 +3,10 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <random>
 
 #include "ref/core/sampling.h"
+#include "tests/bit_compare.h"
 
 namespace bdpm {
 namespace {
@@ -26,20 +26,25 @@ void requireNearReference(double u) {
     REQUIRE(std::fabs(ours.cos * ours.cos + ours.sin * ours.sin - 1) <= 2 * kTolerance);
 }
 
+// The turns both cos/sin tests take: the quarter and eighth turns (where the split changes quarter and the
+// series reaches pi/4), next to them by one ulp, both ends, and 10^6 uniform u from the seed.
+template <class Visit>
+void forEachTestTurn(uint64_t seed, Visit&& visit) {
+    for (int eighth = 0; eighth <= 8; ++eighth) {
+        const double u = eighth / 8.0;
+        visit(u);
+        if (u > 0) visit(std::nextafter(u, 0.0));
+        if (u < 1) visit(std::nextafter(u, 1.0));
+    }
+    std::mt19937_64 engine(seed);
+    for (int k = 0; k < 1000000; ++k) visit(static_cast<double>(engine() >> 11) * 0x1.0p-53);
+}
+
 }  // namespace
 
 TEST_CASE("sampling: cos and sin of a fraction of a turn agree with a long double reference", "[sampling]") {
-    // The quarter and eighth turns (where the split changes quarter and the series reaches pi/4), next to
-    // them by one ulp, both ends, and 10^6 uniform u.
-    for (int eighth = 0; eighth <= 8; ++eighth) {
-        const double u = eighth / 8.0;
-        requireNearReference(u);
-        if (u > 0) requireNearReference(std::nextafter(u, 0.0));
-        if (u < 1) requireNearReference(std::nextafter(u, 1.0));
-    }
+    forEachTestTurn(11, requireNearReference);
     requireNearReference(0x1p-53);
-    std::mt19937_64 engine(11);
-    for (int k = 0; k < 1000000; ++k) requireNearReference(static_cast<double>(engine() >> 11) * 0x1.0p-53);
     // Exact values where the quarter turns land.
     REQUIRE(cosSinOfTurn(0).cos == 1);
     REQUIRE(cosSinOfTurn(0).sin == 0);
@@ -86,29 +91,16 @@ TEST_CASE("sampling: sphere and cosine directions have their distributions' firs
     CHECK(std::fabs(cosineFirstQuadrant - 0.25) <= tolerance);
 }
 
-}  // namespace bdpm
-
-namespace bdpm {
-
 TEST_CASE("sampling: the selecting cos and sin of a turn equal the switching ones bit for bit",
           "[sampling]") {
     // The wavefront's bounce loop takes cosSinOfTurnSelected, the reference cosSinOfTurn: one value apart
-    // would change the images. The quarter and eighth turns, one ulp either side, and 10^6 uniform u.
-    const auto requireSame = [](double u) {
+    // would change the images.
+    forEachTestTurn(12, [](double u) {
         const CosSin switched = cosSinOfTurn(u), selected = cosSinOfTurnSelected(u);
         INFO("u = " << u);
-        REQUIRE(std::memcmp(&switched.cos, &selected.cos, sizeof(double)) == 0);
-        REQUIRE(std::memcmp(&switched.sin, &selected.sin, sizeof(double)) == 0);
-    };
-    for (int eighth = 0; eighth <= 8; ++eighth) {
-        const double u = eighth / 8.0;
-        requireSame(u);
-        if (u > 0) requireSame(std::nextafter(u, 0.0));
-        if (u < 1) requireSame(std::nextafter(u, 1.0));
-    }
-    std::mt19937_64 engine(12);
-    std::uniform_real_distribution<double> uniform(0.0, 1.0);
-    for (int k = 0; k < 1000000; ++k) requireSame(uniform(engine));
+        REQUIRE(test::sameBits(switched.cos, selected.cos));
+        REQUIRE(test::sameBits(switched.sin, selected.sin));
+    });
 }
 
 }  // namespace bdpm

@@ -3,17 +3,17 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <limits>
 #include <random>
 #include <vector>
 
 #include "ref/geometry/spawn_ray.h"
+#include "tests/bit_compare.h"
 
 namespace bdpm {
 namespace {
 
-bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+using test::sameBits;
 
 // Zeros of both signs, the smallest subnormal and normal, 1, the largest double and the infinities (with
 // their negatives), a NaN, and ordinary values.

@@ -4,7 +4,6 @@
 // camera times derived from counted rays.
 #include <catch2/catch.hpp>
 #include <cmath>
-#include <cstring>
 #include <vector>
 
 #include "ref/camera/camera_wavefront.h"
@@ -12,17 +11,13 @@
 #include "ref/light/direct_light.h"
 #include "ref/light/light_paths.h"
 #include "ref/render/render_json.h"
+#include "tests/bit_compare.h"
 #include "tests/render_test_support.h"
 
 using namespace bdpm;
 using namespace bdpm::test;
 
 namespace {
-
-template <class T>
-bool sameBits(const T& a, const T& b) {
-    return std::memcmp(&a, &b, sizeof(T)) == 0;
-}
 
 bool samePhoton(const Photon& a, const Photon& b) {
     return sameBits(a.position, b.position) && sameBits(a.incidentDirection, b.incidentDirection) &&
