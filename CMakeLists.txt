@@ -54,12 +54,19 @@ if(NOT Catch2_FOUND)
   message(FATAL_ERROR "Catch2 v2 not found: install Debian's package catch2 (apt-get install -y catch2)")
 endif()
 
-# The renderer and the paper's mathematics; ref/ never includes verify/.
+# The paper's formulas and the readers and writers of files alone: what the verifier may link.
+file(GLOB BDPM_FORMULA_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_SOURCE_DIR}/ref/optimiser/*.cpp ${CMAKE_SOURCE_DIR}/ref/io/*.cpp)
+add_library(bdpm_formulas STATIC ${BDPM_FORMULA_SOURCES})
+target_include_directories(bdpm_formulas PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(bdpm_formulas PUBLIC OpenEXR::OpenEXR OpenEXR::OpenEXRCore)
+
+# The renderer, on top of the formulas (compiled once, for both); ref/ never includes verify/.
 file(GLOB BDPM_REF_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/ref/*/*.cpp)
-list(FILTER BDPM_REF_SOURCES EXCLUDE REGEX "/ref/cli/")
+list(FILTER BDPM_REF_SOURCES EXCLUDE REGEX "/ref/(cli|optimiser|io)/")
 add_library(bdpm_ref STATIC ${BDPM_REF_SOURCES})
 target_include_directories(bdpm_ref PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(bdpm_ref PUBLIC OpenEXR::OpenEXR OpenEXR::OpenEXRCore Threads::Threads)
+target_link_libraries(bdpm_ref PUBLIC bdpm_formulas Threads::Threads)
 # Optional: bdpm estimate's iterations split over MPI ranks (Debian's libopenmpi-dev and openmpi-bin); off by
 # default, so that the plain build needs nothing more. Without it ref/distributed has one rank.
 option(BDPM_MPI "build bdpm with Open MPI (mpirun -n K bdpm estimate ...)" OFF)
@@ -69,13 +76,6 @@ if(BDPM_MPI)
   target_compile_definitions(bdpm_ref PUBLIC BDPM_MPI=1)
   find_program(BDPM_MPIEXEC NAMES mpirun mpiexec REQUIRED)
 endif()
-
-# The paper's formulas alone: what the verifier may link.
-file(GLOB BDPM_FORMULA_SOURCES CONFIGURE_DEPENDS
-  ${CMAKE_SOURCE_DIR}/ref/optimiser/*.cpp ${CMAKE_SOURCE_DIR}/ref/io/*.cpp)
-add_library(bdpm_formulas STATIC ${BDPM_FORMULA_SOURCES})
-target_include_directories(bdpm_formulas PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(bdpm_formulas PUBLIC OpenEXR::OpenEXR OpenEXR::OpenEXRCore)
 
 file(GLOB BDPM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/ref/cli/*.cpp)
 add_executable(bdpm ${BDPM_CLI_SOURCES})

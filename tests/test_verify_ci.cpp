@@ -79,6 +79,22 @@ bool pngIsWellFormed(const std::vector<uint8_t>& png) {
     return at == png.size() && first == "IHDR" && last == "IEND";
 }
 
+// Each FAIL or UNDECIDED line of `check`'s output with the four lines that follow it (statistic, band, power,
+// and why).
+std::string verdictsNotPassing(const std::string& log) {
+    std::istringstream lines(log);
+    std::string line, found;
+    int following = 0;
+    while (std::getline(lines, line)) {
+        if (line.rfind("FAIL  ", 0) == 0 || line.rfind("UNDECIDED  ", 0) == 0) following = 5;
+        if (following > 0) {
+            found += line + "\n";
+            --following;
+        }
+    }
+    return found.empty() ? "none\n" : found;
+}
+
 }  // namespace
 
 TEST_CASE("verify: the ci profile passes or skips every claim, and its report opens", "[verify][ci]") {
@@ -87,6 +103,9 @@ TEST_CASE("verify: the ci profile passes or skips every claim, and its report op
                                 std::string(BDPM_BINARY_DIR) + "' '" + out + "' > '" + out + ".log' 2>&1";
     const int status = std::system(command.c_str());
     const std::string log = readText(out + ".log");
+    // The verdicts that are not PASS or SKIP first, with their statistic and band lines: a CI log that keeps
+    // only the head and tail of a long message still names them.
+    INFO("not PASS or SKIP:\n" << verdictsNotPassing(log));
     INFO(log);
     REQUIRE(WIFEXITED(status));
     // 0: every claim PASS or SKIP; 1: a claim FAILs and 3: one is UNDECIDED (its lines in the log say which
