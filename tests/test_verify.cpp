@@ -55,6 +55,8 @@ void requireVerdicts(const std::map<std::string, Verdict>& verdicts, const std::
 
 RadiusData& first(Run& run) { return run.radii.front(); }
 
+double cpuOf(const Member& m) { return m.cpuLight + m.cpuCamera + m.cpuMerge; }
+
 }  // namespace
 
 TEST_CASE("verify: the consistent synthetic experiment passes every claim", "[verify]") {
@@ -209,11 +211,15 @@ TEST_CASE("verify: rounding's time judged at the small n_C however dear the larg
     requireVerdicts(judge(run, "dear_large_5b"), {});
 }
 
-TEST_CASE("verify: (9) worse at n_C = 50 than at 5 fails 5c alone", "[verify]") {
-    // n_C = 50 and its N_L variants 10 % slower: (9) stays within 25 % there, the ratios of 4b do not move.
+TEST_CASE("verify: (9) further off at n_C = 50 than at 0.5 fails 5c alone", "[verify]") {
+    // n_C = 50 and its N_L variants 20 % slower (5a's band is 25 %; the ratios of 4b do not move), both
+    // renders at n_C = 0.5 20 % faster (their ratio, which 5b judges, does not move): measured/(9) 1.13 at
+    // n_C = 0.5 against 1.2 at 50.
     Run run = bdpm::fixture::makeRun({});
     for (const char* name : {"nc50", "nc50_nl_third", "nc50_nl_triple"})
-        bdpm::fixture::scaleTime(first(run).member(name), 1.1);
+        bdpm::fixture::scaleTime(first(run).member(name), 1.2);
+    for (const char* name : {"nc0.5", "nc0.5_frac"})
+        bdpm::fixture::scaleTime(first(run).member(name), 1 / 1.2);
     requireVerdicts(judge(run, "break_5c"), {"5c R=0.0083"});
 }
 
@@ -286,8 +292,6 @@ double sumOf(const std::vector<double>& values) {
     for (double v : values) sum += v;
     return sum;
 }
-
-double cpuOf(const Member& m) { return m.cpuLight + m.cpuCamera + m.cpuMerge; }
 
 // Multiplies the variance of the pixels of `region` (-1: all) in the named members.
 void scaleRegion(RadiusData& d, const std::vector<std::string>& names, int region, double factor) {
@@ -419,8 +423,8 @@ std::vector<EdgeCase> edgeCases() {
          }},
         {"5c R=0.0083", plain,
          [](Run& r) {
-             // n_C = 50 as far above (9') as n_C = 5 is: the rounding excess of the paper's render at 5.
-             const double excess = cpuOf(first(r).member("nc5")) / cpuOf(first(r).member("nc5_frac"));
+             // n_C = 50 as far above (9') as n_C = 0.5 is: the rounding excess of the paper's render at 0.5.
+             const double excess = cpuOf(first(r).member("nc0.5")) / cpuOf(first(r).member("nc0.5_frac"));
              for (const char* name : {"nc50", "nc50_nl_third", "nc50_nl_triple"})
                  bdpm::fixture::scaleTime(first(r).member(name), excess);
          }},

@@ -126,8 +126,9 @@ const std::vector<ClaimSpec>& claimTable() {
          "beta = 1 when rounding explains the excess, 0 when it has none"},
         {"5c",
          "(9) agrees worse at small n_C than at large (Tables 3-4)",
-         "log(measured/(9)) at n_C = 5 minus the same at n_C = 50",
-         "nc5 and nc50 (paper rounding)",
+         "log(measured/(9)) at the smallest n_C rendered with the paper's rounding (0.5) minus the same at "
+         "n_C = 50",
+         "nc0.5 and nc50 (paper rounding)",
          {0, INFINITY},
          "> 0",
          "the paper: the real time at small n_C is larger than (9)"},

@@ -634,16 +634,22 @@ Judged claimRoundingTime(const RadiusRun& d, const Manifest& m, double alpha) {
 
 Judged claimTimeModelWorseAtSmall(const RadiusRun& d, const Manifest& m, const ReplicatedSums& sums,
                                   double alpha) {
-    const double small = m.paperSweep.front(), large = m.paperSweep.back();
+    // The smallest n_C rendered with the paper's rounding (the fractional sweep's first), where rounding
+    // raises the rays most, against the paper sweep's largest. n_C = 5 is only shown: its few per cent a busy
+    // neighbour halves (paper_notes.md 5.4).
+    const double small = m.fractionalSweep.front(), middle = m.paperSweep.front(),
+                 large = m.paperSweep.back();
     const Replicated atSmall = timeModelError(d.render(paperMember(small)), sums, small);
+    const Replicated atMiddle = timeModelError(d.render(paperMember(middle)), sums, middle);
     const Replicated atLarge = timeModelError(d.render(paperMember(large)), sums, large);
     const Replicated difference =
         combine({atSmall, atLarge}, [](const std::vector<double>& x) { return x[0] - x[1]; });
     Judged j;
     j.decision = decide(estimateOf(difference), claimSpec("5c").band, alpha);
-    j.statistic = fmt("measured/(9) %.4f at n_C=%g, %.4f at n_C=%g", std::exp(atSmall.value), small,
-                      std::exp(atLarge.value), large);
-    j.why = "the real time exceeds (9) more at the smaller n_C";
+    j.statistic =
+        fmt("measured/(9) %.4f at n_C=%g, %.4f at n_C=%g (not judged), %.4f at n_C=%g",
+            std::exp(atSmall.value), small, std::exp(atMiddle.value), middle, std::exp(atLarge.value), large);
+    j.why = "the real time exceeds (9) more at the smallest n_C than at the largest";
     return j;
 }
 

@@ -295,7 +295,10 @@ std::string radiusSection(Report& report, const std::string& out, const Manifest
     PlotSeries timePoints{"measured CPU time per iteration", kColours[1], {}, {}, {},
                           PlotSeries::Style::Points};
     PlotSeries identity{"measured = (9')", "#888888", {}, {}, {}, PlotSeries::Style::Line};
-    for (double n : m.paperSweep) {
+    // The paper's sweep and the smallest n_C rendered with the paper's rounding, which claim 5c judges.
+    std::vector<double> timed = m.paperSweep;
+    timed.insert(timed.begin(), m.fractionalSweep.front());
+    for (double n : timed) {
         const RenderRun& run = d.render(paperMember(n));
         const Replicated t = cpuPerIteration(run);
         const double model9 = iterationTime(sums.at(-1, n), run.lightPaths, n);  // [Eq. (9')]
@@ -306,8 +309,9 @@ std::string radiusSection(Report& report, const std::string& out, const Manifest
     html += svgPlot("measured iteration time against (9')", "(9') = (9) + tau_0, CPU s", "measured, CPU s",
                     {timePoints, identity}, true);
     html += caption(
-        "the points lie near the line for n_C >= 10 (claim 5a); the point of n_C = 5 lies above it, by what "
-        "rounding adds (claims 5b, 5c).");
+        "the points lie near the line for n_C >= 10 (claim 5a); those of n_C = 5 and, further, of the "
+        "smallest "
+        "n_C (the paper's rounding of the map for 0.5) lie above it, by what rounding adds (claims 5b, 5c).");
 
     // Speed against error, measured at each checkpoint against the converged image.
     html += "<h3>Speed against error, measured</h3>";
