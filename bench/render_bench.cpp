@@ -1,6 +1,7 @@
 // Whole BDPM iterations at the speed settings (paper_notes.md section 8) (Cornell box 256x256, N_L = 65536,
 // one camera path per pixel, direct light by shadow rays, R = 0.0026): rays/s, iterations/s, the phase split,
-// the 1 -> 2 thread speed-up, the first iteration against a steady one, the pipeline with each ray caster,
+// the 1 -> 2 thread speed-up, the first iteration against a steady one (in this process and in a fresh
+// `bdpm render`), the pipeline with each ray caster,
 // each for the one-path renderer (--pipeline paths) and the wavefront, interleaved; and, given a baseline
 // `bdpm` (BDPM_BASELINE=/path/to/old/bdpm), the ratio of iterations/s to it measured in interleaved runs of
 // the binaries.
@@ -67,9 +68,14 @@ RunResult renderRun(const SceneGeometry& geometry, int threads, uint64_t seed, R
     return result;
 }
 
-// Median steady iteration wall time of one `bdpm render` run of the given binary (iteration 0 left out).
-double binaryIterationSeconds(const std::string& binary, const std::string& sourceDir, int threads,
-                              const std::string& extraOptions = "") {
+// One `bdpm render` run of the given binary, a fresh process: its first iteration's wall time and the
+// median of the steady ones (iteration 0 left out).
+struct BinaryRun {
+    double firstWall = 0, steadyWall = 0;
+};
+
+BinaryRun binaryRun(const std::string& binary, const std::string& sourceDir, int threads,
+                    const std::string& extraOptions = "") {
     const std::string out = "/tmp/bdpm_bench_pipeline";
     const std::string command =
         "'" + binary + "' render '" + sourceDir + "/scenes/cornell_paper.scene' --out " + out +
@@ -82,7 +88,7 @@ double binaryIterationSeconds(const std::string& binary, const std::string& sour
     const Json& iterations = summary.at("iterations");
     std::vector<double> walls;
     for (size_t k = 1; k < iterations.size(); ++k) walls.push_back(iterations.at(k).at("wall").number());
-    return median(walls);
+    return {iterations.at(0).at("wall").number(), median(walls)};
 }
 
 // The steady-state figures of one pipeline over the runs.
@@ -112,14 +118,14 @@ struct PipelineFigures {
             "(light + camera + shadow)\n",
             median(wall1), 1 / median(wall1), median(cpu1), median(rays1) * 1e-6);
         std::printf("2 threads: %.4f s per iteration, %.1f iterations/s\n", median(wall2), 1 / median(wall2));
-        std::printf("phase split T_L / T_C / T_M (1 thread): %.1f%% / %.1f%% / %.1f%%\n", 100 * median(shareL),
-                    100 * median(shareC), 100 * median(shareM));
+        std::printf("phase split T_L / T_C / T_M (1 thread): %.1f%% / %.1f%% / %.1f%%\n",
+                    100 * median(shareL), 100 * median(shareC), 100 * median(shareM));
         std::printf("photons tested per query %.2f, found per query %.2f\n", median(tested), median(found));
-        std::printf("1 -> 2 thread speed-up: %.2f; first iteration / steady one (1 thread): %.2f\n",
-                    median(speedup), median(firstRatio));
+        std::printf(
+            "1 -> 2 thread speed-up: %.2f; first iteration / steady one (1 thread, a fresh renderer in a "
+            "process that has rendered before; a fresh process below): %.2f\n",
+            median(speedup), median(firstRatio));
         std::printf("target: 2 threads >= 1.9x one: %s\n", median(speedup) >= 1.9 ? "PASS" : "FAIL");
-        std::printf("target: first iteration <= 1.5x a steady one: %s\n",
-                    median(firstRatio) <= 1.5 ? "PASS" : "FAIL");
     }
 };
 
@@ -172,9 +178,25 @@ void benchRender(const BenchContext& context) {
         std::printf("  %-16s paths %.4f s, wavefront %.4f s\n", names[k], median(kindCpu[2 * k]),
                     median(kindCpu[2 * k + 1]));
 
+    // The first iteration of a fresh process, as a user's `bdpm render` pays it: every buffer (and the
+    // allocator's heap) is new, which a renderer made in this process no longer shows.
+    const std::string current = context.binaryDir + "/bdpm";
+    std::printf("first iteration / steady one, `bdpm render` in a fresh process (medians of %d runs):\n",
+                context.runs);
+    for (int k = 0; k < 2; ++k)
+        for (int threads : {1, 2}) {
+            std::vector<double> ratios;
+            for (int run = 0; run < context.runs; ++run) {
+                const BinaryRun r = binaryRun(current, context.sourceDir, threads,
+                                              k == 0 ? " --pipeline paths" : " --pipeline wavefront");
+                ratios.push_back(r.firstWall / r.steadyWall);
+            }
+            std::printf("  %-9s %d thread(s): %.2f; target <= 1.5: %s\n", k == 0 ? "paths" : "wavefront",
+                        threads, median(ratios), median(ratios) <= 1.5 ? "PASS" : "FAIL");
+        }
+
     // Against a baseline binary, interleaved runs of the three.
     const char* baseline = std::getenv("BDPM_BASELINE");
-    const std::string current = context.binaryDir + "/bdpm";
     if (!baseline) {
         std::printf("(set BDPM_BASELINE=/path/to/old/bdpm to measure iterations/s against it)\n");
         return;
@@ -182,11 +204,11 @@ void benchRender(const BenchContext& context) {
     for (int threads : {1, 2}) {
         std::vector<double> baseWalls, ourWalls[2], ratios[2];
         for (int run = 0; run < context.runs; ++run) {
-            const double base = binaryIterationSeconds(baseline, context.sourceDir, threads);
+            const double base = binaryRun(baseline, context.sourceDir, threads).steadyWall;
             baseWalls.push_back(base);
             for (int k = 0; k < 2; ++k) {
                 const std::string option = k == 0 ? " --pipeline paths" : " --pipeline wavefront";
-                const double ours = binaryIterationSeconds(current, context.sourceDir, threads, option);
+                const double ours = binaryRun(current, context.sourceDir, threads, option).steadyWall;
                 ourWalls[k].push_back(ours);
                 ratios[k].push_back(base / ours);
             }

@@ -115,6 +115,24 @@ void traceLightPaths(const SceneGeometry& geometry, uint64_t seed, uint64_t iter
     }
 }
 
+void reserveLightWavefront(uint32_t pathCount, size_t photonCount) {
+    LightWavefront& w = wavefront;
+    // Every buffer of one generation holds at most a ray per path; the photons of all generations at once.
+    for (auto* paths : {&w.active, &w.surviving}) paths->reserve(pathCount);
+    for (auto* rays : {&w.rays, &w.survivingRays}) rays->reserve(pathCount);
+    w.surfaces.reserve(pathCount);
+    w.found.reserve(pathCount);
+    w.hitRay.reserve(pathCount);
+    for (auto* lanes : {&w.key, &w.dimension}) lanes->reserve(pathCount);
+    for (auto* lanes :
+         {&w.albedo, &w.px, &w.py, &w.pz, &w.nx, &w.ny, &w.nz, &w.ox, &w.oy, &w.oz, &w.dx, &w.dy, &w.dz})
+        lanes->reserve(pathCount);
+    w.survives.reserve(pathCount);
+    w.photonOffset.reserve(size_t(pathCount) + 1);
+    w.photonsByGeneration.reserve(photonCount);
+    w.pathOrder.reserve(photonCount);
+}
+
 void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, uint64_t iteration,
                                 uint32_t firstPath, uint32_t pathCount, std::vector<Photon>& photons,
                                 LightTraceCounters& counters) {

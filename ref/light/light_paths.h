@@ -1,6 +1,7 @@
 // Light paths (FMCRT, forward) [paper_notes.md section 1, "Light paths"]: photons at every surface hit.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -29,5 +30,9 @@ void traceLightPaths(const SceneGeometry& geometry, uint64_t seed, uint64_t iter
 void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, uint64_t iteration,
                                 uint32_t firstPath, uint32_t pathCount, std::vector<Photon>& photons,
                                 LightTraceCounters& counters);
+
+// Reserves the calling thread's wavefront buffers (kept across calls) for calls of up to pathCount paths
+// leaving up to photonCount photons, so that the thread's first call grows none of them.
+void reserveLightWavefront(uint32_t pathCount, size_t photonCount);
 
 }  // namespace bdpm

@@ -118,6 +118,13 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
         expectedPhotons += photons;
     }
     grid_.reserve(expectedPhotons, static_cast<size_t>(pool_.threadCount()));
+    // And each thread's light wavefront, which would otherwise grow its buffers in the first iteration (its
+    // light phase took twice the CPU of a steady one on 2 threads).
+    if (settings_.pipeline == RenderPipeline::Wavefront) {
+        const uint32_t lightPathsPerJob = std::min(kLightPathsPerJob, settings_.lightPathCount);
+        const size_t photonsPerJob = static_cast<size_t>(lightPathsPerJob * photonsPerPath);
+        pool_.runOnEveryThread([&](int) { reserveLightWavefront(lightPathsPerJob, photonsPerJob); });
+    }
     cameraJobs_.resize(pool_.threadCount());
     for (CameraJob& job : cameraJobs_)
         job.reserve(pathsPerJob, kPixelsPerJob, settings_.diffuseDepth,

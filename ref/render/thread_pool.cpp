@@ -21,7 +21,11 @@ ThreadPool::~ThreadPool() {
 int ThreadPool::hardwareThreads() { return std::max(1u, std::thread::hardware_concurrency()); }
 
 void ThreadPool::drainJobs(int threadIndex) {
-    if (inBlocks_) {
+    if (schedule_ == Schedule::OncePerThread) {
+        (*job_)(static_cast<size_t>(threadIndex), threadIndex);
+        return;
+    }
+    if (schedule_ == Schedule::InBlocks) {
         // The thread's own block first, then the others' leftovers; each job is taken once, by fetch_add.
         const size_t threads = static_cast<size_t>(threadCount_);
         for (size_t k = 0; k < threads; ++k) {
@@ -38,21 +42,27 @@ void ThreadPool::drainJobs(int threadIndex) {
 }
 
 void ThreadPool::run(size_t jobCount, const std::function<void(size_t, int)>& job) {
-    start(jobCount, job, false);
+    start(jobCount, job, Schedule::Shared);
 }
 
 void ThreadPool::runInBlocks(size_t jobCount, const std::function<void(size_t, int)>& job) {
-    start(jobCount, job, true);
+    start(jobCount, job, Schedule::InBlocks);
 }
 
-void ThreadPool::start(size_t jobCount, const std::function<void(size_t, int)>& job, bool inBlocks) {
+void ThreadPool::runOnEveryThread(const std::function<void(int)>& task) {
+    start(
+        static_cast<size_t>(threadCount_), [&task](size_t, int thread) { task(thread); },
+        Schedule::OncePerThread);
+}
+
+void ThreadPool::start(size_t jobCount, const std::function<void(size_t, int)>& job, Schedule schedule) {
     if (jobCount == 0) return;
     {
         std::lock_guard<std::mutex> lock(mutex_);
         job_ = &job;
         jobCount_ = jobCount;
         nextJob_ = 0;
-        inBlocks_ = inBlocks;
+        schedule_ = schedule;
         for (size_t block = 0; block < blockNext_.size(); ++block)
             blockNext_[block].next = block * jobCount / blockNext_.size();
         busyWorkers_ = static_cast<int>(workers_.size());

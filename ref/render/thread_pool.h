@@ -28,6 +28,8 @@ public:
     // order, then what is left of the other blocks: jobs whose outputs a later runInBlocks reads by the same
     // blocks (light paths, then the photon grid's parts) mostly stay in one core's caches.
     void runInBlocks(size_t jobCount, const std::function<void(size_t, int)>& job);
+    // Runs task(threadIndex) once on every thread of the pool (per-thread buffers, warmed before use).
+    void runOnEveryThread(const std::function<void(int)>& task);
 
     static int hardwareThreads();
 
@@ -37,7 +39,8 @@ public:
 private:
     void workerLoop(int threadIndex);
     void drainJobs(int threadIndex);
-    void start(size_t jobCount, const std::function<void(size_t, int)>& job, bool inBlocks);
+    enum class Schedule { Shared, InBlocks, OncePerThread };
+    void start(size_t jobCount, const std::function<void(size_t, int)>& job, Schedule schedule);
 
     int threadCount_;
     std::vector<std::thread> workers_;
@@ -52,7 +55,7 @@ private:
         std::atomic<size_t> next{0};
     };
     std::vector<BlockCursor> blockNext_;
-    bool inBlocks_ = false;
+    Schedule schedule_ = Schedule::Shared;
     int busyWorkers_ = 0;
     uint64_t generation_ = 0;
     bool stopping_ = false;
