@@ -3,10 +3,15 @@
 # so that the machine's drift falls on both alike; prints, per binary, the medians over the runs of each run's
 # median steady iteration (the first two left out): wall, and thread CPU of the light, camera and merge phases;
 # and the median and quartiles of the per-pair ratios.
+# With THREADS = 1 both binaries run on one CPU (AB_CPU, default 0): the two vCPUs of a VM can differ (a
+# 1-thread render took 36-37 ms on one and 26 ms on the other, paper_notes.md section 8), and unpinned runs land
+# on either.
 # usage: scripts/ab_render.sh BDPM_A BDPM_B THREADS RUNS [extra bdpm render options, e.g. --pipeline wavefront]
 set -euo pipefail
 a=$1 b=$2 threads=$3 runs=$4
 shift 4
+pin=()
+[ "$threads" = 1 ] && pin=(taskset -c "${AB_CPU:-0}")
 scene="$(cd "$(dirname "$0")/.." && pwd)/scenes/cornell_paper.scene"
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
@@ -15,7 +20,7 @@ for ((run = 1; run <= runs; ++run)); do
   for side in A B; do
     binary=$a
     [ "$side" = B ] && binary=$b
-    "$binary" render "$scene" --out "$out/$side" --iterations 12 --light-paths 65536 --camera-paths 1 \
+    "${pin[@]}" "$binary" render "$scene" --out "$out/$side" --iterations 12 --light-paths 65536 --camera-paths 1 \
       --direct shadow --radius 0.0026 --threads "$threads" "$@" > /dev/null 2>&1
     python3 - "$out/$side/render.json" "$side" >> "$out/runs.txt" << 'EOF'
 import json, statistics, sys

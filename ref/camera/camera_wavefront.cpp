@@ -16,6 +16,7 @@ void CameraJob::reserve(size_t paths, size_t pixels, int diffuseDepth, bool with
     pathDirect.reserve(paths);
     pixelRays.reserve(pixels);
     pixelShadowRays.reserve(pixels);
+    pixelSum.reserve(pixels);
     if (!withWavefrontState) return;
     const size_t state = std::min<size_t>(paths, kWavefrontPaths);
     for (auto* buffer : {&active, &surviving}) buffer->reserve(state);

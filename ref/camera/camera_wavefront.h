@@ -30,6 +30,8 @@ struct alignas(64) CameraJob {
     std::vector<double> pathDirect;
     // Output, per pixel of the job: its closest-hit rays and shadow rays (the counted work of t_C(p)).
     std::vector<uint32_t> pixelRays, pixelShadowRays;
+    // Of the merge step, per pixel of the job: the sum of L(c) over its camera paths.
+    std::vector<double> pixelSum;
     // Output when measured: thread CPU time of the whole job and of its shadow-ray stages.
     double cpuSeconds = 0, shadowCpuSeconds = 0;
 

@@ -236,6 +236,7 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
             paths.pixelPathCount.clear();
             for (int pixel = firstPixel; pixel < endPixel; ++pixel)
                 paths.pixelPathCount.push_back(cameraPathsOfPixel(pixel, iteration));
+            paths.pixelSum.resize(paths.pixelPathCount.size());
             if (asWavefront)
                 traceCameraJob(geometry_, merge_, camera_, settings_.seed, static_cast<uint64_t>(iteration),
                                firstPixel, timePixels, paths, tally.cameraCounters);
@@ -288,6 +289,14 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
                         std::max(0.0, threadCpuSeconds() - pixelStart - cpuClockCost_);
                 if (observer) observer->endPixel(thread, pixel);
                 tally.cameraPaths += pathCount;
+                paths.pixelSum[pixel - firstPixel] = pixelSum;
+            }
+            // The job's pixels into the accumulators, in a loop of their own: without the queries between
+            // them, the divisions and the stores of different pixels overlap.
+            const size_t batch = static_cast<size_t>(run_schema::varianceBatchOf(iteration));
+            for (int pixel = firstPixel; pixel < endPixel; ++pixel) {
+                const int pathCount = paths.pixelPathCount[pixel - firstPixel];
+                const double pixelSum = paths.pixelSum[pixel - firstPixel];
                 accumulators_.pathLuminanceSum[pixel] += pixelSum;
                 accumulators_.cameraPathCount[pixel] += pathCount;
                 // I(p) = (1/N_C(p)) sum_j L(c_j), recorded where the pixel had camera paths.
@@ -295,7 +304,6 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
                     const double estimate = pixelSum / pathCount;
                     accumulators_.iterationEstimate[pixel].add(estimate);
                     accumulators_.pathEstimate[pixel].add(estimate, pathCount);
-                    const size_t batch = static_cast<size_t>(run_schema::varianceBatchOf(iteration));
                     accumulators_.batchEstimate[batch * pixelCount + pixel].add(estimate, pathCount);
                 }
             }
