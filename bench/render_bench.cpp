@@ -74,12 +74,19 @@ struct BinaryRun {
     double firstWall = 0, steadyWall = 0;
 };
 
+// 1-thread runs go to one CPU with taskset where it exists: a VM's two vCPUs can differ by a third
+// (paper_notes.md section 8), and the binaries compared must meet the same one.
+std::string pinPrefix(int threads) {
+    static const bool haveTaskset = std::system("command -v taskset > /dev/null 2>&1") == 0;
+    return threads == 1 && haveTaskset ? "taskset -c 0 " : "";
+}
+
 BinaryRun binaryRun(const std::string& binary, const std::string& sourceDir, int threads,
                     const std::string& extraOptions = "") {
     const std::string out = "/tmp/bdpm_bench_pipeline";
     const std::string command =
-        "'" + binary + "' render '" + sourceDir + "/scenes/cornell_paper.scene' --out " + out +
-        " --iterations " + std::to_string(kBaselineIterations) + " --light-paths " +
+        pinPrefix(threads) + "'" + binary + "' render '" + sourceDir + "/scenes/cornell_paper.scene' --out " +
+        out + " --iterations " + std::to_string(kBaselineIterations) + " --light-paths " +
         std::to_string(kLightPaths) + " --camera-paths 1 --direct shadow --radius 0.0026 --threads " +
         std::to_string(threads) + extraOptions + " > /dev/null 2>&1";
     const int status = std::system(command.c_str());
