@@ -125,6 +125,19 @@ std::vector<Triangle> subdivided(std::vector<Triangle> triangles, int levels) {
     return triangles;
 }
 
+// The scene subdivided to about `count` triangles (at least its own): the level below subdivided whole, then
+// its first triangles split into four each until the count is reached (within 2).
+std::vector<Triangle> subdividedTo(const std::vector<Triangle>& triangles, size_t count) {
+    int levels = 0;
+    while (triangles.size() << (2 * (levels + 1)) <= count) ++levels;
+    const std::vector<Triangle> coarse = subdivided(triangles, levels);
+    const size_t split = std::min(coarse.size(), (std::max(count, coarse.size()) - coarse.size()) / 3);
+    std::vector<Triangle> result =
+        subdivided(std::vector<Triangle>(coarse.begin(), coarse.begin() + split), 1);
+    result.insert(result.end(), coarse.begin() + split, coarse.end());
+    return result;
+}
+
 // A caster under test: casts all rays on one thread, returns the number that hit.
 struct Contender {
     const char* name;
@@ -202,6 +215,23 @@ Contender anyHitPackets(const char* name, const FlatTriangles& flat) {
                         static_cast<int>(std::min<size_t>(FlatTriangles::kPacketSize, rays.size() - first));
                     flat.occludedPacket(rays.data() + first, count, occluded);
                     for (int k = 0; k < count; ++k) hits += occluded[k];
+                }
+                return hits;
+            }};
+}
+
+// A RayCaster's arrays of rays, in groups of 2048 as the wavefront casts them (RayCaster::arrayKind decides
+// how).
+Contender closestHitArrays(const char* name, const RayCaster& caster) {
+    return {name, [&caster](const std::vector<Ray>& rays) {
+                constexpr size_t kGroup = 2048;
+                uint64_t hits = 0;
+                std::vector<Hit> hit(kGroup);
+                std::vector<uint8_t> found(kGroup);
+                for (size_t first = 0; first < rays.size(); first += kGroup) {
+                    const int count = static_cast<int>(std::min(kGroup, rays.size() - first));
+                    caster.intersect(rays.data() + first, count, hit.data(), found.data());
+                    for (int k = 0; k < count; ++k) hits += found[k];
                 }
                 return hits;
             }};
@@ -316,43 +346,30 @@ void benchBvh(const BenchContext& context) {
     const std::vector<double> meshRatios =
         compare("rays onto the field, closest hit", meshRays, meshContenders, 0, runs);
 
-    // The crossover: the Cornell box subdivided, flat scan (single rays, and the packets the wavefronts cast)
-    // against wide BVH on its diffuse rays.
-    std::printf("\n== Flat scan / wide BVH crossover: the Cornell box subdivided, diffuse rays ==\n");
-    for (int split = 0; split <= 2; ++split) {
-        // Halving the box's triangles in one pass and subdividing: 32, 64, 128, 256, 512 triangles.
-        for (int half = 0; half < 2; ++half) {
-            std::vector<Triangle> triangles = subdivided(scene.triangles, split);
-            if (half == 1) {
-                const std::vector<Triangle> finer = subdivided(triangles, 1);
-                triangles.clear();
-                // Subdivide only every other source triangle: twice the count.
-                for (size_t i = 0; i < finer.size(); i += 4) {
-                    if ((i / 4) % 2 == 0) {
-                        triangles.insert(triangles.end(), finer.begin() + i, finer.begin() + i + 4);
-                    } else {
-                        const Triangle& a = finer[i];
-                        const Triangle& b = finer[i + 1];
-                        triangles.push_back({a.p0, b.p1, finer[i + 2].p2, a.objectIndex});
-                        (void)b;
-                    }
-                }
-            }
-            std::vector<Ray> rays, unusedShadow;
-            diffuseAndShadowRays(triangles, scene.light.position, kCrossoverRayCount, rays, unusedShadow);
-            const FlatTriangles flatN(triangles);
-            const Bvh binaryN(triangles);
-            const WideBvh wideN(Bvh(triangles, WideBvh::kLeafOptions));
-            char title[96];
-            std::snprintf(title, sizeof title, "%zu triangles", triangles.size());
-            compare(title, rays,
-                    {closestHit("8-wide BVH", wideN), closestHit("flat SIMD scan", flatN),
-                     closestHitPackets("flat scan, 16-ray packets", flatN)},
-                    0, runs);
-        }
+    // The crossovers: the Cornell box subdivided; the BVHs and the flat scan's single rays and packets (which
+    // the wavefront casts) against the wide BVH, and what the scene's RayCaster does with arrays of rays.
+    std::printf("\n== Ray caster crossovers: the Cornell box subdivided, diffuse rays ==\n");
+    for (size_t count : {22, 64, 128, 256, 384, 512, 880}) {
+        const std::vector<Triangle> triangles = subdividedTo(scene.triangles, count);
+        std::vector<Ray> rays, unusedShadow;
+        diffuseAndShadowRays(triangles, scene.light.position, kCrossoverRayCount, rays, unusedShadow);
+        const FlatTriangles flatN(triangles);
+        const WideBvh wideN(Bvh(triangles, WideBvh::kLeafOptions));
+        const Bvh binaryN(triangles);
+        const RayCaster automaticN(triangles);
+        char title[96];
+        std::snprintf(title, sizeof title, "%zu triangles", triangles.size());
+        compare(title, rays,
+                {closestHit("8-wide BVH", wideN), closestHit("binary BVH", binaryN),
+                 closestHit("flat SIMD scan", flatN),
+                 closestHitPackets("flat scan, 16-ray packets", flatN),
+                 closestHitArrays("RayCaster, arrays of rays", automaticN)},
+                0, runs);
     }
-    std::printf("the scenes use the flat scan up to %zu triangles (RayCaster::kFlatTriangleLimit)\n",
-                RayCaster::kFlatTriangleLimit);
+    std::printf(
+        "the scenes use the flat scan up to %zu triangles for single rays and up to %zu for arrays of rays "
+        "(RayCaster::kFlatTriangleLimit, kPacketFlatTriangleLimit)\n",
+        RayCaster::kFlatTriangleLimit, RayCaster::kPacketFlatTriangleLimit);
 
     if (withEmbree) {
         // Index 2 is the flat scan, the Cornell box's caster, 3 its packets; index 2 of the mesh list is the

@@ -1,10 +1,10 @@
 // Whole BDPM iterations at the speed settings (paper_notes.md section 8) (Cornell box 256x256, N_L = 65536,
 // one camera path per pixel, direct light by shadow rays, R = 0.0026): rays/s, iterations/s, the phase split,
 // the 1 -> 2 thread speed-up, the first iteration against a steady one (in this process and in a fresh
-// `bdpm render`), the pipeline with each ray caster,
-// each for the one-path renderer (--pipeline paths) and the wavefront, interleaved; and, given a baseline
-// `bdpm` (BDPM_BASELINE=/path/to/old/bdpm), the ratio of iterations/s to it measured in interleaved runs of
-// the binaries.
+// `bdpm render`), the pipeline with each ray caster (and on a 102-triangle scene with the wide BVH against
+// the packets its arrays of rays take), each for the one-path renderer (--pipeline paths) and the wavefront,
+// interleaved; and, given a baseline `bdpm` (BDPM_BASELINE=/path/to/old/bdpm), the ratio of iterations/s to
+// it measured in interleaved runs of the binaries.
 #include <time.h>
 
 #include <cstdio>
@@ -184,6 +184,21 @@ void benchRender(const BenchContext& context) {
     for (int k = 0; k < 3; ++k)
         std::printf("  %-16s paths %.4f s, wavefront %.4f s\n", names[k], median(kindCpu[2 * k]),
                     median(kindCpu[2 * k + 1]));
+    // A scene between the crossovers: the wavefront's arrays of rays through the flat packets (the automatic
+    // choice) against the wide BVH its single rays take.
+    Scene ballScene = parseSceneFile(context.sourceDir + "/scenes/cornell_ball.scene");
+    ballScene.camera.width = ballScene.camera.height = 256;
+    const SceneGeometry ballAutomatic(ballScene), ballWide(ballScene, RayCasterKind::WideBvh);
+    std::vector<double> automaticCpu, wideCpu, wideOverAutomatic;
+    for (int run = 0; run < context.runs; ++run) {
+        automaticCpu.push_back(renderRun(ballAutomatic, 1, 400 + run, RenderPipeline::Wavefront).steadyCpu);
+        wideCpu.push_back(renderRun(ballWide, 1, 400 + run, RenderPipeline::Wavefront).steadyCpu);
+        wideOverAutomatic.push_back(wideCpu.back() / automaticCpu.back());
+    }
+    std::printf(
+        "  scenes/cornell_ball.scene (%zu triangles), wavefront: arrays through the flat packets %.4f s, "
+        "all through the 8-wide BVH %.4f s, x%.2f\n",
+        ballScene.triangles.size(), median(automaticCpu), median(wideCpu), median(wideOverAutomatic));
 
     // The first iteration of a fresh process, as a user's `bdpm render` pays it: every buffer (and the
     // allocator's heap) is new, which a renderer made in this process no longer shows.

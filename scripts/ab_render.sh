@@ -6,13 +6,14 @@
 # With THREADS = 1 both binaries run on one CPU (AB_CPU, default 0): the two vCPUs of a VM can differ (a
 # 1-thread render took 36-37 ms on one and 26 ms on the other, paper_notes.md section 8), and unpinned runs land
 # on either.
+# AB_SCENE names another scene file (default scenes/cornell_paper.scene).
 # usage: scripts/ab_render.sh BDPM_A BDPM_B THREADS RUNS [extra bdpm render options, e.g. --pipeline wavefront]
 set -euo pipefail
 a=$1 b=$2 threads=$3 runs=$4
 shift 4
 pin=()
 [ "$threads" = 1 ] && pin=(taskset -c "${AB_CPU:-0}")
-scene="$(cd "$(dirname "$0")/.." && pwd)/scenes/cornell_paper.scene"
+scene=${AB_SCENE:-"$(cd "$(dirname "$0")/.." && pwd)/scenes/cornell_paper.scene"}
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 trap 'exit 130' INT TERM

@@ -785,7 +785,9 @@ TEST_CASE("ray caster: arrays of rays give the single-ray hits for every kind an
             if (i % 3 == 0) rays[i].tMax = 2 * rng.uniform();
             if (i % 4 == 0) rays[i].originTriangle = static_cast<uint32_t>(rng.uniform() * triangles.size());
         }
-        for (RayCasterKind kind : {RayCasterKind::Flat, RayCasterKind::WideBvh, RayCasterKind::BinaryBvh}) {
+        // Automatic at 200 triangles: single rays through the wide BVH, arrays through the flat packets.
+        for (RayCasterKind kind : {RayCasterKind::Automatic, RayCasterKind::Flat, RayCasterKind::WideBvh,
+                                   RayCasterKind::BinaryBvh}) {
             const RayCaster caster(triangles, kind);
             for (int count : {0, 1, 7, 15, 16, 17, 31, 32, 33, 50}) {
                 const Hit untouched{-1, 12345, -1, -1};
@@ -821,14 +823,33 @@ namespace bdpm {
 
 TEST_CASE("ray caster: the flat scan (binary BVH without AVX-512) up to the crossover, the wide BVH above",
           "[bvh]") {
-    std::vector<Triangle> small = randomSoup(RayCaster::kFlatTriangleLimit, 1);
-    small.resize(RayCaster::kFlatTriangleLimit);
-    std::vector<Triangle> large = small;
-    large.push_back(small.front());
-    const RayCasterKind smallKind = simd::kVectorLanes >= 8 ? RayCasterKind::Flat : RayCasterKind::BinaryBvh;
+    const std::vector<Triangle> soup = randomSoup(RayCaster::kPacketFlatTriangleLimit + 1, 1);
+    const auto first = [&](size_t count) {
+        return std::vector<Triangle>(soup.begin(), soup.begin() + count);
+    };
+    const std::vector<Triangle> small = first(RayCaster::kFlatTriangleLimit);
+    const std::vector<Triangle> medium = first(RayCaster::kFlatTriangleLimit + 1);
+    const std::vector<Triangle> packetLimit = first(RayCaster::kPacketFlatTriangleLimit);
+    const std::vector<Triangle> large = first(RayCaster::kPacketFlatTriangleLimit + 1);
+    const bool wideLanes = simd::kVectorLanes >= 8;
+    const RayCasterKind smallKind = wideLanes ? RayCasterKind::Flat : RayCasterKind::BinaryBvh;
     CHECK(RayCaster(small).kind() == smallKind);
-    CHECK(RayCaster(large).kind() == RayCasterKind::WideBvh);
+    CHECK(RayCaster(small).arrayKind() == smallKind);
     CHECK(RayCaster(std::vector<Triangle>{}).kind() == smallKind);
+    CHECK(RayCaster(std::vector<Triangle>{}).arrayKind() == smallKind);
+    // Between the two crossovers single rays take the wide BVH and arrays the flat scan's packets.
+    const RayCasterKind mediumArrays = wideLanes ? RayCasterKind::Flat : RayCasterKind::WideBvh;
+    for (const std::vector<Triangle>* scene : {&medium, &packetLimit}) {
+        CHECK(RayCaster(*scene).kind() == RayCasterKind::WideBvh);
+        CHECK(RayCaster(*scene).arrayKind() == mediumArrays);
+    }
+    CHECK(RayCaster(large).kind() == RayCasterKind::WideBvh);
+    CHECK(RayCaster(large).arrayKind() == RayCasterKind::WideBvh);
+    // A kind asked for is used for both.
+    for (RayCasterKind kind : {RayCasterKind::Flat, RayCasterKind::WideBvh, RayCasterKind::BinaryBvh}) {
+        CHECK(RayCaster(medium, kind).kind() == kind);
+        CHECK(RayCaster(medium, kind).arrayKind() == kind);
+    }
     // An empty scene hits nothing whichever caster is used.
     for (RayCasterKind kind : {RayCasterKind::Flat, RayCasterKind::WideBvh, RayCasterKind::BinaryBvh}) {
         const RayCaster empty(std::vector<Triangle>{}, kind);

@@ -56,10 +56,19 @@ TEST_CASE("light wavefront: the photons of tracing the paths one by one, bit for
           "[light][wavefront]") {
     // The Cornell box: paths end by roulette (or escape) at different bounces, so the wavefront holds the
     // photons in another order than path order from the second generation on; the binary BVH casts the
-    // packets one ray at a time, the flat scan (Automatic) as packets.
-    const Scene scene = loadScene("cornell_paper.scene", 8, 8);
-    for (RayCasterKind kind : {RayCasterKind::Automatic, RayCasterKind::BinaryBvh}) {
-        const SceneGeometry geometry(scene, kind);
+    // packets one ray at a time, the flat scan (Automatic) as packets. With the ball (102 triangles) the
+    // one-by-one paths cast through the wide BVH and the wavefront through the flat packets.
+    const Scene cornell = loadScene("cornell_paper.scene", 8, 8),
+                ball = loadScene("cornell_ball.scene", 8, 8);
+    const std::pair<const Scene*, RayCasterKind> cases[] = {{&cornell, RayCasterKind::Automatic},
+                                                            {&cornell, RayCasterKind::BinaryBvh},
+                                                            {&ball, RayCasterKind::Automatic}};
+    for (const auto& [scene, kind] : cases) {
+        const SceneGeometry geometry(*scene, kind);
+        if (scene == &ball && simd::kVectorLanes >= 8) {
+            REQUIRE(geometry.rayCaster().kind() == RayCasterKind::WideBvh);
+            REQUIRE(geometry.rayCaster().arrayKind() == RayCasterKind::Flat);
+        }
         LightTraceCounters counters;
         std::vector<Photon> photons = {Photon{}};  // the wavefront appends after what is there
         traceLightPathsAsWavefront(geometry, 21, 0, 500, 1500, photons, counters);
@@ -75,7 +84,11 @@ TEST_CASE("light wavefront: the photons of tracing the paths one by one, bit for
 
 TEST_CASE("camera wavefront: each path's merges and direct light are those of the path traced alone",
           "[camera][wavefront]") {
-    const Scene scene = loadScene("cornell_paper.scene", 16, 16);
+    // On the Cornell box both cast through the flat scan; with the ball (102 triangles) the paths alone cast
+    // through the wide BVH and the wavefront through the flat packets.
+    const std::string sceneFile =
+        GENERATE(std::string("cornell_paper.scene"), std::string("cornell_ball.scene"));
+    const Scene scene = loadScene(sceneFile, 16, 16);
     const SceneGeometry geometry(scene);
     const PinholeModel camera(scene.camera);
     for (DirectLight direct : {DirectLight::NextEvent, DirectLight::Photons})

@@ -11,24 +11,24 @@ RayCasterKind RayCaster::automaticKind(size_t triangleCount) {
     return simd::kVectorLanes >= 8 ? RayCasterKind::Flat : RayCasterKind::BinaryBvh;
 }
 
+RayCasterKind RayCaster::automaticArrayKind(size_t triangleCount) {
+    if (simd::kVectorLanes >= 8 && triangleCount <= kPacketFlatTriangleLimit) return RayCasterKind::Flat;
+    return automaticKind(triangleCount);
+}
+
 RayCaster::RayCaster(const std::vector<Triangle>& triangles, RayCasterKind kind) {
-    if (kind == RayCasterKind::Automatic) kind = automaticKind(triangles.size());
-    kind_ = kind;
-    switch (kind) {
-        case RayCasterKind::Flat:
-            flat_ = FlatTriangles(triangles);
-            break;
-        case RayCasterKind::WideBvh:
-            wide_ = WideBvh(Bvh(triangles, WideBvh::kLeafOptions));
-            break;
-        default:
-            binary_ = Bvh(triangles);
-            break;
-    }
+    const bool automatic = kind == RayCasterKind::Automatic;
+    kind_ = automatic ? automaticKind(triangles.size()) : kind;
+    arrayKind_ = automatic ? automaticArrayKind(triangles.size()) : kind;
+    // Build each structure in use once.
+    const auto inUse = [&](RayCasterKind k) { return kind_ == k || arrayKind_ == k; };
+    if (inUse(RayCasterKind::Flat)) flat_ = FlatTriangles(triangles);
+    if (inUse(RayCasterKind::WideBvh)) wide_ = WideBvh(Bvh(triangles, WideBvh::kLeafOptions));
+    if (inUse(RayCasterKind::BinaryBvh)) binary_ = Bvh(triangles);
 }
 
 void RayCaster::intersect(const Ray* rays, int count, Hit* hits, uint8_t* found) const {
-    if (kind_ == RayCasterKind::Flat) {
+    if (arrayKind_ == RayCasterKind::Flat) {
         for (int first = 0; first < count; first += kPacketSize)
             flat_.intersectPacket(rays + first, std::min(kPacketSize, count - first), hits + first,
                                   found + first);
@@ -43,7 +43,7 @@ void RayCaster::intersect(const Ray* rays, int count, Hit* hits, uint8_t* found)
 }
 
 void RayCaster::occluded(const Ray* rays, int count, uint8_t* occluded) const {
-    if (kind_ == RayCasterKind::Flat) {
+    if (arrayKind_ == RayCasterKind::Flat) {
         for (int first = 0; first < count; first += kPacketSize)
             flat_.occludedPacket(rays + first, std::min(kPacketSize, count - first), occluded + first);
         return;

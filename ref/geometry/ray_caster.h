@@ -1,7 +1,7 @@
-// Ray casting sized to the scene: the flat SIMD scan below kFlatTriangleLimit triangles, the 8-wide BVH
-// above. Both return the hits of the scalar reference (Bvh, intersectLinear) bit for bit, so the choice
-// changes speed only. Arrays of rays: the flat scan casts them in packets of kPacketSize, the BVHs one by
-// one.
+// Ray casting sized to the scene and to the call: single rays take the flat SIMD scan up to
+// kFlatTriangleLimit triangles and the 8-wide BVH above; arrays of rays take the flat scan's packets of
+// kPacketSize up to kPacketFlatTriangleLimit, where the BVHs would cast them one by one. Every caster returns
+// the hits of the scalar reference (Bvh, intersectLinear) bit for bit, so the choice changes speed only.
 #pragma once
 
 #include <cstdint>
@@ -16,10 +16,12 @@ enum class RayCasterKind { Automatic, Flat, WideBvh, BinaryBvh };
 
 class RayCaster {
 public:
-    // The crossover measured by `bdpm_bench bvh` (paper_notes.md, "Speed"): up to this many
-    // triangles testing all of them beats the tree's traversal for single rays, which the default pipeline
-    // casts (the wavefront's 16-ray packets would cross over near 352).
+    // The crossovers measured by `bdpm_bench bvh` (paper_notes.md, "Speed"): up to this many triangles
+    // testing all of them beats the tree's traversal for single rays, which the default pipeline casts...
     static constexpr size_t kFlatTriangleLimit = 64;
+    // ...and for the wavefront's arrays of rays in 16-ray packets: 1.37 times the wide BVH's rate at 256
+    // triangles, 0.97 at 382.
+    static constexpr size_t kPacketFlatTriangleLimit = 256;
 
     // Rays per packet of the flat scan's float prefilter.
     static constexpr int kPacketSize = FlatTriangles::kPacketSize;
@@ -54,16 +56,21 @@ public:
     // occluded[k] = 1 when occluded(rays[k]).
     void occluded(const Ray* rays, int count, uint8_t* occluded) const;
 
-    // The kind in use (never Automatic).
+    // The kinds in use for single rays and for arrays of rays (never Automatic; both the kind asked for
+    // unless it was Automatic).
     RayCasterKind kind() const { return kind_; }
-    // What Automatic means for a scene of triangleCount triangles on this build's SIMD width.
+    RayCasterKind arrayKind() const { return arrayKind_; }
+    // What Automatic means for a scene of triangleCount triangles on this build's SIMD width, for single
+    // rays and for arrays of rays.
     static RayCasterKind automaticKind(size_t triangleCount);
+    static RayCasterKind automaticArrayKind(size_t triangleCount);
 
 private:
     RayCasterKind kind_ = RayCasterKind::BinaryBvh;
+    RayCasterKind arrayKind_ = RayCasterKind::BinaryBvh;
     FlatTriangles flat_;
     WideBvh wide_;
-    Bvh binary_;  // kept only when it is the one in use
+    Bvh binary_;  // kept only when it is one in use
 };
 
 }  // namespace bdpm
