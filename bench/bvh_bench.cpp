@@ -361,8 +361,7 @@ void benchBvh(const BenchContext& context) {
         std::snprintf(title, sizeof title, "%zu triangles", triangles.size());
         compare(title, rays,
                 {closestHit("8-wide BVH", wideN), closestHit("binary BVH", binaryN),
-                 closestHit("flat SIMD scan", flatN),
-                 closestHitPackets("flat scan, 16-ray packets", flatN),
+                 closestHit("flat SIMD scan", flatN), closestHitPackets("flat scan, 16-ray packets", flatN),
                  closestHitArrays("RayCaster, arrays of rays", automaticN)},
                 0, runs);
     }

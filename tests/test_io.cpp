@@ -882,10 +882,10 @@ TEST_CASE("io: addOptimalRays writes every result key of optimal.json, N_L as an
     for (const std::string& name : bdpm::run_schema::optimalJsonKeys()) expected.insert(name);
     // What the command adds itself: its inputs, and the objective's choice and predictions
     // (addObjectivePredictions).
-    for (const char* name : {key::kCommand, key::kCoeffs, key::kTiming, key::kEps, key::kCameraRaysMin,
-                             key::kCameraRaysMax, key::kADefinition, key::kSmooth, key::kSmoothTolerance,
-                             key::kTimingMaps, key::kObjective, key::kRelativeFloor, key::kVarianceModel,
-                             key::kPredicted})
+    for (const char* name :
+         {key::kCommand, key::kCoeffs, key::kTiming, key::kEps, key::kCameraRaysMin, key::kCameraRaysMax,
+          key::kADefinition, key::kSmooth, key::kSmoothTolerance, key::kTimingMaps, key::kObjective,
+          key::kRelativeFloor, key::kVarianceModel, key::kPredicted})
         expected.erase(name);
     std::set<std::string> written;
     for (const auto& entry : summary.members()) written.insert(entry.first);

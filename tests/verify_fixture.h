@@ -15,11 +15,11 @@ namespace bdpm::fixture {
 struct Member {
     std::string name, rounding, role;
     double lightPaths = 0, meanRays = 0;
-    std::vector<double> target;    // N_C(p) asked for
-    std::vector<double> used;      // camera paths per iteration, averaged
-    std::vector<double> variance;  // the true variance of one iteration's worth
+    std::vector<double> target;                        // N_C(p) asked for
+    std::vector<double> used;                          // camera paths per iteration, averaged
+    std::vector<double> variance;                      // the true variance of one iteration's worth
     double cpuLight = 0, cpuCamera = 0, cpuMerge = 0;  // per iteration
-    double counters[5] = {0, 0, 0, 0, 0};              // camera paths, camera rays, shadow rays, queries, tested
+    double counters[5] = {0, 0, 0, 0, 0};  // camera paths, camera rays, shadow rays, queries, tested
     int iterations = 256;
 };
 
@@ -27,10 +27,10 @@ struct Member {
 struct RadiusData {
     double radius = 0.0083;
     std::vector<double> V, B, C, tC, tM, query, luminance;  // per pixel; query: the per-query cost q(p)
-    std::vector<double> checkScale;                        // multiplies V and B of the independent estimate
-    std::vector<double> checkLightTermScale;               // multiplies its C
+    std::vector<double> checkScale;                         // multiplies V and B of the independent estimate
+    std::vector<double> checkLightTermScale;                // multiplies its C
     std::vector<float> objectId;
-    TimingSums sums;          // the truth's sums (with the query cost in hat(X t_C))
+    TimingSums sums;  // the truth's sums (with the query cost in hat(X t_C))
     double fixedCameraTime = 2e-4, fixedLightTime = 5e-5;
     double lightPathTime = 1e-6;
     std::vector<Member> members;

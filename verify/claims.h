@@ -9,8 +9,8 @@
 namespace bdpm::verify {
 
 struct ClaimResult {
-    std::string id;      // "1a"
-    std::string where;   // "R=0.0083", or "" for a claim across radii
+    std::string id;     // "1a"
+    std::string where;  // "R=0.0083", or "" for a claim across radii
     std::string title;
     Verdict verdict = Verdict::Undecided;
     std::string statistic;  // the measured numbers
@@ -21,8 +21,8 @@ struct ClaimResult {
 
 struct CheckResult {
     std::vector<ClaimResult> claims;
-    int subClaims = 0;          // the sub-claims the profile contains (the Bonferroni count)
-    double alphaPerClaim = 0;   // kFamilyAlpha / subClaims
+    int subClaims = 0;         // the sub-claims the profile contains (the Bonferroni count)
+    double alphaPerClaim = 0;  // kFamilyAlpha / subClaims
 };
 
 // Throws InputError naming the file when an input is missing, malformed or not what its role says.

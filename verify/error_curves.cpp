@@ -29,7 +29,8 @@ ReferenceImage convergedReference(const RenderRun& converged) {
     return reference;
 }
 
-ErrorCurve errorCurve(const RenderRun& run, const ReferenceImage& reference, ErrorMeasure measure, double target) {
+ErrorCurve errorCurve(const RenderRun& run, const ReferenceImage& reference, ErrorMeasure measure,
+                      double target) {
     if (reference.mean.size() != run.mean.size())
         throw InputError(run.folder, 0, "size differs from the reference " + reference.name);
     ErrorCurve curve;
@@ -51,7 +52,9 @@ ErrorCurve errorCurve(const RenderRun& run, const ReferenceImage& reference, Err
     std::vector<int> group(pixels, 0);
     for (size_t p = 0; p < pixels; ++p) {
         if (!valid[p]) continue;
-        weight[p] = measure == ErrorMeasure::RelativeRms ? 1 / std::pow(std::max<double>(reference.mean[p], floor), 2) : 1.0;
+        weight[p] = measure == ErrorMeasure::RelativeRms
+                        ? 1 / std::pow(std::max<double>(reference.mean[p], floor), 2)
+                        : 1.0;
         group[p] = measure == ErrorMeasure::WorstRegion ? static_cast<int>(reference.objectId[p]) : 0;
     }
     const int groups = measure == ErrorMeasure::WorstRegion ? reference.regions : 1;
@@ -69,7 +72,8 @@ ErrorCurve errorCurve(const RenderRun& run, const ReferenceImage& reference, Err
             const double o = weight[p] * difference * difference;
             const double e = weight[p] * (run.variance(p) / checkpoint.iterations + referenceNoise);
             const int g = group[p];
-            const int block = static_cast<int>((p / run.width) / side) * blocksX + static_cast<int>((p % run.width) / side);
+            const int block =
+                static_cast<int>((p / run.width) / side) * blocksX + static_cast<int>((p % run.width) / side);
             observed[g] += o, expected[g] += e, noise[g] += weight[p] * referenceNoise, counts[g] += 1;
             blockObserved[g][block] += o, blockExpected[g][block] += e;
         }

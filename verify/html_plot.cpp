@@ -72,7 +72,9 @@ std::string htmlImage(const std::vector<uint8_t>& png, int shownWidth, const std
 std::string svgPlot(const std::string& title, const std::string& xLabel, const std::string& yLabel,
                     const std::vector<PlotSeries>& series, bool logScale) {
     auto tx = [&](double v) { return logScale ? std::log10(v) : v; };
-    auto usable = [&](double x, double y) { return std::isfinite(x) && std::isfinite(y) && (!logScale || (x > 0 && y > 0)); };
+    auto usable = [&](double x, double y) {
+        return std::isfinite(x) && std::isfinite(y) && (!logScale || (x > 0 && y > 0));
+    };
     double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
     for (const PlotSeries& s : series)
         for (size_t i = 0; i < s.x.size(); ++i) {
@@ -87,24 +89,27 @@ std::string svgPlot(const std::string& title, const std::string& xLabel, const s
     if (!(y1 > y0)) y1 = y0 + 1;
     const double padX = 0.04 * (x1 - x0), padY = 0.06 * (y1 - y0);
     x0 -= padX, x1 += padX, y0 -= padY, y1 += padY;
-    const double W = 520, H = 320, L = 70, B = 45, T = 28, R = 15;
+    // L and R leave room for the longest tick labels (8 characters) beside the axis title and at the right edge.
+    const double W = 520, H = 320, L = 82, B = 45, T = 28, R = 30;
     auto px = [&](double v) { return L + (tx(v) - x0) / (x1 - x0) * (W - L - R); };
     auto py = [&](double v) { return H - B - (tx(v) - y0) / (y1 - y0) * (H - B - T); };
     std::ostringstream svg;
-    svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H + 16 * series.size()
-        << "\" style=\"font:12px sans-serif\"><text x=\"" << W / 2 << "\" y=\"16\" text-anchor=\"middle\">"
-        << escapeHtml(title) << "</text><rect x=\"" << L << "\" y=\"" << T << "\" width=\"" << W - L - R
-        << "\" height=\"" << H - B - T << "\" fill=\"none\" stroke=\"#888\"/>";
+    svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\""
+        << H + 16 * series.size() << "\" style=\"font:12px sans-serif\"><text x=\"" << W / 2
+        << "\" y=\"16\" text-anchor=\"middle\">" << escapeHtml(title) << "</text><rect x=\"" << L << "\" y=\""
+        << T << "\" width=\"" << W - L - R << "\" height=\"" << H - B - T
+        << "\" fill=\"none\" stroke=\"#888\"/>";
     auto label = [&](double v) { return fmt("%.3g", logScale ? std::pow(10, v) : v); };
     for (int k = 0; k <= 4; ++k) {
         const double vx = x0 + (x1 - x0) * k / 4, vy = y0 + (y1 - y0) * k / 4;
-        svg << "<text x=\"" << L + (W - L - R) * k / 4 << "\" y=\"" << H - B + 15 << "\" text-anchor=\"middle\">"
-            << label(vx) << "</text><text x=\"" << L - 4 << "\" y=\"" << H - B - (H - B - T) * k / 4 + 4
-            << "\" text-anchor=\"end\">" << label(vy) << "</text>";
+        svg << "<text x=\"" << L + (W - L - R) * k / 4 << "\" y=\"" << H - B + 15
+            << "\" text-anchor=\"middle\">" << label(vx) << "</text><text x=\"" << L - 4 << "\" y=\""
+            << H - B - (H - B - T) * k / 4 + 4 << "\" text-anchor=\"end\">" << label(vy) << "</text>";
     }
-    svg << "<text x=\"" << (L + W - R) / 2 << "\" y=\"" << H - 10 << "\" text-anchor=\"middle\">" << escapeHtml(xLabel)
-        << (logScale ? " (log)" : "") << "</text><text x=\"14\" y=\"" << H / 2 << "\" transform=\"rotate(-90 14 "
-        << H / 2 << ")\" text-anchor=\"middle\">" << escapeHtml(yLabel) << (logScale ? " (log)" : "") << "</text>";
+    svg << "<text x=\"" << (L + W - R) / 2 << "\" y=\"" << H - 10 << "\" text-anchor=\"middle\">"
+        << escapeHtml(xLabel) << (logScale ? " (log)" : "") << "</text><text x=\"14\" y=\"" << H / 2
+        << "\" transform=\"rotate(-90 14 " << H / 2 << ")\" text-anchor=\"middle\">" << escapeHtml(yLabel)
+        << (logScale ? " (log)" : "") << "</text>";
     for (size_t k = 0; k < series.size(); ++k) {
         const PlotSeries& s = series[k];
         std::string points;
@@ -119,18 +124,20 @@ std::string svgPlot(const std::string& title, const std::string& xLabel, const s
                 const double top = py(s.y[i] + s.yError[i]);
                 const double bottom = (!logScale || low > 0) ? py(low) : H - B;
                 svg << "<line x1=\"" << cx << "\" x2=\"" << cx << "\" y1=\"" << top << "\" y2=\"" << bottom
-                    << "\" stroke=\"" << s.colour << "\"/><line x1=\"" << cx - 4 << "\" x2=\"" << cx + 4 << "\" y1=\""
-                    << top << "\" y2=\"" << top << "\" stroke=\"" << s.colour << "\"/><line x1=\"" << cx - 4
-                    << "\" x2=\"" << cx + 4 << "\" y1=\"" << bottom << "\" y2=\"" << bottom << "\" stroke=\""
-                    << s.colour << "\"/>";
+                    << "\" stroke=\"" << s.colour << "\"/><line x1=\"" << cx - 4 << "\" x2=\"" << cx + 4
+                    << "\" y1=\"" << top << "\" y2=\"" << top << "\" stroke=\"" << s.colour
+                    << "\"/><line x1=\"" << cx - 4 << "\" x2=\"" << cx + 4 << "\" y1=\"" << bottom
+                    << "\" y2=\"" << bottom << "\" stroke=\"" << s.colour << "\"/>";
             }
         }
         if (s.style != PlotSeries::Style::Points)
             svg << "<polyline fill=\"none\" stroke-width=\"1.5\" stroke=\"" << s.colour << "\""
-                << (s.style == PlotSeries::Style::DashedLine ? " stroke-dasharray=\"6,4\"" : "") << " points=\""
-                << points << "\"/>";
+                << (s.style == PlotSeries::Style::DashedLine ? " stroke-dasharray=\"6,4\"" : "")
+                << " points=\"" << points << "\"/>";
         svg << "<text x=\"" << L << "\" y=\"" << H + 12 + 16 * k << "\" fill=\"" << s.colour << "\">"
-            << (s.style == PlotSeries::Style::Points ? "&#9679; " : s.style == PlotSeries::Style::Line ? "&#8212; " : "- - ")
+            << (s.style == PlotSeries::Style::Points ? "&#9679; "
+                : s.style == PlotSeries::Style::Line ? "&#8212; "
+                                                     : "- - ")
             << escapeHtml(s.label) << "</text>";
     }
     svg << "</svg>";

@@ -78,11 +78,11 @@ struct RadiusRun {
     double radius = 0;
     std::string dir;
     ExrImage coeffs, checkCoeffs;  // the estimate that chose the rays; the independent one that predicts
-    std::vector<double> A, B;      // the coefficients that chose the rays (coeffs smoothed as timing.json says)
-    TimingSums chosenSums;         // the time sums that chose the rays (timing/timing.json)
-    double lightPathsLow = 0;      // N_L of the low-N_L timing runs
-    std::vector<double> tC, tM;    // per-pixel times t_C(p), t_M(p) (timing/timing.exr)
-    Json optimal;                  // optimal/optimal.json
+    std::vector<double> A, B;    // the coefficients that chose the rays (coeffs smoothed as timing.json says)
+    TimingSums chosenSums;       // the time sums that chose the rays (timing/timing.json)
+    double lightPathsLow = 0;    // N_L of the low-N_L timing runs
+    std::vector<double> tC, tM;  // per-pixel times t_C(p), t_M(p) (timing/timing.exr)
+    Json optimal;                // optimal/optimal.json
     std::map<double, Json> optimalAt;  // opt_ncN/optimal.json for every n_C of the sweeps
     std::map<std::string, RenderRun> renders;
     RenderRun converged;

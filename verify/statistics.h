@@ -60,8 +60,8 @@ struct Estimate {
     double dof = 1e9;
 };
 inline Estimate estimateOf(const Replicated& quantity, double extraRelativeVariance = 0) {
-    return {quantity.value,
-            std::sqrt(std::pow(quantity.standardError(), 2) + extraRelativeVariance), quantity.dof()};
+    return {quantity.value, std::sqrt(std::pow(quantity.standardError(), 2) + extraRelativeVariance),
+            quantity.dof()};
 }
 
 // The three verdicts (paper_notes.md section 5, "verdicts"):
@@ -72,7 +72,7 @@ inline Estimate estimateOf(const Replicated& quantity, double extraRelativeVaria
 // - UNDECIDED otherwise (the data cannot tell).
 // Power: a truth beyond the band by (t + 1.28) s FAILs with probability 0.9; a truth inside the band by
 // (z + 1.28) s from its nearer edge PASSes with probability 0.9.
-constexpr double kPassZ = 1.6448536269514722;  // one-sided 95 %
+constexpr double kPassZ = 1.6448536269514722;   // one-sided 95 %
 constexpr double kPowerZ = 1.2815515655446004;  // one-sided 90 %
 struct Decision {
     Verdict verdict = Verdict::Undecided;

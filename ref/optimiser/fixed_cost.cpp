@@ -25,7 +25,8 @@ FixedCostTimingSums recoverTimingSumsWithFixedCost(const TimingRun& runAHigh, co
                                                    const TimingRun& runAFewRays, const TimingRun& runBHigh,
                                                    const TimingRun& runBLow, double Abar, double Bbar) {
     if (runAFewRays.lightPathCount != runAHigh.lightPathCount || !(runAFewRays.rayScale < runAHigh.rayScale))
-        throw InputError("timing: the run with fewer rays needs the N_L of the A-run at N_L,high and a smaller k");
+        throw InputError(
+            "timing: the run with fewer rays needs the N_L of the A-run at N_L,high and a smaller k");
     // Everything per iteration.
     auto perIteration = [](const TimingRun& run, double time) { return time / run.iterationCount; };
     // [Eq. (2'), extension] The camera time's intercept in k: tau_0C.
@@ -50,8 +51,8 @@ FixedCostTimingSums recoverTimingSumsWithFixedCost(const TimingRun& runAHigh, co
         run.cameraTime = std::max(0.0, run.cameraTime - result.fixedCameraTime * run.iterationCount);
         return run;
     };
-    result.sums = recoverTimingSumsTwoLevels(withoutFixed(runAHigh), withoutFixed(runALow), withoutFixed(runBHigh),
-                                             withoutFixed(runBLow), Abar, Bbar);
+    result.sums = recoverTimingSumsTwoLevels(withoutFixed(runAHigh), withoutFixed(runALow),
+                                             withoutFixed(runBHigh), withoutFixed(runBLow), Abar, Bbar);
     result.sums.tL = lightSlope;
     return result;
 }

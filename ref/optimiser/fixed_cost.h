@@ -21,8 +21,8 @@ namespace bdpm {
 TimingSums sumsWithFixedCost(const TimingSums& sums, double fixedTime, double meanCameraRays);
 
 struct FixedCostTimingSums {
-    TimingSums sums;        // the paper's sums, with the fixed cost taken out of hat(X t_C) and t_L
-    double fixedTime = 0;   // tau_0 = light part + camera part, seconds per iteration
+    TimingSums sums;       // the paper's sums, with the fixed cost taken out of hat(X t_C) and t_L
+    double fixedTime = 0;  // tau_0 = light part + camera part, seconds per iteration
     double fixedLightTime = 0, fixedCameraTime = 0;
 };
 

@@ -19,7 +19,8 @@ NoiseMeasures predict(const NoiseModel& model, double lightPathCount, const std:
                       std::optional<RoundingRule> rule) {
     const size_t n = rays.size();
     if (n == 0 || model.A.size() != n || model.B.size() != n || model.C.size() != n ||
-        model.relativeWeights.size() != n || model.times.cameraTime.size() != n || model.times.mergeTime.size() != n)
+        model.relativeWeights.size() != n || model.times.cameraTime.size() != n ||
+        model.times.mergeTime.size() != n)
         throw InputError("predictions: maps of different sizes (" + std::to_string(n) + " rays)");
     if (!(lightPathCount > 0.0) || !std::isfinite(lightPathCount))
         throw InputError("predictions: N_L must be finite and > 0, got " + std::to_string(lightPathCount));
@@ -44,9 +45,9 @@ NoiseMeasures predict(const NoiseModel& model, double lightPathCount, const std:
     }
     NoiseMeasures measures;
     // [Eq. (2)]
-    measures.iterationTime =
-        partialTimes(model.lightPathTime, lightPathCount, model.times.cameraTime, model.times.mergeTime, paths)
-            .total();
+    measures.iterationTime = partialTimes(model.lightPathTime, lightPathCount, model.times.cameraTime,
+                                          model.times.mergeTime, paths)
+                                 .total();
     double sigmaSum = 0.0, relativeSum = 0.0, pathSum = 0.0;
     for (size_t p = 0; p < n; ++p) {
         // [Eq. (P1)] (4), or (D') with the light term.
