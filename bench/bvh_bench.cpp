@@ -351,8 +351,8 @@ void benchBvh(const BenchContext& context) {
     std::printf("\n== Ray caster crossovers: the Cornell box subdivided, diffuse rays ==\n");
     for (size_t count : {22, 64, 128, 256, 384, 512, 880}) {
         const std::vector<Triangle> triangles = subdividedTo(scene.triangles, count);
-        std::vector<Ray> rays, unusedShadow;
-        diffuseAndShadowRays(triangles, scene.light.position, kCrossoverRayCount, rays, unusedShadow);
+        std::vector<Ray> rays, shadowRays;
+        diffuseAndShadowRays(triangles, scene.light.position, kCrossoverRayCount, rays, shadowRays);
         const FlatTriangles flatN(triangles);
         const WideBvh wideN(Bvh(triangles, WideBvh::kLeafOptions));
         const Bvh binaryN(triangles);
@@ -363,6 +363,10 @@ void benchBvh(const BenchContext& context) {
                 {closestHit("8-wide BVH", wideN), closestHit("binary BVH", binaryN),
                  closestHit("flat SIMD scan", flatN), closestHitPackets("flat scan, 16-ray packets", flatN),
                  closestHitArrays("RayCaster, arrays of rays", automaticN)},
+                0, runs);
+        std::snprintf(title, sizeof title, "%zu triangles, shadow rays", triangles.size());
+        compare(title, shadowRays,
+                {anyHit("8-wide BVH", wideN), anyHit("binary BVH", binaryN), anyHit("flat SIMD scan", flatN)},
                 0, runs);
     }
     std::printf(

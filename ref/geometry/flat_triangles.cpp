@@ -1,5 +1,6 @@
 // The flat scan: edge functions of kLanes triangles per step, then the hit distance for the few that pass.
-// The packet scan: a float prefilter over 16 rays, then the double test on each ray's candidates.
+// The packet scan: a float prefilter over 16 rays, then the double test on each ray's candidates. A single
+// ray's closest hit: the same prefilter with a lane per triangle, then the double test of the candidates.
 #include "ref/geometry/flat_triangles.h"
 
 #include <algorithm>
@@ -9,6 +10,10 @@
 
 #include "ref/geometry/triangle_block.h"
 #include "ref/geometry/watertight.h"
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 namespace bdpm {
 
@@ -68,7 +73,9 @@ using namespace watertight;
 // The candidates (the triangle a ray leaves never is one): each ray's are tested in double, in increasing
 // index, keeping the strictly closer hit (so equal t keeps the lower index, as in the scan), by hitTriangle's
 // arithmetic operation for operation, in registers whose lanes are the packet's rays of one dominant axis
-// (testCandidates).
+// (testCandidates). A single ray (testSingleCandidates) takes the same inputs, computed by prepareSingle with
+// prepareLanes' operations in scalar double, and the same float operations per (ray, triangle) pair with the
+// triangles in lanes; so its candidates are a packet lane's, and hitTriangle tests them.
 
 namespace {
 
@@ -103,6 +110,20 @@ typedef uint64_t UIntV __attribute__((vector_size(simd::kVectorLanes * sizeof(ui
 static_assert(FlatTriangles::kPacketSize % simd::kVectorLanes == 0, "a packet is whole registers");
 
 // Vectors pass through references: a function returning one would change the ABI on narrower targets.
+// Bit k set where lane k of a comparison's result is set (all ones).
+inline uint32_t laneBits(const MaskV& mask) {
+#if defined(__AVX512F__)
+    __m512i lanes;
+    std::memcpy(&lanes, &mask, sizeof lanes);
+    return _mm512_cmplt_epi32_mask(lanes, _mm512_setzero_si512());
+#else
+    uint32_t bits = 0;
+    for (int lane = 0; lane < FlatTriangles::kPacketSize; ++lane)
+        bits |= static_cast<uint32_t>(mask[lane] & 1) << lane;
+    return bits;
+#endif
+}
+
 template <class V, class T>
 inline void loadLanes(const T* lanes, V& v) {
     std::memcpy(&v, lanes, sizeof v);
@@ -161,6 +182,22 @@ FlatTriangles::FlatTriangles(const std::vector<Triangle>& triangles) : triangles
         }
         floatTriangles_.push_back(f);
     }
+    // The same values a lane per triangle; lanes past the last triangle stay 0 and are masked off.
+    floatTriangleLanes_.resize((floatTriangles_.size() + kPacketSize - 1) / kPacketSize);
+    for (size_t k = 0; k < floatTriangles_.size(); ++k) {
+        const FloatTriangle& f = floatTriangles_[k];
+        FloatTriangleLanes& lanes = floatTriangleLanes_[k / kPacketSize];
+        const size_t lane = k % kPacketSize;
+        for (int edge = 0; edge < 3; ++edge)
+            for (int axis = 0; axis < 3; ++axis) {
+                lanes.moment[edge][axis][lane] = f.moment[edge][axis];
+                lanes.edge[edge][axis][lane] = f.edge[edge][axis];
+            }
+        for (int axis = 0; axis < 3; ++axis) {
+            lanes.upper[axis][lane] = f.upper[axis];
+            lanes.lower[axis][lane] = f.lower[axis];
+        }
+    }
     prefilter_ = true;
 }
 
@@ -212,12 +249,13 @@ bool FlatTriangles::scan(const Ray& ray, Hit& hit) const {
 
 bool FlatTriangles::intersect(const Ray& ray, Hit& hit) const {
     if (blocks_.empty()) return false;
-    return withDominantAxis(ray.direction,
-                            [&](auto axis) { return scan<decltype(axis)::value, false>(ray, hit); });
+    return castSingle(ray, hit);
 }
 
 bool FlatTriangles::occluded(const Ray& ray) const {
     if (blocks_.empty()) return false;
+    // Any hit: the scan, which leaves at the first block with a hit; the prefilter's candidate (mostly the
+    // surface beyond the light, which it cannot reject) cost more (19.6 against 30.2 Mrays/s of shadow rays).
     Hit unused;
     return withDominantAxis(ray.direction,
                             [&](auto axis) { return scan<decltype(axis)::value, true>(ray, unused); });
@@ -469,6 +507,108 @@ void FlatTriangles::testCandidates(const PacketLanes& lanes, const uint64_t* can
         storeLanes(laneDet, best.det + part);
         storeLanes(laneIndex, best.index + part);
     }
+}
+
+bool FlatTriangles::prepareSingle(const Ray& ray, SingleRayInputs& inputs) const {
+    // prepareLanes' arithmetic for one lane, in scalar double (the same operations, so the same values).
+    if (!prefilter_) return false;
+    const Vec3& d = ray.direction;
+    const double adx = std::fabs(d.x), ady = std::fabs(d.y), adz = std::fabs(d.z);
+    const double directionMax = std::max({adx, ady, adz});
+    // Comparisons with NaN are false, so these also reject non-finite components.
+    if (!(adx <= kMaxMagnitude && ady <= kMaxMagnitude && adz <= kMaxMagnitude &&
+          directionMax >= kMinMagnitude))
+        return false;
+    const Vec3 so = (ray.origin - centre_) * scale_;
+    if (!(std::fabs(so.x) <= kMaxScaledReach && std::fabs(so.y) <= kMaxScaledReach &&
+          std::fabs(so.z) <= kMaxScaledReach))
+        return false;
+    const Vec3 sd = d * inversePowerOfTwo(directionMax);
+    const float fo[3] = {static_cast<float>(so.x), static_cast<float>(so.y), static_cast<float>(so.z)};
+    const float fd[3] = {static_cast<float>(sd.x), static_cast<float>(sd.y), static_cast<float>(sd.z)};
+    // m = R + ||o_f||_inf and D = ||d_f||_inf from the float values (exact in double), then E and E_z.
+    const double m =
+        radius_ + std::max({std::fabs(double(fo[0])), std::fabs(double(fo[1])), std::fabs(double(fo[2]))});
+    const double dNorm =
+        std::max({std::fabs(double(fd[0])), std::fabs(double(fd[1])), std::fabs(double(fd[2]))});
+    const double unscaledM = m * (1 / scale_);
+    if (!(m <= kMaxScaledReach && unscaledM >= kMinMagnitude && unscaledM <= kMaxMagnitude)) return false;
+    inputs.edgeBound = static_cast<float>(kEdgeBoundFactor * m * m * dNorm);
+    inputs.behindBound = static_cast<float>(kBehindBoundFactor * m);
+    const int kz = dominantAxis(d);
+    inputs.positive = d[kz] > 0;
+    inputs.sign = inputs.positive ? 1.0f : -1.0f;
+    inputs.originKz = fo[kz];
+    // o_f x d_f: the products of floats are exact in double, so this rounds once, to float.
+    const double ro[3] = {fo[0], fo[1], fo[2]}, rd[3] = {fd[0], fd[1], fd[2]};
+    inputs.moment[0] = static_cast<float>(ro[1] * rd[2] - ro[2] * rd[1]);
+    inputs.moment[1] = static_cast<float>(ro[2] * rd[0] - ro[0] * rd[2]);
+    inputs.moment[2] = static_cast<float>(ro[0] * rd[1] - ro[1] * rd[0]);
+    for (int axis = 0; axis < 3; ++axis) inputs.direction[axis] = fd[axis];
+    return true;
+}
+
+template <int Kz>
+bool FlatTriangles::testSingleCandidates(const Ray& ray, const SingleRayInputs& inputs, Hit& hit) const {
+    // The ray's prefilter inputs, one value for every triangle lane.
+    const float dx = inputs.direction[0], dy = inputs.direction[1], dz = inputs.direction[2];
+    const float lx = inputs.moment[0], ly = inputs.moment[1], lz = inputs.moment[2];
+    const float originKz = inputs.originKz, sign = inputs.sign;
+    const float bound = inputs.edgeBound, minusBound = -bound, minusBehindBound = -inputs.behindBound;
+    const bool positive = inputs.positive;
+    const ShearFrame frame = makeShearFrame<Kz>(ray);
+    EdgeFunctions best{};
+    best.t = ray.tMax;
+    int64_t bestIndex = -1;
+    for (size_t group = 0; group < floatTriangleLanes_.size(); ++group) {
+        const FloatTriangleLanes& t = floatTriangleLanes_[group];
+        FloatV m[3][3], e[3][3], farthest;
+        for (int edge = 0; edge < 3; ++edge)
+            for (int axis = 0; axis < 3; ++axis) {
+                loadLanes(t.moment[edge][axis], m[edge][axis]);
+                loadLanes(t.edge[edge][axis], e[edge][axis]);
+            }
+        loadLanes(positive ? t.upper[Kz] : t.lower[Kz], farthest);
+        // candidateMasks' arithmetic operation for operation, a lane per triangle.
+        const FloatV pu =
+            (m[0][0] * dx + m[0][1] * dy + m[0][2] * dz) - (e[0][0] * lx + e[0][1] * ly + e[0][2] * lz);
+        const FloatV pv =
+            (m[1][0] * dx + m[1][1] * dy + m[1][2] * dz) - (e[1][0] * lx + e[1][1] * ly + e[1][2] * lz);
+        const FloatV pw =
+            (m[2][0] * dx + m[2][1] * dy + m[2][2] * dz) - (e[2][0] * lx + e[2][1] * ly + e[2][2] * lz);
+        const MaskV above = (pu > bound) | (pv > bound) | (pw > bound);
+        const MaskV below = (pu < minusBound) | (pv < minusBound) | (pw < minusBound);
+        const MaskV behind = (farthest - originKz) * sign < minusBehindBound;
+        const MaskV rejected = (above & below) | behind;
+        uint32_t candidates = ~laneBits(rejected) & ((1u << kPacketSize) - 1);
+        const size_t first = group * kPacketSize;
+        const size_t count = std::min<size_t>(kPacketSize, triangles_.size() - first);
+        candidates &= count >= kPacketSize ? ~0u : (1u << count) - 1;
+        // The triangle the ray leaves is never hit (the double test skips it).
+        const uint64_t leaves = static_cast<uint64_t>(ray.originTriangle) - first;
+        if (leaves < count) candidates &= ~(1u << leaves);
+        // In increasing index, strictly closer only: equal t keeps the lower index, as in the scan.
+        for (; candidates != 0; candidates &= candidates - 1) {
+            const size_t index = first + static_cast<size_t>(__builtin_ctz(candidates));
+            EdgeFunctions edges;
+            if (!hitTriangle<Kz>(frame, triangles_[index], edges) || !(edges.t < best.t)) continue;
+            best = edges;
+            bestIndex = static_cast<int64_t>(index);
+        }
+    }
+    if (bestIndex < 0) return false;
+    fillHit(best, static_cast<uint32_t>(bestIndex), hit);
+    return true;
+}
+
+bool FlatTriangles::castSingle(const Ray& ray, Hit& hit) const {
+    SingleRayInputs inputs;
+    if (!prepareSingle(ray, inputs))
+        return withDominantAxis(ray.direction,
+                                [&](auto axis) { return scan<decltype(axis)::value, false>(ray, hit); });
+    return withDominantAxis(ray.direction, [&](auto axis) {
+        return testSingleCandidates<decltype(axis)::value>(ray, inputs, hit);
+    });
 }
 
 template <bool AnyHit>

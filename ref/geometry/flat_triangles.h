@@ -1,7 +1,8 @@
-// Ray casting without a hierarchy for small scenes: each ray is tested against every triangle, a block of 8
-// at a time (triangle_block.h: structure-of-arrays doubles, one AVX-512 register per coordinate). The
-// arithmetic is the watertight test's, so the hits are those of the scalar linear scan (intersectLinear) bit
-// for bit.
+// Ray casting without a hierarchy for small scenes. Any hit of a single ray: each ray is tested against every
+// triangle, a block of 8 at a time (triangle_block.h: structure-of-arrays doubles, one AVX-512 register per
+// coordinate). The arithmetic is the watertight test's, so the hits are those of the scalar linear scan
+// (intersectLinear) bit for bit. The closest hit of a single ray: the packets' float prefilter turned round
+// (one ray against 16 triangles in float lanes), then the double test of its candidates, the same hit.
 //
 // Packets of 16 rays: a float prefilter over the 16 rays at once (16 float lanes: one AVX-512 register)
 // passes, per ray, the triangles the double test might hit; the double test then runs on those candidates
@@ -55,9 +56,29 @@ private:
     };
     struct PacketLanes;
     struct PacketHits;
+    // kPacketSize triangles of floatTriangles_ in structure of arrays: the prefilter for one ray, a lane per
+    // triangle.
+    struct alignas(64) FloatTriangleLanes {
+        float moment[3][3][kPacketSize] = {};
+        float edge[3][3][kPacketSize] = {};
+        float upper[3][kPacketSize] = {}, lower[3][kPacketSize] = {};
+    };
 
     template <int Kz, bool AnyHit>
     bool scan(const Ray& ray, Hit& hit) const;
+    // The closest hit of one ray: the prefilter over the triangles in lanes, then the double test of its
+    // candidates (the scan when the ray is out of the prefilter's range); the scan's hit bit for bit.
+    bool castSingle(const Ray& ray, Hit& hit) const;
+    // One ray's prefilter inputs (those of a packet lane); false when the ray is out of the prefilter's
+    // range.
+    struct SingleRayInputs {
+        float direction[3], moment[3];
+        float originKz, sign, edgeBound, behindBound;
+        bool positive;
+    };
+    bool prepareSingle(const Ray& ray, SingleRayInputs& inputs) const;
+    template <int Kz>
+    bool testSingleCandidates(const Ray& ray, const SingleRayInputs& inputs, Hit& hit) const;
     // The prefilter's per-ray inputs; false when no ray of the packet can use it.
     bool prepareLanes(const Ray* rays, int count, PacketLanes& lanes) const;
     // Bit k of candidates[lane] is set unless the prefilter proves that the double test misses triangle
@@ -76,6 +97,7 @@ private:
     // centred on the scene, scaled by a power of two so that every float coordinate is at most radius_ <= 1.
     std::vector<Triangle> triangles_;
     std::vector<FloatTriangle> floatTriangles_;
+    std::vector<FloatTriangleLanes> floatTriangleLanes_;
     Vec3 centre_;
     double scale_ = 1;
     double radius_ = 0;
