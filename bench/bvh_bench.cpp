@@ -284,12 +284,14 @@ void benchBvh(const BenchContext& context) {
     const WideBvh wide(Bvh(scene.triangles, WideBvh::kLeafOptions));
     const RayCaster automatic(scene.triangles);
     const bool withEmbree = EmbreeScene::available();
-    std::printf("== Ray casting: Cornell box, %zu triangles (the scene uses the %s), medians of %d runs ==\n",
-                scene.triangles.size(),
-                automatic.kind() == RayCasterKind::Flat
-                    ? "flat scan"
-                    : (automatic.kind() == RayCasterKind::WideBvh ? "wide BVH" : "binary BVH"),
-                runs);
+    const auto kindName = [](RayCasterKind kind) {
+        return kind == RayCasterKind::Flat ? "flat scan"
+                                           : (kind == RayCasterKind::WideBvh ? "wide BVH" : "binary BVH");
+    };
+    std::printf(
+        "== Ray casting: Cornell box, %zu triangles (the scene uses the %s for closest hits, the %s for any "
+        "hits), medians of %d runs ==\n",
+        scene.triangles.size(), kindName(automatic.closestHitKind()), kindName(automatic.anyHitKind()), runs);
     if (!withEmbree)
         std::printf("(Embree 3 not installed: no comparison with it; apt-get install libembree-dev)\n");
     const EmbreeScene embree(scene.triangles);
@@ -362,17 +364,22 @@ void benchBvh(const BenchContext& context) {
         compare(title, rays,
                 {closestHit("8-wide BVH", wideN), closestHit("binary BVH", binaryN),
                  closestHit("flat SIMD scan", flatN), closestHitPackets("flat scan, 16-ray packets", flatN),
+                 closestHit("RayCaster, single rays", automaticN),
                  closestHitArrays("RayCaster, arrays of rays", automaticN)},
                 0, runs);
         std::snprintf(title, sizeof title, "%zu triangles, shadow rays", triangles.size());
         compare(title, shadowRays,
-                {anyHit("8-wide BVH", wideN), anyHit("binary BVH", binaryN), anyHit("flat SIMD scan", flatN)},
+                {anyHit("8-wide BVH", wideN), anyHit("binary BVH", binaryN), anyHit("flat SIMD scan", flatN),
+                 anyHit("RayCaster, single rays", automaticN)},
                 0, runs);
     }
     std::printf(
-        "the scenes use the flat scan up to %zu triangles for single rays and up to %zu for arrays of rays "
-        "(RayCaster::kFlatTriangleLimit, kPacketFlatTriangleLimit)\n",
-        RayCaster::kFlatTriangleLimit, RayCaster::kPacketFlatTriangleLimit);
+        "the scenes use, for single rays, the flat scan up to %zu triangles for closest hits and up to %zu "
+        "for "
+        "any hits, the binary BVH for any hits up to %zu, and for arrays of rays the packets up to %zu "
+        "(RayCaster::kFlatClosestHitLimit, kFlatAnyHitLimit, kBinaryAnyHitLimit, kPacketFlatTriangleLimit)\n",
+        RayCaster::kFlatClosestHitLimit, RayCaster::kFlatAnyHitLimit, RayCaster::kBinaryAnyHitLimit,
+        RayCaster::kPacketFlatTriangleLimit);
 
     if (withEmbree) {
         // Index 2 is the flat scan, the Cornell box's caster, 3 its packets; index 2 of the mesh list is the

@@ -785,7 +785,8 @@ TEST_CASE("ray caster: arrays of rays give the single-ray hits for every kind an
             if (i % 3 == 0) rays[i].tMax = 2 * rng.uniform();
             if (i % 4 == 0) rays[i].originTriangle = static_cast<uint32_t>(rng.uniform() * triangles.size());
         }
-        // Automatic at 200 triangles: single rays through the wide BVH, arrays through the flat packets.
+        // Automatic at 200 triangles: closest hits through the flat scan's prefilter, any hits through the
+        // binary BVH, arrays through the flat packets.
         for (RayCasterKind kind : {RayCasterKind::Automatic, RayCasterKind::Flat, RayCasterKind::WideBvh,
                                    RayCasterKind::BinaryBvh}) {
             const RayCaster caster(triangles, kind);
@@ -821,34 +822,36 @@ TEST_CASE("ray caster: arrays of rays give the single-ray hits for every kind an
 
 namespace bdpm {
 
-TEST_CASE("ray caster: the flat scan (binary BVH without AVX-512) up to the crossover, the wide BVH above",
-          "[bvh]") {
-    const std::vector<Triangle> soup = randomSoup(RayCaster::kPacketFlatTriangleLimit + 1, 1);
-    const auto first = [&](size_t count) {
-        return std::vector<Triangle>(soup.begin(), soup.begin() + count);
+TEST_CASE("ray caster: each call's caster by the scene's size, at the crossovers", "[bvh]") {
+    const std::vector<Triangle> soup = randomSoup(RayCaster::kBinaryAnyHitLimit + 1, 1);
+    const auto kinds = [&](size_t count) {
+        const RayCaster caster(std::vector<Triangle>(soup.begin(), soup.begin() + count));
+        return std::vector<RayCasterKind>{caster.closestHitKind(), caster.anyHitKind(), caster.arrayKind()};
     };
-    const std::vector<Triangle> small = first(RayCaster::kFlatTriangleLimit);
-    const std::vector<Triangle> medium = first(RayCaster::kFlatTriangleLimit + 1);
-    const std::vector<Triangle> packetLimit = first(RayCaster::kPacketFlatTriangleLimit);
-    const std::vector<Triangle> large = first(RayCaster::kPacketFlatTriangleLimit + 1);
-    const bool wideLanes = simd::kVectorLanes >= 8;
-    const RayCasterKind smallKind = wideLanes ? RayCasterKind::Flat : RayCasterKind::BinaryBvh;
-    CHECK(RayCaster(small).kind() == smallKind);
-    CHECK(RayCaster(small).arrayKind() == smallKind);
-    CHECK(RayCaster(std::vector<Triangle>{}).kind() == smallKind);
-    CHECK(RayCaster(std::vector<Triangle>{}).arrayKind() == smallKind);
-    // Between the two crossovers single rays take the wide BVH and arrays the flat scan's packets.
-    const RayCasterKind mediumArrays = wideLanes ? RayCasterKind::Flat : RayCasterKind::WideBvh;
-    for (const std::vector<Triangle>* scene : {&medium, &packetLimit}) {
-        CHECK(RayCaster(*scene).kind() == RayCasterKind::WideBvh);
-        CHECK(RayCaster(*scene).arrayKind() == mediumArrays);
+    using K = RayCasterKind;
+    if (simd::kVectorLanes >= 8) {
+        // {closest hit, any hit, arrays} just below and above each limit.
+        CHECK(kinds(0) == std::vector<K>{K::Flat, K::Flat, K::Flat});
+        CHECK(kinds(RayCaster::kFlatAnyHitLimit) == std::vector<K>{K::Flat, K::Flat, K::Flat});
+        CHECK(kinds(RayCaster::kFlatAnyHitLimit + 1) == std::vector<K>{K::Flat, K::BinaryBvh, K::Flat});
+        CHECK(kinds(RayCaster::kFlatClosestHitLimit) == std::vector<K>{K::Flat, K::BinaryBvh, K::Flat});
+        CHECK(kinds(RayCaster::kPacketFlatTriangleLimit) == std::vector<K>{K::Flat, K::BinaryBvh, K::Flat});
+        CHECK(kinds(RayCaster::kFlatClosestHitLimit + 1) ==
+              std::vector<K>{K::WideBvh, K::BinaryBvh, K::WideBvh});
+        CHECK(kinds(RayCaster::kBinaryAnyHitLimit) == std::vector<K>{K::WideBvh, K::BinaryBvh, K::WideBvh});
+        CHECK(kinds(RayCaster::kBinaryAnyHitLimit + 1) == std::vector<K>{K::WideBvh, K::WideBvh, K::WideBvh});
+    } else {
+        CHECK(kinds(RayCaster::kNarrowBinaryLimit) ==
+              std::vector<K>{K::BinaryBvh, K::BinaryBvh, K::BinaryBvh});
+        CHECK(kinds(RayCaster::kNarrowBinaryLimit + 1) == std::vector<K>{K::WideBvh, K::WideBvh, K::WideBvh});
     }
-    CHECK(RayCaster(large).kind() == RayCasterKind::WideBvh);
-    CHECK(RayCaster(large).arrayKind() == RayCasterKind::WideBvh);
-    // A kind asked for is used for both.
-    for (RayCasterKind kind : {RayCasterKind::Flat, RayCasterKind::WideBvh, RayCasterKind::BinaryBvh}) {
-        CHECK(RayCaster(medium, kind).kind() == kind);
-        CHECK(RayCaster(medium, kind).arrayKind() == kind);
+    // A kind asked for is used for every call.
+    const std::vector<Triangle> some(soup.begin(), soup.begin() + 100);
+    for (RayCasterKind kind : {K::Flat, K::WideBvh, K::BinaryBvh}) {
+        const RayCaster caster(some, kind);
+        CHECK(caster.closestHitKind() == kind);
+        CHECK(caster.anyHitKind() == kind);
+        CHECK(caster.arrayKind() == kind);
     }
     // An empty scene hits nothing whichever caster is used.
     for (RayCasterKind kind : {RayCasterKind::Flat, RayCasterKind::WideBvh, RayCasterKind::BinaryBvh}) {

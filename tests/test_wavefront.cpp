@@ -57,7 +57,8 @@ TEST_CASE("light wavefront: the photons of tracing the paths one by one, bit for
     // The Cornell box: paths end by roulette (or escape) at different bounces, so the wavefront holds the
     // photons in another order than path order from the second generation on; the binary BVH casts the
     // packets one ray at a time, the flat scan (Automatic) as packets. With the ball (102 triangles) the
-    // one-by-one paths cast through the wide BVH and the wavefront through the flat packets.
+    // one-by-one paths cast through the flat scan's single-ray prefilter and the wavefront through its
+    // packets.
     const Scene cornell = loadScene("cornell_paper.scene", 8, 8),
                 ball = loadScene("cornell_ball.scene", 8, 8);
     const std::pair<const Scene*, RayCasterKind> cases[] = {{&cornell, RayCasterKind::Automatic},
@@ -65,10 +66,6 @@ TEST_CASE("light wavefront: the photons of tracing the paths one by one, bit for
                                                             {&ball, RayCasterKind::Automatic}};
     for (const auto& [scene, kind] : cases) {
         const SceneGeometry geometry(*scene, kind);
-        if (scene == &ball && simd::kVectorLanes >= 8) {
-            REQUIRE(geometry.rayCaster().kind() == RayCasterKind::WideBvh);
-            REQUIRE(geometry.rayCaster().arrayKind() == RayCasterKind::Flat);
-        }
         LightTraceCounters counters;
         std::vector<Photon> photons = {Photon{}};  // the wavefront appends after what is there
         traceLightPathsAsWavefront(geometry, 21, 0, 500, 1500, photons, counters);
@@ -84,12 +81,16 @@ TEST_CASE("light wavefront: the photons of tracing the paths one by one, bit for
 
 TEST_CASE("camera wavefront: each path's merges and direct light are those of the path traced alone",
           "[camera][wavefront]") {
-    // On the Cornell box both cast through the flat scan; with the ball (102 triangles) the paths alone cast
-    // through the wide BVH and the wavefront through the flat packets.
+    // On the Cornell box every ray goes through the flat scan; with the ball (102 triangles) the paths alone
+    // cast their shadow rays through the binary BVH, the wavefront through the flat packets.
     const std::string sceneFile =
         GENERATE(std::string("cornell_paper.scene"), std::string("cornell_ball.scene"));
     const Scene scene = loadScene(sceneFile, 16, 16);
     const SceneGeometry geometry(scene);
+    if (sceneFile == "cornell_ball.scene" && simd::kVectorLanes >= 8) {
+        REQUIRE(geometry.rayCaster().anyHitKind() == RayCasterKind::BinaryBvh);
+        REQUIRE(geometry.rayCaster().arrayKind() == RayCasterKind::Flat);
+    }
     const PinholeModel camera(scene.camera);
     for (DirectLight direct : {DirectLight::NextEvent, DirectLight::Photons})
         for (int bdd : {1, 3}) {

@@ -4,24 +4,39 @@
 
 namespace bdpm {
 
-RayCasterKind RayCaster::automaticKind(size_t triangleCount) {
-    if (triangleCount > kFlatTriangleLimit) return RayCasterKind::WideBvh;
-    // With fewer than 8 double lanes (no AVX-512) the flat scan loses to the binary BVH on small scenes
-    // (measured on the Cornell box, SSE2 build: flat 5.6, wide 6.6, binary 19 Mrays/s).
-    return simd::kVectorLanes >= 8 ? RayCasterKind::Flat : RayCasterKind::BinaryBvh;
+namespace {
+// 8 double lanes: the flat scan's blocks fill an AVX-512 register; with narrower ones it loses.
+constexpr bool kWideLanes = simd::kVectorLanes >= 8;
+}  // namespace
+
+RayCasterKind RayCaster::automaticClosestHitKind(size_t triangleCount) {
+    if (!kWideLanes)
+        return triangleCount <= kNarrowBinaryLimit ? RayCasterKind::BinaryBvh : RayCasterKind::WideBvh;
+    return triangleCount <= kFlatClosestHitLimit ? RayCasterKind::Flat : RayCasterKind::WideBvh;
+}
+
+RayCasterKind RayCaster::automaticAnyHitKind(size_t triangleCount) {
+    if (!kWideLanes) return automaticClosestHitKind(triangleCount);
+    if (triangleCount <= kFlatAnyHitLimit) return RayCasterKind::Flat;
+    return triangleCount <= kBinaryAnyHitLimit ? RayCasterKind::BinaryBvh : RayCasterKind::WideBvh;
 }
 
 RayCasterKind RayCaster::automaticArrayKind(size_t triangleCount) {
-    if (simd::kVectorLanes >= 8 && triangleCount <= kPacketFlatTriangleLimit) return RayCasterKind::Flat;
-    return automaticKind(triangleCount);
+    if (kWideLanes && triangleCount <= kPacketFlatTriangleLimit) return RayCasterKind::Flat;
+    // Otherwise one ray at a time through the single rays' kinds; Automatic's own pick is never used.
+    return automaticClosestHitKind(triangleCount);
 }
 
 RayCaster::RayCaster(const std::vector<Triangle>& triangles, RayCasterKind kind) {
     const bool automatic = kind == RayCasterKind::Automatic;
-    kind_ = automatic ? automaticKind(triangles.size()) : kind;
-    arrayKind_ = automatic ? automaticArrayKind(triangles.size()) : kind;
+    const size_t count = triangles.size();
+    closestHitKind_ = automatic ? automaticClosestHitKind(count) : kind;
+    anyHitKind_ = automatic ? automaticAnyHitKind(count) : kind;
+    arrayKind_ = automatic ? automaticArrayKind(count) : kind;
     // Build each structure in use once.
-    const auto inUse = [&](RayCasterKind k) { return kind_ == k || arrayKind_ == k; };
+    const auto inUse = [&](RayCasterKind k) {
+        return closestHitKind_ == k || anyHitKind_ == k || arrayKind_ == k;
+    };
     if (inUse(RayCasterKind::Flat)) flat_ = FlatTriangles(triangles);
     if (inUse(RayCasterKind::WideBvh)) wide_ = WideBvh(Bvh(triangles, WideBvh::kLeafOptions));
     if (inUse(RayCasterKind::BinaryBvh)) binary_ = Bvh(triangles);
