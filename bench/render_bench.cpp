@@ -184,8 +184,8 @@ void benchRender(const BenchContext& context) {
     for (int k = 0; k < 3; ++k)
         std::printf("  %-16s paths %.4f s, wavefront %.4f s\n", names[k], median(kindCpu[2 * k]),
                     median(kindCpu[2 * k + 1]));
-    // A scene between the crossovers: the wavefront's arrays of rays through the flat packets (the automatic
-    // choice) against the wide BVH its single rays take.
+    // A scene between the crossovers: the wavefront with the automatic casters (its arrays of rays through
+    // the flat packets) against the wide BVH for every ray.
     Scene ballScene = parseSceneFile(context.sourceDir + "/scenes/cornell_ball.scene");
     ballScene.camera.width = ballScene.camera.height = 256;
     const SceneGeometry ballAutomatic(ballScene), ballWide(ballScene, RayCasterKind::WideBvh);
