@@ -156,35 +156,32 @@ inline PhotonGrid::Cells PhotonGrid::cellsAround(const Vec3& centre) const {
     for (int axis = 0; axis < 3; ++axis)
         corner[axis] = floorToCell((centre[axis] - origin_[axis]) * inverseCellSize_ + 0.5);
 
-    // Per axis the block's cells corner - 1 and corner lie in one super-cell or in two neighbouring ones, so
-    // the block needs 1 to 8 super-cell hashes (cellHash's, computed once each).
+    // Per axis the block's cells corner - 1 and corner: their super-cells' hash terms (equal when both lie in
+    // one super-cell) and their sub-cell bits.
     const uint64_t multiplier[3] = {kGridHashX, kGridHashY, kGridHashZ};
-    uint64_t term[3][2];
-    int upper[3];  // 1 where corner lies in the next super-cell along the axis
+    uint64_t term[3][2], subCellBit[3][2];
     for (int axis = 0; axis < 3; ++axis) {
-        const int64_t low = (corner[axis] - 1) >> 1, high = corner[axis] >> 1;
-        term[axis][0] = static_cast<uint64_t>(low) * multiplier[axis];
-        term[axis][1] = static_cast<uint64_t>(high) * multiplier[axis];
-        upper[axis] = high != low ? 1 : 0;
+        for (int side = 0; side < 2; ++side) {
+            const int64_t cell = corner[axis] - 1 + side;
+            term[axis][side] = static_cast<uint64_t>(cell >> 1) * multiplier[axis];
+            subCellBit[axis][side] = static_cast<uint64_t>(cell & 1) << (2 - axis);
+        }
     }
-    uint64_t superHash[2][2][2];
-    for (int x = 0; x <= upper[0]; ++x)
-        for (int y = 0; y <= upper[1]; ++y)
-            for (int z = 0; z <= upper[2]; ++z)
-                superHash[x][y][z] = mixHash(term[0][x] + term[1][y] + term[2][z]);
-
-    // The distinct buckets of the 8 cells, in cell order (x slowest); two cells share a bucket only by a
-    // collision of their hashes, and a shared bucket is visited once.
+    // cellHash of each of the 8 cells, in cell order (x slowest), all 8 at once: the loop has no branch, so
+    // it vectorises, where computing each distinct super-cell hash once took branches that mispredict.
+    uint64_t bucket[8];
     for (int cell = 0; cell < 8; ++cell) {
         const int dx = cell >> 2, dy = (cell >> 1) & 1, dz = cell & 1;
-        const uint64_t subCell =
-            static_cast<uint64_t>((((corner[0] - 1 + dx) & 1) << 2) | (((corner[1] - 1 + dy) & 1) << 1) |
-                                  ((corner[2] - 1 + dz) & 1));
-        const uint64_t bucket =
-            ((superHash[dx & upper[0]][dy & upper[1]][dz & upper[2]] << 3) | subCell) & tableMask_;
+        const uint64_t subCell = subCellBit[0][dx] | subCellBit[1][dy] | subCellBit[2][dz];
+        bucket[cell] = ((mixHash(term[0][dx] + term[1][dy] + term[2][dz]) << 3) | subCell) & tableMask_;
+    }
+    // The distinct buckets in cell order, without branches; two cells share a bucket only by a collision of
+    // their hashes, and a shared bucket is visited once.
+    for (int cell = 0; cell < 8; ++cell) {
         bool seen = false;
-        for (int earlier = 0; earlier < cells.count; ++earlier) seen |= cells.buckets[earlier] == bucket;
-        if (!seen) cells.buckets[cells.count++] = bucket;
+        for (int earlier = 0; earlier < cell; ++earlier) seen |= bucket[earlier] == bucket[cell];
+        cells.buckets[cells.count] = bucket[cell];
+        cells.count += seen ? 0 : 1;
     }
     return cells;
 }
