@@ -1,10 +1,11 @@
 // Direction sampling: the turn-based cosine and sine against a long double reference and against its
-// selecting form, and the directions' moments.
+// selecting form, and the directions' moments; the random streams started from their keys.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
 #include <random>
 
+#include "ref/core/rng.h"
 #include "ref/core/sampling.h"
 #include "tests/bit_compare.h"
 
@@ -101,6 +102,32 @@ TEST_CASE("sampling: the selecting cos and sin of a turn equal the switching one
         REQUIRE(test::sameBits(switched.cos, selected.cos));
         REQUIRE(test::sameBits(switched.sin, selected.sin));
     });
+}
+
+}  // namespace bdpm
+
+namespace bdpm {
+
+TEST_CASE("rng: a stream started from its key in two steps draws the numbers of the stream built at once",
+          "[sampling]") {
+    // The light wavefront starts its paths from PathRng::keyOf(streamsPrefix(...), path) in lanes and
+    // carries each on with fromKey(key, 2): the numbers must be those of PathRng(seed, iteration, role,
+    // path).
+    for (RngRole role : {RngRole::LightPath, RngRole::CameraPath})
+        for (uint64_t path : {uint64_t(0), uint64_t(1), uint64_t(4097), uint64_t(1) << 40}) {
+            PathRng whole(77, 3, role, path);
+            const uint64_t key = PathRng::keyOf(PathRng::streamsPrefix(77, 3, role), path);
+            REQUIRE(key == whole.key());
+            const double first = whole.uniform(), second = whole.uniform();
+            REQUIRE(first == PathRng::uniformOf(key, 0));
+            REQUIRE(second == PathRng::uniformOf(key, 1));
+            PathRng carried = PathRng::fromKey(key, 2);
+            for (int k = 0; k < 5; ++k) REQUIRE(carried.uniform() == whole.uniform());
+            REQUIRE(carried.dimension() == whole.dimension());
+        }
+    // A different prefix (another iteration) gives another stream.
+    CHECK(PathRng::keyOf(PathRng::streamsPrefix(77, 4, RngRole::LightPath), 1) !=
+          PathRng(77, 3, RngRole::LightPath, 1).key());
 }
 
 }  // namespace bdpm

@@ -27,7 +27,15 @@ inline uint64_t mix64(uint64_t z) {
 class PathRng {
 public:
     PathRng(uint64_t seed, uint64_t iteration, RngRole role, uint64_t pathIndex)
-        : key_(mix64(mix64(mix64(mix64(seed) ^ iteration) ^ static_cast<uint64_t>(role)) ^ pathIndex)) {}
+        : key_(keyOf(streamsPrefix(seed, iteration, role), pathIndex)) {}
+
+    // A stream's key in two steps, for code that starts many streams of one (seed, iteration, role) in one
+    // loop: the part they share, then each path's key; and a stream from its key, at a dimension.
+    static uint64_t streamsPrefix(uint64_t seed, uint64_t iteration, RngRole role) {
+        return mix64(mix64(mix64(seed) ^ iteration) ^ static_cast<uint64_t>(role));
+    }
+    static uint64_t keyOf(uint64_t prefix, uint64_t pathIndex) { return mix64(prefix ^ pathIndex); }
+    static PathRng fromKey(uint64_t key, uint64_t dimension) { return PathRng(key, dimension); }
 
     // Uniform in [0, 1) with 53 random bits.
     double uniform() { return uniformOf(key_, dimension_++); }
@@ -43,6 +51,7 @@ public:
     void skip(uint64_t count) { dimension_ += count; }
 
 private:
+    PathRng(uint64_t key, uint64_t dimension) : key_(key), dimension_(dimension) {}
     uint64_t key_;
     uint64_t dimension_ = 0;
 };

@@ -73,13 +73,15 @@ inline CosSin cosSinOfTurnSelected(double u) {
     return {quarter == 1 || quarter == 2 ? -cosSwapped : cosSwapped, quarter >= 2 ? -sinSwapped : sinSwapped};
 }
 
-// Uniform direction on the unit sphere; pdfW = 1 / (4 pi).
-inline Vec3 sampleUniformSphere(double u0, double u1) {
+// The uniform direction on the unit sphere from u0 and phi = (cos, sin)(2 pi u1).
+inline Vec3 uniformSphereDirection(double u0, const CosSin& phi) {
     const double z = 1.0 - 2.0 * u0;
     const double radial = std::sqrt(std::max(0.0, 1.0 - z * z));
-    const CosSin phi = cosSinOfTurn(u1);
     return {radial * phi.cos, radial * phi.sin, z};
 }
+
+// Uniform direction on the unit sphere; pdfW = 1 / (4 pi).
+inline Vec3 sampleUniformSphere(double u0, double u1) { return uniformSphereDirection(u0, cosSinOfTurn(u1)); }
 
 // The cosine-distributed direction about the unit normal from u0 and phi = (cos, sin)(2 pi u1).
 inline Vec3 cosineHemisphereDirection(const Vec3& normal, double u0, const CosSin& phi) {

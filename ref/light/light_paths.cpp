@@ -91,6 +91,22 @@ void bounceLanes(size_t count, const uint64_t* __restrict key, const uint64_t* _
     }
 }
 
+// The emission of paths firstPath .. firstPath + count - 1, one lane each: each path's key and the direction
+// of emittedRay from its first two numbers (the selecting form of the cos/sin, so the loop vectorises; the
+// same values).
+void emitLanes(size_t count, uint64_t prefix, uint32_t firstPath, uint64_t* __restrict key,
+               double* __restrict dx, double* __restrict dy, double* __restrict dz) {
+    for (size_t m = 0; m < count; ++m) {
+        key[m] = PathRng::keyOf(prefix, firstPath + m);
+        const double u0 = PathRng::uniformOf(key[m], 0), u1 = PathRng::uniformOf(key[m], 1);
+        const Vec3 direction = uniformSphereDirection(u0, cosSinOfTurnSelected(u1));
+        dx[m] = direction.x, dy[m] = direction.y, dz[m] = direction.z;
+    }
+}
+
+// emittedRay draws this many numbers.
+constexpr uint64_t kRandomNumbersPerEmission = 2;
+
 }  // namespace
 
 void traceLightPaths(const SceneGeometry& geometry, uint64_t seed, uint64_t iteration, uint32_t firstPath,
@@ -142,11 +158,16 @@ void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, ui
     w.rays.clear();
     w.photonsByGeneration.clear();
     w.photonOffset.assign(pathCount + 1, 0);
-    // Emit every path isotropically from the point light.
-    for (uint32_t pathIndex = firstPath; pathIndex < firstPath + pathCount; ++pathIndex) {
-        PathRng rng(seed, iteration, RngRole::LightPath, pathIndex);
-        const Ray ray = emittedRay(light, rng);
-        w.active.push_back({rng, pathIndex});
+    // Emit every path isotropically from the point light: emittedRay's numbers and direction, in lanes.
+    for (auto* lanes : {&w.dx, &w.dy, &w.dz}) lanes->resize(pathCount);
+    w.key.resize(pathCount);
+    emitLanes(pathCount, PathRng::streamsPrefix(seed, iteration, RngRole::LightPath), firstPath, w.key.data(),
+              w.dx.data(), w.dy.data(), w.dz.data());
+    for (uint32_t k = 0; k < pathCount; ++k) {
+        w.active.push_back({PathRng::fromKey(w.key[k], kRandomNumbersPerEmission), firstPath + k});
+        Ray ray;
+        ray.origin = light.position;
+        ray.direction = {w.dx[k], w.dy[k], w.dz[k]};
         w.rays.push_back(ray);
     }
     // One bounce of every surviving path at a time, the rays cast in packets (a wavefront).
