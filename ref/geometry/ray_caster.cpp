@@ -23,7 +23,8 @@ RayCasterKind RayCaster::automaticAnyHitKind(size_t triangleCount) {
 
 RayCasterKind RayCaster::automaticArrayKind(size_t triangleCount) {
     if (kWideLanes && triangleCount <= kPacketFlatTriangleLimit) return RayCasterKind::Flat;
-    // Otherwise one ray at a time through the single rays' kinds; Automatic's own pick is never used.
+    // Otherwise the arrays go one ray at a time through the single rays' kinds (this names their closest
+    // hits' kind).
     return automaticClosestHitKind(triangleCount);
 }
 
