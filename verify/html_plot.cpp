@@ -89,7 +89,8 @@ std::string svgPlot(const std::string& title, const std::string& xLabel, const s
     if (!(y1 > y0)) y1 = y0 + 1;
     const double padX = 0.04 * (x1 - x0), padY = 0.06 * (y1 - y0);
     x0 -= padX, x1 += padX, y0 -= padY, y1 += padY;
-    // L and R leave room for the longest tick labels (8 characters) beside the axis title and at the right edge.
+    // L and R leave room for the longest tick labels (8 characters) beside the axis title and at the right
+    // edge.
     const double W = 520, H = 320, L = 82, B = 45, T = 28, R = 30;
     auto px = [&](double v) { return L + (tx(v) - x0) / (x1 - x0) * (W - L - R); };
     auto py = [&](double v) { return H - B - (tx(v) - y0) / (y1 - y0) * (H - B - T); };
