@@ -167,8 +167,8 @@ inline PhotonGrid::Cells PhotonGrid::cellsAround(const Vec3& centre) const {
             subCellBit[axis][side] = static_cast<uint64_t>(cell & 1) << (2 - axis);
         }
     }
-    // cellHash of each of the 8 cells, in cell order (x slowest), all 8 at once: the loop has no branch, so
-    // it vectorises, where computing each distinct super-cell hash once took branches that mispredict.
+    // cellHash of each of the 8 cells, in cell order (x slowest), all 8 in a loop without branches: hashing
+    // each distinct super-cell once took branches that mispredict, and cost more (paper_notes.md section 8).
     uint64_t bucket[8];
     for (int cell = 0; cell < 8; ++cell) {
         const int dx = cell >> 2, dy = (cell >> 1) & 1, dz = cell & 1;
