@@ -310,8 +310,8 @@ std::string radiusSection(Report& report, const std::string& out, const Manifest
                     {timePoints, identity}, true);
     html += caption(
         "the points lie near the line for n_C >= 10 (claim 5a); those of n_C = 5 and, further, of the "
-        "smallest "
-        "n_C (the paper's rounding of the map for 0.5) lie above it, by what rounding adds (claims 5b, 5c).");
+        "smallest n_C (the paper's rounding of the map for 0.5) lie above it, by what rounding adds (claims "
+        "5b, 5c).");
 
     // Speed against error, measured at each checkpoint against the converged image.
     html += "<h3>Speed against error, measured</h3>";
