@@ -9,9 +9,10 @@
 namespace bdpm {
 namespace {
 
-// A light path between two bounces: its random stream carries on where the last bounce left it.
+// A light path between two bounces: its random stream (PathRng::fromKey(key, dimension)) carries on where the
+// last bounce left it. Plain numbers, so that each is written in place (traceLightPathsAsWavefront).
 struct ActiveLightPath {
-    PathRng rng;
+    uint64_t key, dimension;
     uint32_t pathIndex;
 };
 
@@ -163,12 +164,16 @@ void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, ui
     w.key.resize(pathCount);
     emitLanes(pathCount, PathRng::streamsPrefix(seed, iteration, RngRole::LightPath), firstPath, w.key.data(),
               w.dx.data(), w.dy.data(), w.dz.data());
+    // The records are written where they are kept: one built on the stack and copied as a whole is read back
+    // by a 64-byte load that cannot be forwarded from its narrower stores (a stall on every record).
     for (uint32_t k = 0; k < pathCount; ++k) {
-        w.active.push_back({PathRng::fromKey(w.key[k], kRandomNumbersPerEmission), firstPath + k});
-        Ray ray;
+        ActiveLightPath& path = w.active.emplace_back();
+        path.key = w.key[k];
+        path.dimension = kRandomNumbersPerEmission;
+        path.pathIndex = firstPath + k;
+        Ray& ray = w.rays.emplace_back();
         ray.origin = light.position;
         ray.direction = {w.dx[k], w.dy[k], w.dz[k]};
-        w.rays.push_back(ray);
     }
     // One bounce of every surviving path at a time, the rays cast in packets (a wavefront).
     for (int generation = 1; generation <= kMaxLightPathDepth && !w.active.empty(); ++generation) {
@@ -183,9 +188,8 @@ void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, ui
             if (!w.found[k]) continue;
             const SurfacePoint& surface = w.surfaces[k];
             const ActiveLightPath& path = w.active[k];
-            Photon photon;
-            leavePhoton(light, surface, w.rays[k], path.pathIndex, generation, photon);
-            w.photonsByGeneration.push_back(photon);
+            leavePhoton(light, surface, w.rays[k], path.pathIndex, generation,
+                        w.photonsByGeneration.emplace_back());
             ++w.photonOffset[path.pathIndex - firstPath + 1];
             w.hitRay.push_back(static_cast<uint32_t>(k));
         }
@@ -198,9 +202,9 @@ void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, ui
         w.survives.resize(hits);
         for (size_t m = 0; m < hits; ++m) {
             const SurfacePoint& surface = w.surfaces[w.hitRay[m]];
-            const PathRng& rng = w.active[w.hitRay[m]].rng;
-            w.key[m] = rng.key();
-            w.dimension[m] = rng.dimension();
+            const ActiveLightPath& path = w.active[w.hitRay[m]];
+            w.key[m] = path.key;
+            w.dimension[m] = path.dimension;
             w.albedo[m] = surface.albedo;
             w.px[m] = surface.position.x, w.py[m] = surface.position.y, w.pz[m] = surface.position.z;
             w.nx[m] = surface.frontNormal.x, w.ny[m] = surface.frontNormal.y, w.nz[m] = surface.frontNormal.z;
@@ -213,15 +217,13 @@ void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, ui
         w.surviving.clear();
         w.survivingRays.clear();
         for (size_t m = 0; m < hits; ++m) {
-            ActiveLightPath path = w.active[w.hitRay[m]];
-            path.rng.skip(kRandomNumbersPerHit);
             if (!w.survives[m]) continue;
-            Ray next;
+            ActiveLightPath& path = w.surviving.emplace_back(w.active[w.hitRay[m]]);
+            path.dimension += kRandomNumbersPerHit;
+            Ray& next = w.survivingRays.emplace_back();
             next.origin = {w.ox[m], w.oy[m], w.oz[m]};
             next.direction = {w.dx[m], w.dy[m], w.dz[m]};
             next.originTriangle = w.surfaces[w.hitRay[m]].triangle;
-            w.surviving.push_back(path);
-            w.survivingRays.push_back(next);
         }
         std::swap(w.active, w.surviving);
         std::swap(w.rays, w.survivingRays);
