@@ -162,7 +162,7 @@ void checkAgainstBruteForce(const std::vector<Photon>& photons, const Vec3& lowe
     PhotonGrid grid;
     grid.build(photons, buildRadius);
     REQUIRE(grid.cellSize() >= 2 * buildRadius);
-    REQUIRE(grid.photons().size() == photons.size());
+    REQUIRE(grid.photonCount() == photons.size());
     // A power of two in [2N, 4N).
     REQUIRE((grid.tableSize() & (grid.tableSize() - 1)) == 0);
     REQUIRE(grid.tableSize() >= 2 * photons.size());
@@ -395,6 +395,38 @@ TEST_CASE("photon grid: only light arriving from the front side is returned", "[
     REQUIRE(gridQuery(grid, {0, 0, 0}, {0, 0, 0}, 0.5).empty());
 }
 
+TEST_CASE("photon grid: a visited or stored photon carries every field of its input photon", "[grid]") {
+    // The grid keeps a photon in two parts (the tested position, the rest); a part paired with another
+    // photon's would still pass the identity-only comparisons above. Every field differs between photons
+    // here, so any mix-up of parts fails.
+    TestRandom random(29);
+    std::vector<Photon> photons = makeCloud(CloudKind::Clusters, 3000, {-1, 2, 0.5}, 1.0, 0.02, random);
+    for (Photon& photon : photons) {
+        photon.power = 1 + photon.lightPathIndex;
+        photon.generation = static_cast<uint16_t>(1 + photon.lightPathIndex % 7);
+    }
+    auto sameFields = [](const Photon& a, const Photon& b) {
+        return a.position == b.position && a.incidentDirection == b.incidentDirection && a.power == b.power &&
+               a.lightPathIndex == b.lightPathIndex && a.generation == b.generation;
+    };
+    PhotonGrid grid;
+    grid.build(photons, 0.02);
+    REQUIRE(grid.photonCount() == photons.size());
+    for (size_t k = 0; k < grid.photonCount(); ++k) {
+        const Photon stored = grid.photon(k);
+        REQUIRE(sameFields(stored, photons[stored.lightPathIndex]));
+    }
+    uint64_t visited = 0;
+    for (int query = 0; query < 300; ++query) {
+        const Vec3 centre = photons[random.index(photons.size())].position;
+        grid.query(centre, random.unitVector(), 0.02, [&](const Photon& photon) {
+            ++visited;
+            REQUIRE(sameFields(photon, photons[photon.lightPathIndex]));
+        });
+    }
+    REQUIRE(visited > 500);  // not vacuous: 973 photons visited with these seeds
+}
+
 TEST_CASE("photon grid: degenerate inputs", "[grid]") {
     SECTION("zero photons: queries find and test nothing") {
         PhotonGrid grid;
@@ -478,11 +510,10 @@ TEST_CASE("photon grid: visiting order is deterministic and keeps input order wi
     REQUIRE(nonEmpty > 100);
 
     // Photons at one position share a bucket; the stable sort keeps them in increasing input index.
-    const std::vector<Photon>& stored = first.photons();
-    for (size_t a = 0; a + 1 < stored.size(); ++a)
-        for (size_t b = a + 1; b < stored.size(); ++b)
-            if (stored[a].position == stored[b].position)
-                REQUIRE(stored[a].lightPathIndex < stored[b].lightPathIndex);
+    for (size_t a = 0; a + 1 < first.photonCount(); ++a)
+        for (size_t b = a + 1; b < first.photonCount(); ++b)
+            if (first.photon(a).position == first.photon(b).position)
+                REQUIRE(first.photon(a).lightPathIndex < first.photon(b).lightPathIndex);
 }
 
 TEST_CASE("photon grid: photons tested per photon found match the 2x2x2 cell volume", "[grid]") {
@@ -560,12 +591,12 @@ TEST_CASE("photon grid: the parallel build over chunks equals the serial build b
         PhotonGrid parallel;
         parallel.build(chunks, 0.01, parts, reversed);
         INFO("parts " << parts);
-        REQUIRE(parallel.photons().size() == serial.photons().size());
+        REQUIRE(parallel.photonCount() == serial.photonCount());
         REQUIRE(parallel.tableSize() == serial.tableSize());
         REQUIRE(parallel.cellSize() == serial.cellSize());
         for (size_t k = 0; k < photons.size(); ++k) {
-            REQUIRE(parallel.photons()[k].position == serial.photons()[k].position);
-            REQUIRE(parallel.photons()[k].lightPathIndex == serial.photons()[k].lightPathIndex);
+            REQUIRE(parallel.photon(k).position == serial.photon(k).position);
+            REQUIRE(parallel.photon(k).lightPathIndex == serial.photon(k).lightPathIndex);
         }
         for (int query = 0; query < 200; ++query) {
             const Vec3 centre = photons[random.index(photons.size())].position;

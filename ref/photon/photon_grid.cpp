@@ -35,7 +35,8 @@ void PhotonGrid::build(const std::vector<Photon>& photons, double queryRadius) {
 }
 
 void PhotonGrid::reserve(size_t photonCount, size_t partCount) {
-    photons_.resize(photonCount);
+    tested_.resize(photonCount);
+    rest_.resize(photonCount);
     photonBucket_.resize(photonCount);
     partCounts_.resize(std::max<size_t>(1, partCount) * tableSizeFor(photonCount));
     cellStart_.resize(tableSizeFor(photonCount) + 1);
@@ -139,11 +140,21 @@ void PhotonGrid::buildFromSpans(const std::vector<Span>& spans, double queryRadi
     });
     cellStart_[tableSize] = static_cast<uint32_t>(photonCount);
     // ... and each part moves its photons to their slots, keeping input order within a bucket.
-    photons_.resize(photonCount);
+    tested_.resize(photonCount);
+    rest_.resize(photonCount);
     parallelFor(parts, [&](size_t part) {
         uint32_t* nextSlot = partCounts_.data() + part * tableSize;
         forEachPhoton(part, [&](size_t index, const Photon& photon) {
-            photons_[nextSlot[photonBucket_[index]]++] = photon;
+            const uint32_t slot = nextSlot[photonBucket_[index]]++;
+            // Field by field: a part built whole and copied is read back by a wide load that cannot be
+            // forwarded from its narrower stores.
+            TestedPart& tested = tested_[slot];
+            tested.position = photon.position;
+            tested.lightPathIndex = photon.lightPathIndex;
+            tested.generation = photon.generation;
+            RestPart& rest = rest_[slot];
+            rest.incidentDirection = photon.incidentDirection;
+            rest.power = photon.power;
         });
     });
 }

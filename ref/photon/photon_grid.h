@@ -60,23 +60,31 @@ public:
             __builtin_prefetch(&cellStart_[cells.buckets[index]]);
     }
     void prefetchPhotons(const Cells& cells) const {
-        for (int index = 0; index < cells.count; ++index) {
-            // A photon is 64 bytes but photons_ is aligned to 16: the first photon spans up to two lines.
-            const char* first =
-                reinterpret_cast<const char*>(photons_.data() + cellStart_[cells.buckets[index]]);
-            __builtin_prefetch(first);
-            __builtin_prefetch(first + sizeof(Photon) - 1);
-        }
+        // The first photon's tested part: 32 bytes aligned to 32, within one line.
+        for (int index = 0; index < cells.count; ++index)
+            __builtin_prefetch(&tested_[cellStart_[cells.buckets[index]]]);
     }
 
-    const std::vector<Photon>& photons() const { return photons_; }
+    // The stored photons, sorted by bucket.
+    size_t photonCount() const { return tested_.size(); }
+    Photon photon(size_t index) const {
+        Photon photon;
+        photon.position = tested_[index].position;
+        photon.lightPathIndex = tested_[index].lightPathIndex;
+        photon.generation = tested_[index].generation;
+        photon.incidentDirection = rest_[index].incidentDirection;
+        photon.power = rest_[index].power;
+        return photon;
+    }
     double cellSize() const { return cellSize_; }
     double buildRadius() const { return buildRadius_; }
     size_t tableSize() const { return cellStart_.empty() ? 0 : cellStart_.size() - 1; }
     // Bytes that queries read from: the sorted photons and the bucket starts.
     size_t footprintBytes() const {
-        return photons_.size() * sizeof(Photon) + cellStart_.size() * sizeof(uint32_t);
+        return photonCount() * kBytesPerPhoton + cellStart_.size() * sizeof(uint32_t);
     }
+    // A stored photon's bytes: its tested part and the rest.
+    static constexpr size_t kBytesPerPhoton = 64;
     // The bucket table's size for photonCount photons: the smallest power of two >= 2 * photonCount. The
     // build holds it once for the bucket starts and once per part for the counting sort (4 bytes each).
     static uint64_t tableSizeFor(size_t photonCount);
@@ -98,7 +106,21 @@ private:
     uint64_t cellHash(int64_t ix, int64_t iy, int64_t iz) const;
     int64_t cellCoordinate(double value, int axis) const;
 
-    std::vector<Photon> photons_;      // sorted by hash bucket
+    // The photons sorted by hash bucket, in two arrays: what a query tests for every photon of its cells,
+    // two to a cache line, and the rest, read only for the photons within the radius (0.6 of the 5 tested
+    // per query at the speed settings, paper_notes.md section 8).
+    struct alignas(32) TestedPart {
+        Vec3 position;
+        uint32_t lightPathIndex;
+        uint16_t generation;
+    };
+    struct alignas(32) RestPart {
+        Vec3 incidentDirection;
+        double power;
+    };
+    static_assert(sizeof(TestedPart) + sizeof(RestPart) == kBytesPerPhoton, "two 32-byte parts");
+    std::vector<TestedPart> tested_;
+    std::vector<RestPart> rest_;
     std::vector<uint32_t> cellStart_;  // bucket b holds photons_[cellStart_[b], cellStart_[b + 1])
     Vec3 origin_;                      // lower corner of the finite photon positions' bounds
     double buildRadius_ = 0;
@@ -198,10 +220,9 @@ uint64_t PhotonGrid::query(const Cells& cells, const Vec3& centre, const Vec3& f
         const uint32_t end = cellStart_[cells.buckets[index] + 1];
         testedCount += end - begin;
         for (uint32_t photonIndex = begin; photonIndex < end; ++photonIndex) {
-            const Photon& photon = photons_[photonIndex];
-            if (lengthSquared(photon.position - centre) <= radiusSquared &&
-                dot(photon.incidentDirection, frontNormal) < 0)
-                visit(photon);
+            if (lengthSquared(tested_[photonIndex].position - centre) <= radiusSquared &&
+                dot(rest_[photonIndex].incidentDirection, frontNormal) < 0)
+                visit(photon(photonIndex));
         }
     }
     return testedCount;

@@ -207,8 +207,8 @@ MemoryEstimate rendererMemory(const Scene& scene, const RenderSettings& settings
     estimate.add(kPhotons, photons * sizeof(Photon));
     // The sorted copy, each photon's bucket, and the bucket starts plus one count table per part (thread).
     const double table = static_cast<double>(PhotonGrid::tableSizeFor(static_cast<size_t>(photons)));
-    estimate.add(kPhotonGrid,
-                 photons * (sizeof(Photon) + sizeof(uint32_t)) + table * sizeof(uint32_t) * (threads + 1));
+    estimate.add(kPhotonGrid, photons * (PhotonGrid::kBytesPerPhoton + sizeof(uint32_t)) +
+                                  table * sizeof(uint32_t) * (threads + 1));
     // PixelAccumulators, and N_C(p) held by the settings of the command and of the renderer.
     estimate.add(kPixelState, pixelCount(scene) * (accumulatorBytesPerPixel() + 2 * sizeof(double)));
     const double pathsPerJob = static_cast<double>(BdpmRenderer::largestJobCameraPaths(settings.cameraRays));
