@@ -237,14 +237,15 @@ Contender closestHitArrays(const char* name, const RayCaster& caster) {
             }};
 }
 
-// The triangles the packets' float prefilter passes to the double test, per ray on average (rays out of its
-// range, which take the single-ray scan, count as all of them).
-double candidatesPerRay(const FlatTriangles& flat, const std::vector<Ray>& rays, size_t triangleCount) {
+// The triangles the packets' float prefilter (anyHit: the any-hit packets') passes to the double test, per
+// ray on average (rays out of its range, which take the single-ray scan, count as all of them).
+double candidatesPerRay(const FlatTriangles& flat, const std::vector<Ray>& rays, size_t triangleCount,
+                        bool anyHit) {
     double total = 0;
     int candidates[FlatTriangles::kPacketSize];
     for (size_t first = 0; first < rays.size(); first += FlatTriangles::kPacketSize) {
         const int count = static_cast<int>(std::min<size_t>(FlatTriangles::kPacketSize, rays.size() - first));
-        flat.countCandidates(rays.data() + first, count, candidates);
+        flat.countCandidates(rays.data() + first, count, candidates, anyHit);
         for (int k = 0; k < count; ++k)
             total += candidates[k] >= 0 ? candidates[k] : static_cast<double>(triangleCount);
     }
@@ -321,8 +322,8 @@ void benchBvh(const BenchContext& context) {
     any.push_back(anyHit("binary BVH (scalar reference)", binary));
     const std::vector<double> shadowRatios = compare("shadow rays, any hit", shadow, any, 0, runs);
     std::printf("packet prefilter: %.2f candidates per diffuse ray, %.2f per shadow ray, of %zu triangles\n",
-                candidatesPerRay(flat, diffuse, scene.triangles.size()),
-                candidatesPerRay(flat, shadow, scene.triangles.size()), scene.triangles.size());
+                candidatesPerRay(flat, diffuse, scene.triangles.size(), false),
+                candidatesPerRay(flat, shadow, scene.triangles.size(), true), scene.triangles.size());
     const double twoThreads = twoThreadRate(automatic, diffuse, runs);
     std::printf("diffuse rays, closest hit, 2 threads, the scene's caster: %.2f Mrays/s\n",
                 twoThreads * 1e-6);

@@ -688,6 +688,40 @@ TEST_CASE("flat packets: the Cornell box far from the origin, small and large, g
     }
 }
 
+TEST_CASE("flat packets: rays ending just before or just past a wall give the single-ray hits and occlusion",
+          "[bvh]") {
+    // The any-hit packets reject a triangle whose nearest vertex along the dominant axis lies beyond tMax by
+    // more than their bound. A wall met along its normal has all its vertices at the hit's distance, so
+    // tMax a relative 1e-15 to 1e-3 before or past it puts the float comparison inside its rounding (6e-8 of
+    // the scene's reach): with the bound's margin dropped (B = float(tMax |d_kz| s)) this test fails, and
+    // no other of this file does.
+    const Scene base = cornellBox();
+    for (const Placement& placement : kFarPlacements) {
+        const std::vector<Triangle> triangles = placed(base.triangles, placement);
+        const Casters casters(triangles);
+        for (uint32_t i = 0; i < 6000; ++i) {
+            PathRng rng(302, static_cast<uint64_t>(placement.scale * 1e4), RngRole::Test, i);
+            const double u = 1 + 553 * rng.uniform(), v = 1 + 553 * rng.uniform();
+            const double depth = 1 + 553 * rng.uniform();
+            const double sideways = 0.3 * (rng.uniform() - 0.5);
+            // Towards the floor (y = 0), the back wall (z = 555) and the wall x = 555, depth away from it.
+            const Vec3 origins[] = {{u, depth, v}, {u, v, 555 - depth}, {555 - depth, u, v}};
+            const Vec3 directions[] = {{sideways, -1, 0.1}, {0.1, sideways, 1}, {1, 0.1, sideways}};
+            Ray ray;
+            ray.origin = place(origins[i % 3], placement);
+            ray.direction = directions[i % 3] * placement.scale;
+            Hit hit;
+            if (!casters.flat.intersect(ray, hit)) continue;
+            const double relative = std::pow(10.0, -15 + 12 * rng.uniform());
+            const double offsets[] = {-relative, 0.0, relative};
+            ray.tMax = hit.t * (1 + offsets[(i / 3) % 3]);
+            INFO("scale " << placement.scale << " i " << i << " tMax " << ray.tMax << " hit " << hit.t);
+            requireCastersAgree(casters, ray);
+        }
+        requirePacketAgrees(casters);
+    }
+}
+
 TEST_CASE("flat packets: the prefilter passes few of the Cornell box's triangles to the double test",
           "[bvh]") {
     // A prefilter that passed everything (or only rejected by one of its two tests) would still return the
@@ -707,7 +741,7 @@ TEST_CASE("flat packets: the prefilter passes few of the Cornell box's triangles
             rays[lane].direction = uniformSphere(rng);
         }
         int candidates[FlatTriangles::kPacketSize];
-        flat.countCandidates(rays, FlatTriangles::kPacketSize, candidates);
+        flat.countCandidates(rays, FlatTriangles::kPacketSize, candidates, false);
         for (int lane = 0; lane < FlatTriangles::kPacketSize; ++lane) {
             REQUIRE(candidates[lane] >= 0);  // every one of these rays is in the prefilter's range
             Hit hit;
@@ -719,6 +753,40 @@ TEST_CASE("flat packets: the prefilter passes few of the Cornell box's triangles
     INFO("candidates per ray " << mean << " of " << scene.triangles.size() << " triangles");
     CHECK(mean < 3);
     CHECK(mean > 0.5);
+    // Shadow segments from the room's surfaces to the light, which hangs just below the ceiling: without the
+    // test beyond tMax the ceiling behind the light is a candidate of nearly every one; with it, those whose
+    // dominant axis is the vertical drop it, so the any-hit prefilter must pass clearly fewer (at most 0.8 of
+    // the closest-hit prefilter's count, declared before it was measured).
+    double closestTotal = 0, anyTotal = 0;
+    for (int packet = 0; packet < kPackets; ++packet) {
+        Ray rays[FlatTriangles::kPacketSize];
+        for (int lane = 0; lane < FlatTriangles::kPacketSize; ++lane) {
+            PathRng rng(401, 0, RngRole::Test,
+                        static_cast<uint64_t>(packet) * FlatTriangles::kPacketSize + lane);
+            Ray probe;
+            probe.origin = uniformBox(rng, {1, 1, 1}, {554, 554, 554});
+            probe.direction = uniformSphere(rng);
+            Hit hit;
+            rays[lane] = probe;
+            if (!flat.intersect(probe, hit)) continue;
+            const Triangle& triangle = scene.triangles[hit.triangle];
+            Vec3 normal = geometricNormal(triangle);
+            if (dot(normal, probe.direction) > 0) normal = -normal;
+            rays[lane] = spawnRayTo(hitPoint(triangle, hit), normal, scene.light.position, hit.triangle);
+        }
+        int closestCandidates[FlatTriangles::kPacketSize], anyCandidates[FlatTriangles::kPacketSize];
+        flat.countCandidates(rays, FlatTriangles::kPacketSize, closestCandidates, false);
+        flat.countCandidates(rays, FlatTriangles::kPacketSize, anyCandidates, true);
+        for (int lane = 0; lane < FlatTriangles::kPacketSize; ++lane) {
+            REQUIRE(anyCandidates[lane] <= closestCandidates[lane]);
+            closestTotal += closestCandidates[lane];
+            anyTotal += anyCandidates[lane];
+        }
+    }
+    INFO("shadow rays: candidates " << closestTotal / (kPackets * FlatTriangles::kPacketSize)
+                                    << " closest-hit, " << anyTotal / (kPackets * FlatTriangles::kPacketSize)
+                                    << " any-hit");
+    CHECK(anyTotal <= 0.8 * closestTotal);
 }
 
 TEST_CASE("flat packets: rays and scenes out of the prefilter's range take the single-ray scan", "[bvh]") {
@@ -758,7 +826,7 @@ TEST_CASE("flat packets: rays and scenes out of the prefilter's range take the s
             const int count =
                 static_cast<int>(std::min<size_t>(FlatTriangles::kPacketSize, rays.size() - first));
             int candidates[FlatTriangles::kPacketSize];
-            casters.flat.countCandidates(rays.data() + first, count, candidates);
+            casters.flat.countCandidates(rays.data() + first, count, candidates, true);
             for (int lane = 0; lane < count; ++lane) {
                 INFO("scale " << scale << " ray " << first + lane);
                 REQUIRE((candidates[lane] >= 0) == inRange[first + lane]);

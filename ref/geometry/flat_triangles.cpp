@@ -59,8 +59,19 @@ using namespace watertight;
 // monotone, so that difference is the largest of the three vertices' (times sign(d_kz)), and each errs by at
 // most 2 eps m. (Monotone rounding and a subtraction that keeps the sign mean that these float differences
 // never even have the wrong sign, at worst they are 0: E_z = 0 would do, and E_z is a margin that no test can
-// show to be too small.) Neither test compares t with tMax or the best hit so far: that would need a bound on
-// t's error.
+// show to be too small.)
+//
+// Beyond tMax (any-hit packets only: the shadow rays, whose one candidate is otherwise the surface behind the
+// light). The double test computes t = (u az + v bz + w cz) / det with u, v, w of one sign and az = shearZ
+// fl(p0 - o)_kz..., a weighted mean of az, bz, cz, so up to its roundings (a few 2^-53 of max |az|) t is at
+// least the nearest vertex's (p - o)_kz / d_kz; it keeps the triangle only when t < tMax. In the float frame
+// that distance is sign(d_kz) (q - o)_kz s with q the vertex nearest along d_kz (the other bound), and the
+// float difference errs by at most 3 eps m (both inputs' roundings and the subtraction's). So a triangle is
+// rejected when sign(d_kz) fl(q - o_f,kz) > B with B = float(tMax |d_kz| s (1 + 2^-20) + 2^-20 m) (float's
+// rounding to nearest errs by 2^-24 of B): then the exact distance exceeds tMax |d_kz| s by more than 12
+// eps m, far above the double test's own error, so its t >= tMax. A tMax of infinity gives B = infinity,
+// and NaN never rejects. Closest-hit packets skip this test: the wavefront's closest-hit rays have no tMax,
+// and the test costs them instructions for nothing. Neither test compares t with the best hit so far.
 //
 // Ranges. A ray takes the prefilter when its origin and direction are finite, ||d||_inf and the reach m / s
 // (in scene units) lie in [1e-15, 1e15], so that the double test neither under- nor overflows and its error
@@ -83,6 +94,7 @@ constexpr double kMinMagnitude = 1e-15, kMaxMagnitude = 1e15;
 constexpr double kMaxScaledReach = 0x1p40;
 constexpr double kEdgeBoundFactor = 0x1p-17;    // E = 2^-17 m^2 D
 constexpr double kBehindBoundFactor = 0x1p-22;  // E_z = 2^-22 m
+constexpr double kBeyondMargin = 0x1p-20;       // B = float(tMax |d_kz| s (1 + 2^-20) + 2^-20 m)
 
 bool inMagnitudeRange(double x) { return x >= kMinMagnitude && x <= kMaxMagnitude; }
 
@@ -273,6 +285,7 @@ struct alignas(64) FlatTriangles::PacketLanes {
     int32_t axisY[kPacketSize], axisZ[kPacketSize], positive[kPacketSize];
     float edgeBound[kPacketSize];
     float behindBound[kPacketSize];
+    float beyondBound[kPacketSize];
     double origin[3][kPacketSize];
     double shear[3][kPacketSize];
     double tMax[kPacketSize];
@@ -366,6 +379,13 @@ bool FlatTriangles::prepareLanes(const Ray* rays, int count, PacketLanes& lanes)
         const IntV isX = xFirst & (adx >= adz), isY = ~xFirst & (ady >= adz), isZ = ~(isX | isY);
         const DoubleV dKx = isX ? dy : (isY ? dz : dx), dKy = isX ? dz : (isY ? dx : dy);
         const DoubleV dKz = isX ? dx : (isY ? dy : dz);
+        // B for the test beyond tMax: tMax |d_kz| s, widened (an infinite tMax stays infinite).
+        DoubleV tMax;
+        loadLanes(lanes.tMax + part, tMax);
+        const DoubleV adKz = dKz < 0 ? -dKz : dKz;
+        storeLanes(__builtin_convertvector(
+                       tMax * adKz * scale_ * (1 + kBeyondMargin) + kBeyondMargin * validM, FloatPart),
+                   lanes.beyondBound + part);
         // makeShearFrame's arithmetic (out-of-range lanes may divide by 0: never read).
         const DoubleV shearZ = 1 / dKz;
         storeLanes(dKx * shearZ, lanes.shear[0] + part);
@@ -397,9 +417,10 @@ bool FlatTriangles::prepareLanes(const Ray* rays, int count, PacketLanes& lanes)
     return lanes.filtered != 0;
 }
 
+template <bool BeyondTMax>
 void FlatTriangles::candidateMasks(const PacketLanes& lanes, size_t first, size_t count,
                                    uint64_t* candidates) const {
-    FloatV dx, dy, dz, lx, ly, lz, originKz, sign, bound, behindBound;
+    FloatV dx, dy, dz, lx, ly, lz, originKz, sign, bound, behindBound, beyondBound;
     MaskV axisY, axisZ, positive;
     loadLanes(lanes.direction[0], dx);
     loadLanes(lanes.direction[1], dy);
@@ -414,6 +435,7 @@ void FlatTriangles::candidateMasks(const PacketLanes& lanes, size_t first, size_
     loadLanes(lanes.positive, positive);
     loadLanes(lanes.edgeBound, bound);
     loadLanes(lanes.behindBound, behindBound);
+    loadLanes(lanes.beyondBound, beyondBound);
     const FloatV minusBound = -bound, minusBehindBound = -behindBound, zero{};
     // Bits 0-31 and 32-63 of the masks, one 32-bit lane per ray (the test written out in the loop: a function
     // returning a vector would change the ABI on narrower targets).
@@ -436,7 +458,10 @@ void FlatTriangles::candidateMasks(const PacketLanes& lanes, size_t first, size_
             const FloatV upper = axisZ ? t.upper[2] - zero : (axisY ? t.upper[1] - zero : t.upper[0] - zero);
             const FloatV lower = axisZ ? t.lower[2] - zero : (axisY ? t.lower[1] - zero : t.lower[0] - zero);
             const MaskV behind = ((positive ? upper : lower) - originKz) * sign < minusBehindBound;
-            const MaskV rejected = (above & below) | behind;
+            MaskV rejected = (above & below) | behind;
+            // Beyond tMax: the vertex nearest along the ray.
+            if constexpr (BeyondTMax)
+                rejected |= ((positive ? lower : upper) - originKz) * sign > beyondBound;
             bits |= ~rejected & static_cast<int32_t>(1u << (k - 32 * part));
         }
         half[part] = bits;
@@ -634,7 +659,7 @@ void FlatTriangles::castPacket(const Ray* rays, int count, Hit* hits, uint8_t* f
     uint32_t open = lanes.filtered;
     for (size_t first = 0; first < triangles_.size() && open != 0; first += kGroupSize) {
         uint64_t candidates[kPacketSize];
-        candidateMasks(lanes, first, std::min(kGroupSize, triangles_.size() - first), candidates);
+        candidateMasks<AnyHit>(lanes, first, std::min(kGroupSize, triangles_.size() - first), candidates);
         // The rays of one dominant axis after another, so that the axis is a template argument.
         testCandidates<0, AnyHit>(lanes, candidates, first, open, best);
         testCandidates<1, AnyHit>(lanes, candidates, first, open, best);
@@ -662,13 +687,17 @@ void FlatTriangles::occludedPacket(const Ray* rays, int count, uint8_t* occluded
     castPacket<true>(rays, count, nullptr, occluded);
 }
 
-void FlatTriangles::countCandidates(const Ray* rays, int count, int* candidates) const {
+void FlatTriangles::countCandidates(const Ray* rays, int count, int* candidates, bool anyHit) const {
     PacketLanes lanes;
     prepareLanes(rays, count, lanes);
     for (int lane = 0; lane < count; ++lane) candidates[lane] = lanes.filtered >> lane & 1 ? 0 : -1;
     for (size_t first = 0; first < triangles_.size() && lanes.filtered != 0; first += kGroupSize) {
         uint64_t masks[kPacketSize];
-        candidateMasks(lanes, first, std::min(kGroupSize, triangles_.size() - first), masks);
+        const size_t groupCount = std::min(kGroupSize, triangles_.size() - first);
+        if (anyHit)
+            candidateMasks<true>(lanes, first, groupCount, masks);
+        else
+            candidateMasks<false>(lanes, first, groupCount, masks);
         for (int lane = 0; lane < count; ++lane)
             if (lanes.filtered >> lane & 1) candidates[lane] += __builtin_popcountll(masks[lane]);
     }

@@ -40,10 +40,10 @@ public:
     void intersectPacket(const Ray* rays, int count, Hit* hits, uint8_t* found) const;
     void occludedPacket(const Ray* rays, int count, uint8_t* occluded) const;
 
-    // Statistics for the tests and the benchmark: candidates[k] = the number of triangles the prefilter
-    // passes to the double test for rays[k] (count <= kPacketSize), -1 when that ray takes the single-ray
-    // scan.
-    void countCandidates(const Ray* rays, int count, int* candidates) const;
+    // Statistics for the tests and the benchmark: candidates[k] = the number of triangles the prefilter of
+    // closest-hit packets (anyHit: of any-hit packets, which also test beyond tMax) passes to the double test
+    // for rays[k] (count <= kPacketSize), -1 when that ray takes the single-ray scan.
+    void countCandidates(const Ray* rays, int count, int* candidates, bool anyHit) const;
 
 private:
     // A triangle for the prefilter, from its vertices p_v = (vertex - centre_) * scale_ in double: each
@@ -83,6 +83,8 @@ private:
     bool prepareLanes(const Ray* rays, int count, PacketLanes& lanes) const;
     // Bit k of candidates[lane] is set unless the prefilter proves that the double test misses triangle
     // first + k (k < count <= kGroupSize) for that lane's ray, or it is the triangle the ray leaves.
+    // BeyondTMax: also rejected when every hit lies beyond the ray's tMax.
+    template <bool BeyondTMax>
     void candidateMasks(const PacketLanes& lanes, size_t first, size_t count, uint64_t* candidates) const;
     // The double test of the open rays (bits of open) of dominant axis Kz against their candidates in the
     // group from triangle first: updates each one's closest hit (AnyHit: marks any hit before tMax).
