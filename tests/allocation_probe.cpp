@@ -50,13 +50,28 @@ void* allocate(std::size_t size) {
     return memory;
 }
 
+// The over-aligned form (types declared alignas(32) and up, such as the photon grid's parts), counted alike.
+void* allocateAligned(std::size_t size, std::align_val_t alignment) {
+    ProbeState& state = probeState;
+    if (state.active) {
+        state.requested += size;
+        if (size > state.largest) state.largest = size;
+        if (size > state.refuseAbove) throw std::bad_alloc();
+    }
+    const std::size_t align = static_cast<std::size_t>(alignment);
+    // aligned_alloc wants a size that is a multiple of the alignment.
+    void* memory = std::aligned_alloc(align, (size + align - 1) / align * align + (size == 0 ? align : 0));
+    if (memory == nullptr) throw std::bad_alloc();
+    return memory;
+}
+
 }  // namespace
 #endif
 
 }  // namespace bdpm::test
 
 #ifndef BDPM_ASAN
-// The replaceable allocation functions ([new.delete]); the aligned forms keep the library's own.
+// The replaceable allocation functions ([new.delete]), plain and over-aligned.
 void* operator new(std::size_t size) { return bdpm::test::allocate(size); }
 void* operator new[](std::size_t size) { return bdpm::test::allocate(size); }
 void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
@@ -79,4 +94,30 @@ void operator delete(void* memory, std::size_t) noexcept { std::free(memory); }
 void operator delete[](void* memory, std::size_t) noexcept { std::free(memory); }
 void operator delete(void* memory, const std::nothrow_t&) noexcept { std::free(memory); }
 void operator delete[](void* memory, const std::nothrow_t&) noexcept { std::free(memory); }
+void* operator new(std::size_t size, std::align_val_t alignment) {
+    return bdpm::test::allocateAligned(size, alignment);
+}
+void* operator new[](std::size_t size, std::align_val_t alignment) {
+    return bdpm::test::allocateAligned(size, alignment);
+}
+void* operator new(std::size_t size, std::align_val_t alignment, const std::nothrow_t&) noexcept {
+    try {
+        return bdpm::test::allocateAligned(size, alignment);
+    } catch (const std::bad_alloc&) {
+        return nullptr;
+    }
+}
+void* operator new[](std::size_t size, std::align_val_t alignment, const std::nothrow_t&) noexcept {
+    try {
+        return bdpm::test::allocateAligned(size, alignment);
+    } catch (const std::bad_alloc&) {
+        return nullptr;
+    }
+}
+void operator delete(void* memory, std::align_val_t) noexcept { std::free(memory); }
+void operator delete[](void* memory, std::align_val_t) noexcept { std::free(memory); }
+void operator delete(void* memory, std::size_t, std::align_val_t) noexcept { std::free(memory); }
+void operator delete[](void* memory, std::size_t, std::align_val_t) noexcept { std::free(memory); }
+void operator delete(void* memory, std::align_val_t, const std::nothrow_t&) noexcept { std::free(memory); }
+void operator delete[](void* memory, std::align_val_t, const std::nothrow_t&) noexcept { std::free(memory); }
 #endif

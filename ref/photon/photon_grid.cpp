@@ -37,9 +37,11 @@ void PhotonGrid::build(const std::vector<Photon>& photons, double queryRadius) {
 void PhotonGrid::reserve(size_t photonCount, size_t partCount) {
     tested_.resize(photonCount);
     rest_.resize(photonCount);
-    photonBucket_.resize(photonCount);
-    partCounts_.resize(std::max<size_t>(1, partCount) * tableSizeFor(photonCount));
     cellStart_.resize(tableSizeFor(photonCount) + 1);
+    photonBucket_.resize(photonCount);
+    sortEntries_.resize(photonCount);
+    const size_t parts = std::max<size_t>(1, partCount);
+    partRanges_.resize(parts * rangeRowStride(parts));
 }
 
 void PhotonGrid::build(const std::vector<std::vector<Photon>>& chunks, double queryRadius, size_t partCount,
@@ -99,64 +101,94 @@ void PhotonGrid::buildFromSpans(const std::vector<Span>& spans, double queryRadi
 
     const uint64_t tableSize = tableSizeFor(photonCount);
     tableMask_ = tableSize - 1;
+    int tableBits = 0;
+    while ((uint64_t(1) << tableBits) < tableSize) ++tableBits;
 
-    // Stable counting sort by bucket: each part counts its photons per bucket ...
+    // A stable counting sort by bucket in two passes, so that no two threads write the same cache lines:
+    // parts that each scatter their photons over the whole sorted array write lines the other core writes
+    // too, and that build took as long on 2 threads as on 1 (paper_notes.md section 8). The buckets fall
+    // into `parts` ranges of consecutive buckets, one per thread. First each part sorts its photons by range,
+    // stably, into its own stretch of sortEntries_ (the stretch of its input indices) ...
+    const size_t ranges = parts;
+    const size_t stride = rangeRowStride(ranges);
+    auto rangeOf = [&](uint64_t bucket) { return static_cast<size_t>((bucket * ranges) >> tableBits); };
+    auto firstBucket = [&](size_t range) { return (range * tableSize + ranges - 1) / ranges; };
     photonBucket_.resize(photonCount);
-    partCounts_.resize(parts * tableSize);
+    sortEntries_.resize(photonCount);
+    partRanges_.resize(parts * stride);
     parallelFor(parts, [&](size_t part) {
-        uint32_t* counts = partCounts_.data() + part * tableSize;
-        std::fill(counts, counts + tableSize, 0u);
+        // Row part of partRanges_: the part's photons per range, then where each range starts in sortEntries_
+        // (rows are whole cache lines apart).
+        size_t* const row = partRanges_.data() + part * stride;
+        std::fill(row, row + ranges + 1, size_t{0});
+        const size_t partFirst = firstSpan(part) < spans.size() ? spans[firstSpan(part)].firstIndex : 0;
         forEachPhoton(part, [&](size_t index, const Photon& photon) {
             const Vec3& position = photon.position;
             const uint64_t bucket = cellHash(cellCoordinate(position.x, 0), cellCoordinate(position.y, 1),
                                              cellCoordinate(position.z, 2));
             photonBucket_[index] = static_cast<uint32_t>(bucket);
-            ++counts[bucket];
+            ++row[rangeOf(bucket) + 1];
         });
+        row[0] = partFirst;
+        for (size_t range = 0; range < ranges; ++range) row[range + 1] += row[range];
+        // row[range] is now the range's first entry; placing advances it to the next range's first.
+        forEachPhoton(part, [&](size_t index, const Photon& photon) {
+            const uint32_t bucket = photonBucket_[index];
+            SortEntry& entry = sortEntries_[row[rangeOf(bucket)]++];
+            entry.photon = &photon;
+            entry.bucket = bucket;
+        });
+        // row[range] is now the range's end; shifted up by one, row[range] and row[range + 1] are its start
+        // and end.
+        for (size_t range = ranges; range-- > 0;) row[range + 1] = row[range];
+        row[0] = partFirst;
     });
-    // ... the buckets' starts and each part's first slot in each bucket follow by prefix sums over (bucket,
-    // part), in bucket ranges: sums per range, then the offsets within each range ...
+    // ... then each range counts its buckets' photons, turns the counts into bucket ends (its first slot is
+    // the number of photons in the ranges before it) and places its photons from the last one back, so that
+    // each bucket ends at its start and keeps input order (parts in order, each in input order).
+    std::vector<uint64_t> rangeStart(ranges + 1, 0);
+    for (size_t range = 0; range < ranges; ++range) {
+        rangeStart[range + 1] = rangeStart[range];
+        for (size_t part = 0; part < parts; ++part) {
+            const size_t* row = partRanges_.data() + part * stride;
+            rangeStart[range + 1] += row[range + 1] - row[range];
+        }
+    }
     cellStart_.resize(tableSize + 1);
-    std::vector<uint64_t> rangeStart(parts + 1, 0);
-    auto firstBucket = [&](size_t range) { return range * tableSize / parts; };
-    parallelFor(parts, [&](size_t range) {
-        uint64_t sum = 0;
-        for (uint64_t bucket = firstBucket(range); bucket < firstBucket(range + 1); ++bucket)
-            for (size_t part = 0; part < parts; ++part) sum += partCounts_[part * tableSize + bucket];
-        rangeStart[range + 1] = sum;
-    });
-    for (size_t range = 0; range < parts; ++range) rangeStart[range + 1] += rangeStart[range];
-    parallelFor(parts, [&](size_t range) {
-        uint32_t next = static_cast<uint32_t>(rangeStart[range]);
+    tested_.resize(photonCount);
+    rest_.resize(photonCount);
+    parallelFor(ranges, [&](size_t range) {
+        // The range's buckets in cellStart_ itself: their counts, then their ends, then their starts.
+        uint32_t* const counts = cellStart_.data();
+        std::fill(counts + firstBucket(range), counts + firstBucket(range + 1), 0u);
+        for (size_t part = 0; part < parts; ++part) {
+            const size_t* row = partRanges_.data() + part * stride;
+            for (size_t k = row[range]; k < row[range + 1]; ++k) ++counts[sortEntries_[k].bucket];
+        }
+        uint32_t end = static_cast<uint32_t>(rangeStart[range]);
         for (uint64_t bucket = firstBucket(range); bucket < firstBucket(range + 1); ++bucket) {
-            cellStart_[bucket] = next;
-            for (size_t part = 0; part < parts; ++part) {
-                uint32_t& slot = partCounts_[part * tableSize + bucket];
-                const uint32_t count = slot;
-                slot = next;
-                next += count;
+            end += counts[bucket];
+            counts[bucket] = end;
+        }
+        for (size_t part = parts; part-- > 0;) {
+            const size_t* row = partRanges_.data() + part * stride;
+            for (size_t k = row[range + 1]; k-- > row[range];) {
+                const SortEntry& entry = sortEntries_[k];
+                const uint32_t slot = --counts[entry.bucket];
+                const Photon& photon = *entry.photon;
+                // Field by field: a part built whole and copied is read back by a wide load that cannot be
+                // forwarded from its narrower stores.
+                TestedPart& tested = tested_[slot];
+                tested.position = photon.position;
+                tested.lightPathIndex = photon.lightPathIndex;
+                tested.generation = photon.generation;
+                RestPart& rest = rest_[slot];
+                rest.incidentDirection = photon.incidentDirection;
+                rest.power = photon.power;
             }
         }
     });
     cellStart_[tableSize] = static_cast<uint32_t>(photonCount);
-    // ... and each part moves its photons to their slots, keeping input order within a bucket.
-    tested_.resize(photonCount);
-    rest_.resize(photonCount);
-    parallelFor(parts, [&](size_t part) {
-        uint32_t* nextSlot = partCounts_.data() + part * tableSize;
-        forEachPhoton(part, [&](size_t index, const Photon& photon) {
-            const uint32_t slot = nextSlot[photonBucket_[index]]++;
-            // Field by field: a part built whole and copied is read back by a wide load that cannot be
-            // forwarded from its narrower stores.
-            TestedPart& tested = tested_[slot];
-            tested.position = photon.position;
-            tested.lightPathIndex = photon.lightPathIndex;
-            tested.generation = photon.generation;
-            RestPart& rest = rest_[slot];
-            rest.incidentDirection = photon.incidentDirection;
-            rest.power = photon.power;
-        });
-    });
 }
 
 }  // namespace bdpm

@@ -25,8 +25,10 @@ public:
     // at most 2x2x2 cells. Throws std::invalid_argument when queryRadius is not finite and positive.
     void build(const std::vector<Photon>& photons, double queryRadius);
     // The same over the concatenation of chunks (in order), in partCount parts run by parallelFor: each part,
-    // a run of whole chunks, counts and places its photons. The result is that of the serial build whatever
-    // partCount is (a stable counting sort has one result).
+    // a run of whole chunks, hashes its photons and sorts them by bucket range; then each range (as many as
+    // parts) counts and places its own buckets' photons. The result is that of the serial build whatever
+    // partCount is (a stable counting sort has one result). The scratch is a fixed 20 bytes a photon,
+    // whatever partCount is.
     void build(const std::vector<std::vector<Photon>>& chunks, double queryRadius, size_t partCount,
                const ParallelFor& parallelFor);
 
@@ -85,9 +87,11 @@ public:
     }
     // A stored photon's bytes: its tested part and the rest.
     static constexpr size_t kBytesPerPhoton = 64;
-    // The bucket table's size for photonCount photons: the smallest power of two >= 2 * photonCount. The
-    // build holds it once for the bucket starts and once per part for the counting sort (4 bytes each).
+    // The bucket table's size for photonCount photons: the smallest power of two >= 2 * photonCount, 4 bytes
+    // an entry (the bucket starts; the build counts in it too).
     static uint64_t tableSizeFor(size_t photonCount);
+    // The build's scratch per photon: its bucket and its sort entry.
+    static constexpr size_t kSortBytesPerPhoton = 20;
 
 private:
     struct Span {
@@ -128,8 +132,19 @@ private:
     double inverseCellSize_ = 1;
     uint64_t tableMask_ = 0;
     // Build scratch, kept so that steady iterations allocate nothing.
+    struct SortEntry {
+        const Photon* photon;
+        uint32_t bucket;
+    };
+    static_assert(sizeof(uint32_t) + sizeof(SortEntry) == kSortBytesPerPhoton, "the scratch per photon");
     std::vector<uint32_t> photonBucket_;  // bucket of each input photon
-    std::vector<uint32_t> partCounts_;    // per part and bucket: photon count, then the next free slot
+    std::vector<SortEntry>
+        sortEntries_;  // each part's photons by bucket range, in input order within a range
+    // Per part, rangeRowStride apart: where each range's entries start in sortEntries_, and where the last
+    // ends. The parts count into these rows, so rows are whole cache lines apart (with a line to spare, for
+    // the array's alignment).
+    std::vector<size_t> partRanges_;
+    static size_t rangeRowStride(size_t ranges) { return (ranges + 1 + 7) / 8 * 8 + 8; }
 };
 
 // Per-axis multipliers of the cell hash: large odd 64-bit constants, so that neighbouring cells spread.

@@ -205,10 +205,10 @@ MemoryEstimate rendererMemory(const Scene& scene, const RenderSettings& settings
     const double threads = std::max(1, threadCount);
     const double photons = photonCapacityBound(scene, settings.lightPathCount);
     estimate.add(kPhotons, photons * sizeof(Photon));
-    // The sorted copy, each photon's bucket, and the bucket starts plus one count table per part (thread).
+    // The sorted copy, the build's scratch (each photon's bucket and sort entry) and the bucket starts.
     const double table = static_cast<double>(PhotonGrid::tableSizeFor(static_cast<size_t>(photons)));
-    estimate.add(kPhotonGrid, photons * (PhotonGrid::kBytesPerPhoton + sizeof(uint32_t)) +
-                                  table * sizeof(uint32_t) * (threads + 1));
+    estimate.add(kPhotonGrid, photons * (PhotonGrid::kBytesPerPhoton + PhotonGrid::kSortBytesPerPhoton) +
+                                  table * sizeof(uint32_t));
     // PixelAccumulators, and N_C(p) held by the settings of the command and of the renderer.
     estimate.add(kPixelState, pixelCount(scene) * (accumulatorBytesPerPixel() + 2 * sizeof(double)));
     const double pathsPerJob = static_cast<double>(BdpmRenderer::largestJobCameraPaths(settings.cameraRays));
