@@ -5,6 +5,7 @@
 #include <cassert>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <functional>
 #include <vector>
 
@@ -107,6 +108,9 @@ private:
 
     static int64_t floorToCell(double cellUnits);
     static uint64_t mixHash(uint64_t key);
+    // mixHash in place, of one key or of a vector of keys (lane by lane).
+    template <class Key>
+    static void mix(Key& key);
     uint64_t cellHash(int64_t ix, int64_t iy, int64_t iz) const;
     int64_t cellCoordinate(double value, int axis) const;
 
@@ -159,13 +163,18 @@ inline int64_t PhotonGrid::floorToCell(double cellUnits) {
     return static_cast<int64_t>(std::floor(cellUnits));
 }
 
-inline uint64_t PhotonGrid::mixHash(uint64_t key) {
+template <class Key>
+inline void PhotonGrid::mix(Key& key) {
     // MurmurHash3 64-bit finaliser: every input bit affects the low bits kept by the mask.
     key ^= key >> 33;
     key *= 0xFF51AFD7ED558CCDull;
     key ^= key >> 33;
     key *= 0xC4CEB9FE1A85EC53ull;
     key ^= key >> 33;
+}
+
+inline uint64_t PhotonGrid::mixHash(uint64_t key) {
+    mix(key);
     return key;
 }
 
@@ -204,14 +213,29 @@ inline PhotonGrid::Cells PhotonGrid::cellsAround(const Vec3& centre) const {
             subCellBit[axis][side] = static_cast<uint64_t>(cell & 1) << (2 - axis);
         }
     }
-    // cellHash of each of the 8 cells, in cell order (x slowest), all 8 in a loop without branches: hashing
-    // each distinct super-cell once took branches that mispredict, and cost more (paper_notes.md section 8).
+    // cellHash of each of the 8 cells, in cell order (x slowest), all 8 at once in 64-bit lanes (one AVX-512
+    // register): hashing each distinct super-cell once took branches that mispredict, and cost more
+    // (paper_notes.md section 8).
+    typedef uint64_t CellLanes __attribute__((vector_size(8 * sizeof(uint64_t))));
+    const CellLanes termX = {term[0][0], term[0][0], term[0][0], term[0][0],
+                             term[0][1], term[0][1], term[0][1], term[0][1]};
+    const CellLanes termY = {term[1][0], term[1][0], term[1][1], term[1][1],
+                             term[1][0], term[1][0], term[1][1], term[1][1]};
+    const CellLanes termZ = {term[2][0], term[2][1], term[2][0], term[2][1],
+                             term[2][0], term[2][1], term[2][0], term[2][1]};
+    const CellLanes subCell = {subCellBit[0][0] | subCellBit[1][0] | subCellBit[2][0],
+                               subCellBit[0][0] | subCellBit[1][0] | subCellBit[2][1],
+                               subCellBit[0][0] | subCellBit[1][1] | subCellBit[2][0],
+                               subCellBit[0][0] | subCellBit[1][1] | subCellBit[2][1],
+                               subCellBit[0][1] | subCellBit[1][0] | subCellBit[2][0],
+                               subCellBit[0][1] | subCellBit[1][0] | subCellBit[2][1],
+                               subCellBit[0][1] | subCellBit[1][1] | subCellBit[2][0],
+                               subCellBit[0][1] | subCellBit[1][1] | subCellBit[2][1]};
+    CellLanes key = termX + termY + termZ;
+    mix(key);
+    const CellLanes bucketLanes = ((key << 3) | subCell) & tableMask_;
     uint64_t bucket[8];
-    for (int cell = 0; cell < 8; ++cell) {
-        const int dx = cell >> 2, dy = (cell >> 1) & 1, dz = cell & 1;
-        const uint64_t subCell = subCellBit[0][dx] | subCellBit[1][dy] | subCellBit[2][dz];
-        bucket[cell] = ((mixHash(term[0][dx] + term[1][dy] + term[2][dz]) << 3) | subCell) & tableMask_;
-    }
+    std::memcpy(bucket, &bucketLanes, sizeof bucket);
     // The distinct buckets in cell order, without branches; two cells share a bucket only by a collision of
     // their hashes, and a shared bucket is visited once.
     for (int cell = 0; cell < 8; ++cell) {
