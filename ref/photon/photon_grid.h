@@ -115,8 +115,8 @@ private:
     int64_t cellCoordinate(double value, int axis) const;
 
     // The photons sorted by hash bucket, in two arrays: what a query tests for every photon of its cells,
-    // two to a cache line, and the rest, read only for the photons within the radius (0.6 of the 5 tested
-    // per query at the speed settings, paper_notes.md section 8).
+    // two to a cache line, and the rest, read only for the photons within the radius (a query at the speed
+    // settings tests 5.2 and merges 0.4, paper_notes.md section 8).
     struct alignas(32) TestedPart {
         Vec3 position;
         uint32_t lightPathIndex;
