@@ -38,13 +38,17 @@ bool AllocationProbe::available() { return true; }
 
 namespace {
 
-void* allocate(std::size_t size) {
+// Counts a request while a probe is alive; throws for one above its limit.
+void count(std::size_t size) {
     ProbeState& state = probeState;
-    if (state.active) {
-        state.requested += size;
-        if (size > state.largest) state.largest = size;
-        if (size > state.refuseAbove) throw std::bad_alloc();
-    }
+    if (!state.active) return;
+    state.requested += size;
+    if (size > state.largest) state.largest = size;
+    if (size > state.refuseAbove) throw std::bad_alloc();
+}
+
+void* allocate(std::size_t size) {
+    count(size);
     void* memory = std::malloc(size == 0 ? 1 : size);
     if (memory == nullptr) throw std::bad_alloc();
     return memory;
@@ -52,12 +56,7 @@ void* allocate(std::size_t size) {
 
 // The over-aligned form (types declared alignas(32) and up, such as the photon grid's parts), counted alike.
 void* allocateAligned(std::size_t size, std::align_val_t alignment) {
-    ProbeState& state = probeState;
-    if (state.active) {
-        state.requested += size;
-        if (size > state.largest) state.largest = size;
-        if (size > state.refuseAbove) throw std::bad_alloc();
-    }
+    count(size);
     const std::size_t align = static_cast<std::size_t>(alignment);
     // aligned_alloc wants a size that is a multiple of the alignment.
     void* memory = std::aligned_alloc(align, (size + align - 1) / align * align + (size == 0 ? align : 0));

@@ -129,7 +129,7 @@ private:
     static_assert(sizeof(TestedPart) + sizeof(RestPart) == kBytesPerPhoton, "two 32-byte parts");
     std::vector<TestedPart> tested_;
     std::vector<RestPart> rest_;
-    std::vector<uint32_t> cellStart_;  // bucket b holds photons_[cellStart_[b], cellStart_[b + 1])
+    std::vector<uint32_t> cellStart_;  // bucket b holds photons [cellStart_[b], cellStart_[b + 1])
     Vec3 origin_;                      // lower corner of the finite photon positions' bounds
     double buildRadius_ = 0;
     double cellSize_ = 1;
@@ -142,8 +142,8 @@ private:
     };
     static_assert(sizeof(uint32_t) + sizeof(SortEntry) == kSortBytesPerPhoton, "the scratch per photon");
     std::vector<uint32_t> photonBucket_;  // bucket of each input photon
-    std::vector<SortEntry>
-        sortEntries_;  // each part's photons by bucket range, in input order within a range
+    // Each part's photons by bucket range, in input order within a range.
+    std::vector<SortEntry> sortEntries_;
     // Per part, rangeRowStride apart: where each range's entries start in sortEntries_, and where the last
     // ends. The parts count into these rows, so rows are whole cache lines apart (with a line to spare, for
     // the array's alignment).
