@@ -567,6 +567,18 @@ Scene cornellBox() { return parseSceneFile(std::string(BDPM_SOURCE_DIR) + "/scen
 // and one in absolute units far too tight.
 const Placement kFarPlacements[] = {{1, {0, 0, 0}}, {1e-4, {1e6, 1e6, 1e6}}, {1e4, {1e6, 1e6, 1e6}}};
 
+// A ray into one of three Cornell-box walls (wall 0: the floor y = 0, 1: the back wall z = 555, 2: the wall
+// x = 555) nearly along its normal, the dominant axis: from distance away from it, at (u, v) along the wall,
+// tilted by sideways; placed.
+Ray rayIntoWall(int wall, double distance, double u, double v, double sideways, const Placement& placement) {
+    const Vec3 origins[] = {{u, distance, v}, {u, v, 555 - distance}, {555 - distance, u, v}};
+    const Vec3 directions[] = {{sideways, -1, 0.1}, {0.1, sideways, 1}, {1, 0.1, sideways}};
+    Ray ray;
+    ray.origin = place(origins[wall], placement);
+    ray.direction = directions[wall] * placement.scale;
+    return ray;
+}
+
 }  // namespace
 
 TEST_CASE("flat packets: rays aimed at shared edges and vertices hit one of the triangles around them",
@@ -673,12 +685,7 @@ TEST_CASE("flat packets: the Cornell box far from the origin, small and large, g
             const double gap = 555 * std::pow(10.0, -8 + 2 * rng.uniform());
             const double u = 1 + 553 * rng.uniform(), v = 1 + 553 * rng.uniform();
             const double sideways = 0.3 * (rng.uniform() - 0.5);
-            // The floor (y = 0), the back wall (z = 555) and the wall x = 555.
-            const Vec3 origins[] = {{u, gap, v}, {u, v, 555 - gap}, {555 - gap, u, v}};
-            const Vec3 directions[] = {{sideways, -1, 0.1}, {0.1, sideways, 1}, {1, 0.1, sideways}};
-            Ray ray;
-            ray.origin = place(origins[i % 3], placement);
-            ray.direction = directions[i % 3] * placement.scale;
+            const Ray ray = rayIntoWall(static_cast<int>(i % 3), gap, u, v, sideways, placement);
             INFO("scale " << placement.scale << " into a wall, i " << i);
             Hit hit;
             REQUIRE(casters.flat.intersect(ray, hit));
@@ -704,12 +711,7 @@ TEST_CASE("flat packets: rays ending just before or just past a wall give the si
             const double u = 1 + 553 * rng.uniform(), v = 1 + 553 * rng.uniform();
             const double depth = 1 + 553 * rng.uniform();
             const double sideways = 0.3 * (rng.uniform() - 0.5);
-            // Towards the floor (y = 0), the back wall (z = 555) and the wall x = 555, depth away from it.
-            const Vec3 origins[] = {{u, depth, v}, {u, v, 555 - depth}, {555 - depth, u, v}};
-            const Vec3 directions[] = {{sideways, -1, 0.1}, {0.1, sideways, 1}, {1, 0.1, sideways}};
-            Ray ray;
-            ray.origin = place(origins[i % 3], placement);
-            ray.direction = directions[i % 3] * placement.scale;
+            Ray ray = rayIntoWall(static_cast<int>(i % 3), depth, u, v, sideways, placement);
             Hit hit;
             if (!casters.flat.intersect(ray, hit)) continue;
             const double relative = std::pow(10.0, -15 + 12 * rng.uniform());
