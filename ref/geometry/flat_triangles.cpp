@@ -266,8 +266,9 @@ bool FlatTriangles::intersect(const Ray& ray, Hit& hit) const {
 
 bool FlatTriangles::occluded(const Ray& ray) const {
     if (blocks_.empty()) return false;
-    // Any hit: the scan, which leaves at the first block with a hit; the prefilter's candidate (mostly the
-    // surface beyond the light, which it cannot reject) cost more (19.6 against 30.2 Mrays/s of shadow rays).
+    // Any hit: the scan, which leaves at the first block with a hit. The single-ray prefilter, which has no
+    // test beyond tMax (the packets' has), kept the surface beyond the light as a candidate and cost more
+    // (19.6 against 30.2 Mrays/s of shadow rays).
     Hit unused;
     return withDominantAxis(ray.direction,
                             [&](auto axis) { return scan<decltype(axis)::value, true>(ray, unused); });
