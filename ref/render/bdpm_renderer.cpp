@@ -30,16 +30,34 @@ double measureCpuClockCost() {
 constexpr uint32_t kLightPathsPerJob = BdpmRenderer::kLightPathsPerJob;
 constexpr int kPixelsPerJob = BdpmRenderer::kPixelsPerJob;
 
+// A thread's latest clock readings within one run of the pool. A thread runs a run's jobs back to back, so
+// the end of one timed stretch is the start of its next: one reading of the thread CPU clock per stretch
+// instead of two. A reading is a system call (about 1.3 us on the 2-core VM of paper_notes.md section 8, some
+// 260 a 256x256 iteration), where the wall clock is read in user space.
+struct ThreadClock {
+    uint64_t run = 0;  // the pool run the readings were taken in; 0: none yet
+    Clock::time_point wall;
+    double cpu = 0;
+};
+
 // Wall and thread CPU time of one phase on one thread.
 struct PhaseTimer {
     double wall = 0, cpu = 0;
     template <class Work>
-    void time(Work&& work) {
-        const Clock::time_point wallStart = Clock::now();
-        const double cpuStart = threadCpuSeconds();
+    void time(ThreadClock& clock, uint64_t run, Work&& work) {
+        // The first stretch of a run on this thread reads the clocks: before it the thread may have waited.
+        if (clock.run != run) {
+            clock.run = run;
+            clock.wall = Clock::now();
+            clock.cpu = threadCpuSeconds();
+        }
+        const Clock::time_point wallStart = clock.wall;
+        const double cpuStart = clock.cpu;
         work();
-        cpu += threadCpuSeconds() - cpuStart;
-        wall += secondsBetween(wallStart, Clock::now());
+        clock.cpu = threadCpuSeconds();
+        clock.wall = Clock::now();
+        cpu += clock.cpu - cpuStart;
+        wall += secondsBetween(wallStart, clock.wall);
     }
 };
 
@@ -47,6 +65,7 @@ struct PhaseTimer {
 // on one line made an identical render up to 35 % slower, depending on where the allocation fell.
 struct alignas(64) ThreadTally {
     PhaseTimer light, camera, merge;
+    ThreadClock clock;
     LightTraceCounters lightCounters;
     CameraTraceCounters cameraCounters;
     uint64_t cameraPaths = 0;
@@ -194,10 +213,12 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     const uint32_t lightPathCount = settings_.lightPathCount;
     const size_t lightJobs = (lightPathCount + kLightPathsPerJob - 1) / kLightPathsPerJob;
     photonChunks_.resize(lightJobs);
+    // Each run of the pool has its number, so that a thread's timers chain only within one run.
+    uint64_t run = 1;
     progress.beginPhase(IterationProgress::Phase::LightPaths, lightJobs);
     pool_.runInBlocks(lightJobs, [&](size_t job, int thread) {
         ThreadTally& tally = tallies[thread];
-        tally.light.time([&] {
+        tally.light.time(tally.clock, run, [&] {
             const uint32_t first = static_cast<uint32_t>(job) * kLightPathsPerJob;
             const uint32_t count = std::min(kLightPathsPerJob, lightPathCount - first);
             photonChunks_[job].clear();
@@ -213,8 +234,11 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
 
     // Photon grid over all photons of the iteration, one part per thread (part of T_L).
     const ParallelFor parallelFor = [&](size_t partCount, const std::function<void(size_t)>& body) {
-        pool_.runInBlocks(partCount,
-                          [&](size_t part, int thread) { tallies[thread].light.time([&] { body(part); }); });
+        ++run;
+        pool_.runInBlocks(partCount, [&](size_t part, int thread) {
+            ThreadTally& tally = tallies[thread];
+            tally.light.time(tally.clock, run, [&] { body(part); });
+        });
     };
     progress.beginPhase(IterationProgress::Phase::PhotonGrid, 0);
     grid_.build(photonChunks_, merge_.radius, static_cast<size_t>(pool_.threadCount()), parallelFor);
@@ -227,12 +251,13 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     const double inverseLightPaths = 1.0 / static_cast<double>(lightPathCount);
     const size_t cameraJobs = (pixelCount + kPixelsPerJob - 1) / kPixelsPerJob;
     progress.beginPhase(IterationProgress::Phase::CameraPaths, cameraJobs);
+    ++run;
     pool_.run(cameraJobs, [&](size_t job, int thread) {
         ThreadTally& tally = tallies[thread];
         CameraJob& paths = cameraJobs_[thread];
         const int firstPixel = static_cast<int>(job) * kPixelsPerJob;
         const int endPixel = std::min(pixelCount, firstPixel + kPixelsPerJob);
-        tally.camera.time([&] {
+        tally.camera.time(tally.clock, run, [&] {
             paths.pixelPathCount.clear();
             for (int pixel = firstPixel; pixel < endPixel; ++pixel)
                 paths.pixelPathCount.push_back(cameraPathsOfPixel(pixel, iteration));
@@ -246,8 +271,11 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
         // The wavefront's t_C(p) from counted work: a pixel's rays cross the job in packets with other
         // pixels' rays, so they cannot be clocked one pixel at a time. Each pixel takes its closest-hit and
         // its shadow rays times the job's measured thread CPU time per ray of each kind.
-        if (timePixels && asWavefront) apportionCameraTime(paths, firstPixel, accumulators_.cameraSeconds);
-        tally.merge.time([&] {
+        if (timePixels && asWavefront) {
+            apportionCameraTime(paths, firstPixel, accumulators_.cameraSeconds);
+            tally.clock.run = 0;  // the merge's stretch starts after this untimed one
+        }
+        tally.merge.time(tally.clock, run, [&] {
             const bool directByShadowRay = merge_.directLight == DirectLight::NextEvent;
             size_t path = 0;
             uint32_t merge = 0;
