@@ -244,7 +244,10 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     grid_.build(photonChunks_, merge_.radius, static_cast<size_t>(pool_.threadCount()), parallelFor);
 
     // Camera paths and merging, a job of pixels at a time: first every camera path of the job up to its merge
-    // vertices (T_C), then the grid queries in pixel and path order (T_M).
+    // vertices (T_C), then the grid queries in pixel and path order (T_M). The jobs run in blocks, so that a
+    // pixel's accumulators stay with one core from iteration to iteration: with jobs handed out one at a
+    // time, half of them were lines the other core had written (a read of one costs about 100 ns here, 20
+    // from this core's L3; paper_notes.md section 8).
     const int pixelCount = scene.pixelCount();
     const bool timePixels = settings_.timePixels;
     const bool asWavefront = settings_.pipeline == RenderPipeline::Wavefront;
@@ -252,7 +255,7 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     const size_t cameraJobs = (pixelCount + kPixelsPerJob - 1) / kPixelsPerJob;
     progress.beginPhase(IterationProgress::Phase::CameraPaths, cameraJobs);
     ++run;
-    pool_.run(cameraJobs, [&](size_t job, int thread) {
+    pool_.runInBlocks(cameraJobs, [&](size_t job, int thread) {
         ThreadTally& tally = tallies[thread];
         CameraJob& paths = cameraJobs_[thread];
         const int firstPixel = static_cast<int>(job) * kPixelsPerJob;

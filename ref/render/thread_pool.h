@@ -26,7 +26,8 @@ public:
     void run(size_t jobCount, const std::function<void(size_t, int)>& job);
     // The same with thread t first running the jobs of block t, [t jobCount / T, (t + 1) jobCount / T), in
     // order, then what is left of the other blocks: jobs whose outputs a later runInBlocks reads by the same
-    // blocks (light paths, then the photon grid's parts) mostly stay in one core's caches.
+    // blocks (light paths, then the photon grid's parts; a pixel's accumulators, iteration after iteration)
+    // mostly stay in one core's caches.
     void runInBlocks(size_t jobCount, const std::function<void(size_t, int)>& job);
     // Runs task(threadIndex) once on every thread of the pool (per-thread buffers, warmed before use).
     void runOnEveryThread(const std::function<void(int)>& task);
