@@ -39,7 +39,7 @@ void PhotonGrid::reserve(size_t photonCount, size_t partCount) {
     rest_.resize(photonCount);
     cellStart_.resize(tableSizeFor(photonCount) + 1);
     photonBucket_.resize(photonCount);
-    sortEntries_.resize(photonCount);
+    if (partCount > 1) sortEntries_.resize(photonCount);  // one part sorts nothing (buildFromSpans)
     const size_t parts = std::max<size_t>(1, partCount);
     partRanges_.resize(parts * rangeRowStride(parts));
 }
@@ -108,13 +108,15 @@ void PhotonGrid::buildFromSpans(const std::vector<Span>& spans, double queryRadi
     // parts that each scatter their photons over the whole sorted array write lines the other core writes
     // too, and that build took as long on 2 threads as on 1 (paper_notes.md section 8). The buckets fall
     // into `parts` ranges of consecutive buckets, one per thread. First each part sorts its photons by range,
-    // stably, into its own stretch of sortEntries_ (the stretch of its input indices) ...
+    // stably, into its own stretch of sortEntries_ (the stretch of its input indices) ... With one part the
+    // sort by range is the input order, so the range reads the photons and their buckets as they are.
+    const bool inputOrder = parts == 1;
     const size_t ranges = parts;
     const size_t stride = rangeRowStride(ranges);
     auto rangeOf = [&](uint64_t bucket) { return static_cast<size_t>((bucket * ranges) >> tableBits); };
     auto firstBucket = [&](size_t range) { return (range * tableSize + ranges - 1) / ranges; };
     photonBucket_.resize(photonCount);
-    sortEntries_.resize(photonCount);
+    if (!inputOrder) sortEntries_.resize(photonCount);
     partRanges_.resize(parts * stride);
     parallelFor(parts, [&](size_t part) {
         // Row part of partRanges_: the part's photons per range, then where each range starts in sortEntries_
@@ -131,6 +133,7 @@ void PhotonGrid::buildFromSpans(const std::vector<Span>& spans, double queryRadi
         });
         row[0] = partFirst;
         for (size_t range = 0; range < ranges; ++range) row[range + 1] += row[range];
+        if (inputOrder) return;
         // row[range] is now the range's first entry; placing advances it to the next range's first.
         forEachPhoton(part, [&](size_t index, const Photon& photon) {
             const uint32_t bucket = photonBucket_[index];
@@ -157,34 +160,45 @@ void PhotonGrid::buildFromSpans(const std::vector<Span>& spans, double queryRadi
     cellStart_.resize(tableSize + 1);
     tested_.resize(photonCount);
     rest_.resize(photonCount);
+    // Field by field: a part built whole and copied is read back by a wide load that cannot be forwarded
+    // from its narrower stores.
+    auto place = [&](uint32_t slot, const Photon& photon) {
+        TestedPart& tested = tested_[slot];
+        tested.position = photon.position;
+        tested.lightPathIndex = photon.lightPathIndex;
+        tested.generation = photon.generation;
+        RestPart& rest = rest_[slot];
+        rest.incidentDirection = photon.incidentDirection;
+        rest.power = photon.power;
+    };
     parallelFor(ranges, [&](size_t range) {
         // The range's buckets in cellStart_ itself: their counts, then their ends, then their starts.
         uint32_t* const counts = cellStart_.data();
         std::fill(counts + firstBucket(range), counts + firstBucket(range + 1), 0u);
-        for (size_t part = 0; part < parts; ++part) {
-            const size_t* row = partRanges_.data() + part * stride;
-            for (size_t k = row[range]; k < row[range + 1]; ++k) ++counts[sortEntries_[k].bucket];
+        if (inputOrder) {
+            for (size_t k = 0; k < photonCount; ++k) ++counts[photonBucket_[k]];
+        } else {
+            for (size_t part = 0; part < parts; ++part) {
+                const size_t* row = partRanges_.data() + part * stride;
+                for (size_t k = row[range]; k < row[range + 1]; ++k) ++counts[sortEntries_[k].bucket];
+            }
         }
         uint32_t end = static_cast<uint32_t>(rangeStart[range]);
         for (uint64_t bucket = firstBucket(range); bucket < firstBucket(range + 1); ++bucket) {
             end += counts[bucket];
             counts[bucket] = end;
         }
+        if (inputOrder) {
+            for (size_t s = spans.size(); s-- > 0;)
+                for (size_t k = spans[s].count; k-- > 0;)
+                    place(--counts[photonBucket_[spans[s].firstIndex + k]], spans[s].photons[k]);
+            return;
+        }
         for (size_t part = parts; part-- > 0;) {
             const size_t* row = partRanges_.data() + part * stride;
             for (size_t k = row[range + 1]; k-- > row[range];) {
                 const SortEntry& entry = sortEntries_[k];
-                const uint32_t slot = --counts[entry.bucket];
-                const Photon& photon = *entry.photon;
-                // Field by field: a part built whole and copied is read back by a wide load that cannot be
-                // forwarded from its narrower stores.
-                TestedPart& tested = tested_[slot];
-                tested.position = photon.position;
-                tested.lightPathIndex = photon.lightPathIndex;
-                tested.generation = photon.generation;
-                RestPart& rest = rest_[slot];
-                rest.incidentDirection = photon.incidentDirection;
-                rest.power = photon.power;
+                place(--counts[entry.bucket], *entry.photon);
             }
         }
     });

@@ -28,8 +28,8 @@ public:
     // The same over the concatenation of chunks (in order), in partCount parts run by parallelFor: each part,
     // a run of whole chunks, hashes its photons and sorts them by bucket range; then each range (as many as
     // parts) counts and places its own buckets' photons. The result is that of the serial build whatever
-    // partCount is (a stable counting sort has one result). The scratch is a fixed 20 bytes a photon,
-    // whatever partCount is.
+    // partCount is (a stable counting sort has one result). The scratch is 20 bytes a photon whatever
+    // partCount is, 4 with one part (which has nothing to sort by range).
     void build(const std::vector<std::vector<Photon>>& chunks, double queryRadius, size_t partCount,
                const ParallelFor& parallelFor);
 
@@ -91,7 +91,7 @@ public:
     // The bucket table's size for photonCount photons: the smallest power of two >= 2 * photonCount, 4 bytes
     // an entry (the bucket starts; the build counts in it too).
     static uint64_t tableSizeFor(size_t photonCount);
-    // The build's scratch per photon: its bucket and its sort entry.
+    // The build's scratch per photon: its bucket and its sort entry (the bucket only, with one part).
     static constexpr size_t kSortBytesPerPhoton = 20;
 
 private:
