@@ -28,5 +28,6 @@ inline double secondsSince(std::chrono::steady_clock::time_point start) {
 void benchBvh(const BenchContext& context);            // bench/bvh_bench.cpp
 void benchRender(const BenchContext& context);         // bench/render_bench.cpp
 void benchDecomposition(const BenchContext& context);  // bench/decomposition_bench.cpp
+void benchCores(const BenchContext& context);          // bench/core_bench.cpp
 
 }  // namespace bdpm::bench

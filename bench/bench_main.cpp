@@ -1,4 +1,4 @@
-// `make bench`: bdpm_bench [REPO_ROOT] [bvh|render|decomposition]...
+// `make bench`: bdpm_bench [REPO_ROOT] [bvh|render|decomposition|cores]...
 #include <cstdio>
 #include <string>
 
@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
         if (wanted("bvh")) bdpm::bench::benchBvh(context);
         if (wanted("render")) bdpm::bench::benchRender(context);
         if (wanted("decomposition")) bdpm::bench::benchDecomposition(context);
+        if (wanted("cores")) bdpm::bench::benchCores(context);
     } catch (const std::exception& error) {
         std::fprintf(stderr, "bdpm_bench: %s\n", error.what());
         return 1;
