@@ -57,6 +57,8 @@ void leavePhoton(const PointLight& light, const SurfacePoint& surface, const Ray
 
 // The random numbers a hit draws: roulette, then the bounce's two.
 constexpr uint64_t kRandomNumbersPerHit = 3;
+// How many photons ahead the copy into a chunk asks for its lines (a line per photon).
+constexpr size_t kPhotonStoresAhead = 16;
 
 // What a light path does at a hit: leaves a photon, then survives Russian roulette with the albedo and
 // bounces cosine-distributed into `next`; false when it ends.
@@ -235,7 +237,15 @@ void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, ui
     w.pathOrder.resize(w.photonsByGeneration.size());
     for (uint32_t k = 0; k < w.photonsByGeneration.size(); ++k)
         w.pathOrder[w.photonOffset[w.photonsByGeneration[k].lightPathIndex - firstPath]++] = k;
-    for (uint32_t k : w.pathOrder) photons.push_back(w.photonsByGeneration[k]);
+    // The chunk's lines were last read by the other core's part of the grid build: each store waits for its
+    // line to be taken back (about 130 ns, paper_notes.md section 8) unless it was asked for ahead.
+    const uintptr_t chunkEnd = reinterpret_cast<uintptr_t>(photons.data() + photons.capacity());
+    for (uint32_t k : w.pathOrder) {
+        const uintptr_t ahead = reinterpret_cast<uintptr_t>(photons.data() + photons.size()) +
+                                kPhotonStoresAhead * sizeof(Photon);
+        if (ahead < chunkEnd) __builtin_prefetch(reinterpret_cast<const void*>(ahead), 1);
+        photons.push_back(w.photonsByGeneration[k]);
+    }
 }
 
 }  // namespace bdpm
