@@ -12,6 +12,11 @@ namespace bdpm {
 
 namespace {
 
+// How many sort entries ahead the placement asks for the lines it will read and write.
+constexpr size_t kPlacementAhead = 16;
+// How many bytes ahead a part's sort by range asks for the lines of each range's entries.
+constexpr uintptr_t kEntryStoresAhead = 512;
+
 std::string formatRadius(double value) {
     std::ostringstream text;
     text << std::setprecision(17) << value;
@@ -135,8 +140,13 @@ void PhotonGrid::buildFromSpans(const std::vector<Span>& spans, double queryRadi
         for (size_t range = 0; range < ranges; ++range) row[range + 1] += row[range];
         if (inputOrder) return;
         // row[range] is now the range's first entry; placing advances it to the next range's first.
+        const uintptr_t entriesEnd = reinterpret_cast<uintptr_t>(sortEntries_.data() + sortEntries_.size());
         forEachPhoton(part, [&](size_t index, const Photon& photon) {
             const uint32_t bucket = photonBucket_[index];
+            // The entries' lines were last read by the other ranges' threads: asked for ahead, for writing.
+            const uintptr_t ahead =
+                reinterpret_cast<uintptr_t>(sortEntries_.data() + row[rangeOf(bucket)]) + kEntryStoresAhead;
+            if (ahead < entriesEnd) __builtin_prefetch(reinterpret_cast<const void*>(ahead), 1);
             SortEntry& entry = sortEntries_[row[rangeOf(bucket)]++];
             entry.photon = &photon;
             entry.bucket = bucket;
@@ -190,13 +200,29 @@ void PhotonGrid::buildFromSpans(const std::vector<Span>& spans, double queryRadi
         }
         if (inputOrder) {
             for (size_t s = spans.size(); s-- > 0;)
-                for (size_t k = spans[s].count; k-- > 0;)
-                    place(--counts[photonBucket_[spans[s].firstIndex + k]], spans[s].photons[k]);
+                for (size_t k = spans[s].count; k-- > 0;) {
+                    const size_t index = spans[s].firstIndex + k;
+                    if (index >= kPlacementAhead) {
+                        const uint32_t laterSlot = counts[photonBucket_[index - kPlacementAhead]] - 1;
+                        __builtin_prefetch(&tested_[laterSlot], 1);
+                        __builtin_prefetch(&rest_[laterSlot], 1);
+                    }
+                    place(--counts[photonBucket_[index]], spans[s].photons[k]);
+                }
             return;
         }
         for (size_t part = parts; part-- > 0;) {
             const size_t* row = partRanges_.data() + part * stride;
             for (size_t k = row[range + 1]; k-- > row[range];) {
+                // The lines of a photon kPlacementAhead entries on: its input (the other part's may be in the
+                // other core's cache) and, for writing, about where it goes.
+                if (k >= row[range] + kPlacementAhead) {
+                    const SortEntry& later = sortEntries_[k - kPlacementAhead];
+                    __builtin_prefetch(later.photon);
+                    const uint32_t laterSlot = counts[later.bucket] - 1;
+                    __builtin_prefetch(&tested_[laterSlot], 1);
+                    __builtin_prefetch(&rest_[laterSlot], 1);
+                }
                 const SortEntry& entry = sortEntries_[k];
                 place(--counts[entry.bucket], *entry.photon);
             }
