@@ -150,16 +150,18 @@ std::vector<double> compare(const char* title, const std::vector<Ray>& rays,
                             const std::vector<Contender>& contenders, int reference, int runs) {
     std::vector<std::vector<double>> rates(contenders.size()), ratios(contenders.size());
     std::vector<uint64_t> hits(contenders.size());
-    for (int run = 0; run < runs; ++run) {
-        std::vector<double> rate(contenders.size());
-        for (size_t c = 0; c < contenders.size(); ++c) {
-            const auto start = std::chrono::steady_clock::now();
-            hits[c] = contenders[c].cast(rays);
-            rate[c] = rays.size() / secondsSince(start);
-            rates[c].push_back(rate[c]);
+    runOnCpu0([&] {
+        for (int run = 0; run < runs; ++run) {
+            std::vector<double> rate(contenders.size());
+            for (size_t c = 0; c < contenders.size(); ++c) {
+                const auto start = std::chrono::steady_clock::now();
+                hits[c] = contenders[c].cast(rays);
+                rate[c] = rays.size() / secondsSince(start);
+                rates[c].push_back(rate[c]);
+            }
+            for (size_t c = 0; c < contenders.size(); ++c) ratios[c].push_back(rate[c] / rate[reference]);
         }
-        for (size_t c = 0; c < contenders.size(); ++c) ratios[c].push_back(rate[c] / rate[reference]);
-    }
+    });
     std::printf("%s (%zu rays, 1 thread):\n", title, rays.size());
     std::vector<double> medianRatios;
     for (size_t c = 0; c < contenders.size(); ++c) {

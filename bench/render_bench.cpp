@@ -51,7 +51,7 @@ struct RunResult {
     IterationRecord steady;  // one steady iteration's record (counters, phase times)
 };
 
-RunResult renderRun(const SceneGeometry& geometry, int threads, uint64_t seed, RenderPipeline pipeline) {
+RunResult measureRun(const SceneGeometry& geometry, int threads, uint64_t seed, RenderPipeline pipeline) {
     ThreadPool pool(threads);
     BdpmRenderer renderer(geometry, pipelineSettings(geometry.scene(), seed, pipeline), pool);
     RunResult result;
@@ -65,6 +65,14 @@ RunResult renderRun(const SceneGeometry& geometry, int threads, uint64_t seed, R
     }
     result.steadyWall = median(walls);
     result.steadyCpu = median(cpus);
+    return result;
+}
+
+// One run's figures; on 1 thread on CPU 0 (the pool's only thread is the caller, here a pinned one).
+RunResult renderRun(const SceneGeometry& geometry, int threads, uint64_t seed, RenderPipeline pipeline) {
+    if (threads != 1) return measureRun(geometry, threads, seed, pipeline);
+    RunResult result;
+    runOnCpu0([&] { result = measureRun(geometry, threads, seed, pipeline); });
     return result;
 }
 
@@ -129,8 +137,8 @@ struct PipelineFigures {
                     100 * median(shareL), 100 * median(shareC), 100 * median(shareM));
         std::printf("photons tested per query %.2f, found per query %.2f\n", median(tested), median(found));
         std::printf(
-            "1 -> 2 thread speed-up: %.2f; first iteration / steady one (1 thread, a fresh renderer in a "
-            "process that has rendered before; a fresh process below): %.2f\n",
+            "1 -> 2 thread speed-up: %.2f; first iteration / steady one (1 thread, a fresh renderer on a new "
+            "thread of a process that has rendered before; a fresh process below): %.2f\n",
             median(speedup), median(firstRatio));
         std::printf("target: 2 threads >= 1.9x one: %s\n", median(speedup) >= 1.9 ? "PASS" : "FAIL");
     }
