@@ -32,8 +32,8 @@ constexpr int kPixelsPerJob = BdpmRenderer::kPixelsPerJob;
 
 // A thread's latest clock readings within one run of the pool. A thread runs a run's jobs back to back, so
 // the end of one timed stretch is the start of its next: one reading of the thread CPU clock per stretch
-// instead of two. A reading is a system call (about 1.3 us on the 2-core VM of paper_notes.md section 8, some
-// 260 a 256x256 iteration), where the wall clock is read in user space.
+// instead of two (280 an iteration at the speed settings instead of 550). A reading is a system call, about
+// 1.3 us on the 2-core VM of paper_notes.md section 8, where the wall clock is read in user space.
 struct ThreadClock {
     uint64_t run = 0;  // the pool run the readings were taken in; 0: none yet
     Clock::time_point wall;
@@ -246,8 +246,8 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     // Camera paths and merging, a job of pixels at a time: first every camera path of the job up to its merge
     // vertices (T_C), then the grid queries in pixel and path order (T_M). The jobs run in blocks, so that a
     // pixel's accumulators stay with one core from iteration to iteration: with jobs handed out one at a
-    // time, half of them were lines the other core had written (a read of one costs about 100 ns here, 20
-    // from this core's L3; paper_notes.md section 8).
+    // time, half of them were lines the other core had written (a load of one costs 87-132 ns here, against
+    // 17-20 from this core's L3; paper_notes.md section 8).
     const int pixelCount = scene.pixelCount();
     const bool timePixels = settings_.timePixels;
     const bool asWavefront = settings_.pipeline == RenderPipeline::Wavefront;
