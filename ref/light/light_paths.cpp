@@ -57,8 +57,18 @@ void leavePhoton(const PointLight& light, const SurfacePoint& surface, const Ray
 
 // The random numbers a hit draws: roulette, then the bounce's two.
 constexpr uint64_t kRandomNumbersPerHit = 3;
-// How many photons ahead the copy into a chunk asks for its lines (a line per photon).
+// How many photons ahead the stores into a chunk ask for its lines (a line per photon).
 constexpr size_t kPhotonStoresAhead = 16;
+
+// Asks for the line kPhotonStoresAhead photons past the chunk's end, for writing. The chunk's lines were last
+// read by the other core's part of the grid build, and a store to one waits for it to come back (about 130
+// ns, paper_notes.md section 8) unless it was asked for ahead.
+inline void askForChunkLinesAhead(const std::vector<Photon>& photons) {
+    const uintptr_t ahead =
+        reinterpret_cast<uintptr_t>(photons.data() + photons.size()) + kPhotonStoresAhead * sizeof(Photon);
+    if (ahead < reinterpret_cast<uintptr_t>(photons.data() + photons.capacity()))
+        __builtin_prefetch(reinterpret_cast<const void*>(ahead), 1);
+}
 
 // What a light path does at a hit: leaves a photon, then survives Russian roulette with the albedo and
 // bounces cosine-distributed into `next`; false when it ends.
@@ -126,6 +136,7 @@ void traceLightPaths(const SceneGeometry& geometry, uint64_t seed, uint64_t iter
             Ray next;
             const bool survives =
                 photonAndBounce(light, surface, ray, pathIndex, generation, rng, photon, next);
+            askForChunkLinesAhead(photons);
             photons.push_back(photon);
             ++counters.photons;
             if (!survives) break;
@@ -237,13 +248,8 @@ void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, ui
     w.pathOrder.resize(w.photonsByGeneration.size());
     for (uint32_t k = 0; k < w.photonsByGeneration.size(); ++k)
         w.pathOrder[w.photonOffset[w.photonsByGeneration[k].lightPathIndex - firstPath]++] = k;
-    // The chunk's lines were last read by the other core's part of the grid build: each store waits for its
-    // line to be taken back (about 130 ns, paper_notes.md section 8) unless it was asked for ahead.
-    const uintptr_t chunkEnd = reinterpret_cast<uintptr_t>(photons.data() + photons.capacity());
     for (uint32_t k : w.pathOrder) {
-        const uintptr_t ahead = reinterpret_cast<uintptr_t>(photons.data() + photons.size()) +
-                                kPhotonStoresAhead * sizeof(Photon);
-        if (ahead < chunkEnd) __builtin_prefetch(reinterpret_cast<const void*>(ahead), 1);
+        askForChunkLinesAhead(photons);
         photons.push_back(w.photonsByGeneration[k]);
     }
 }
