@@ -143,11 +143,12 @@ void PhotonGrid::buildFromSpans(const std::vector<Span>& spans, double queryRadi
         const uintptr_t entriesEnd = reinterpret_cast<uintptr_t>(sortEntries_.data() + sortEntries_.size());
         forEachPhoton(part, [&](size_t index, const Photon& photon) {
             const uint32_t bucket = photonBucket_[index];
+            size_t& next = row[rangeOf(bucket)];
             // The entries' lines were last read by the other ranges' threads: asked for ahead, for writing.
             const uintptr_t ahead =
-                reinterpret_cast<uintptr_t>(sortEntries_.data() + row[rangeOf(bucket)]) + kEntryStoresAhead;
+                reinterpret_cast<uintptr_t>(sortEntries_.data() + next) + kEntryStoresAhead;
             if (ahead < entriesEnd) __builtin_prefetch(reinterpret_cast<const void*>(ahead), 1);
-            SortEntry& entry = sortEntries_[row[rangeOf(bucket)]++];
+            SortEntry& entry = sortEntries_[next++];
             entry.photon = &photon;
             entry.bucket = bucket;
         });
@@ -181,6 +182,14 @@ void PhotonGrid::buildFromSpans(const std::vector<Span>& spans, double queryRadi
         rest.incidentDirection = photon.incidentDirection;
         rest.power = photon.power;
     };
+    // Asks, for writing, for the lines of slot counts[bucket] - 1: where the bucket's next photon to be
+    // placed goes, unless others of the bucket come first (then nearby). Inside the arrays: a photon not yet
+    // placed keeps its bucket's count above its slot.
+    auto askForSlotLines = [&](const uint32_t* counts, uint32_t bucket) {
+        const uint32_t slot = counts[bucket] - 1;
+        __builtin_prefetch(&tested_[slot], 1);
+        __builtin_prefetch(&rest_[slot], 1);
+    };
     parallelFor(ranges, [&](size_t range) {
         // The range's buckets in cellStart_ itself: their counts, then their ends, then their starts.
         uint32_t* const counts = cellStart_.data();
@@ -202,11 +211,8 @@ void PhotonGrid::buildFromSpans(const std::vector<Span>& spans, double queryRadi
             for (size_t s = spans.size(); s-- > 0;)
                 for (size_t k = spans[s].count; k-- > 0;) {
                     const size_t index = spans[s].firstIndex + k;
-                    if (index >= kPlacementAhead) {
-                        const uint32_t laterSlot = counts[photonBucket_[index - kPlacementAhead]] - 1;
-                        __builtin_prefetch(&tested_[laterSlot], 1);
-                        __builtin_prefetch(&rest_[laterSlot], 1);
-                    }
+                    if (index >= kPlacementAhead)
+                        askForSlotLines(counts, photonBucket_[index - kPlacementAhead]);
                     place(--counts[photonBucket_[index]], spans[s].photons[k]);
                 }
             return;
@@ -215,13 +221,11 @@ void PhotonGrid::buildFromSpans(const std::vector<Span>& spans, double queryRadi
             const size_t* row = partRanges_.data() + part * stride;
             for (size_t k = row[range + 1]; k-- > row[range];) {
                 // The lines of a photon kPlacementAhead entries on: its input (the other part's may be in the
-                // other core's cache) and, for writing, about where it goes.
+                // other core's cache) and where it goes.
                 if (k >= row[range] + kPlacementAhead) {
                     const SortEntry& later = sortEntries_[k - kPlacementAhead];
                     __builtin_prefetch(later.photon);
-                    const uint32_t laterSlot = counts[later.bucket] - 1;
-                    __builtin_prefetch(&tested_[laterSlot], 1);
-                    __builtin_prefetch(&rest_[laterSlot], 1);
+                    askForSlotLines(counts, later.bucket);
                 }
                 const SortEntry& entry = sortEntries_[k];
                 place(--counts[entry.bucket], *entry.photon);
