@@ -136,6 +136,21 @@ inline uint32_t laneBits(const MaskV& mask) {
 #endif
 }
 
+// Bit k set where lane k of a comparison's result in double lanes is set (all ones).
+inline uint32_t vectorLaneBits(const simd::IntV& mask) {
+#if defined(__AVX512DQ__)
+    static_assert(simd::kVectorLanes == 8, "one AVX-512 register");
+    __m512i lanes;
+    std::memcpy(&lanes, &mask, sizeof lanes);
+    return _mm512_movepi64_mask(lanes);
+#else
+    uint32_t bits = 0;
+    for (int lane = 0; lane < simd::kVectorLanes; ++lane)
+        bits |= static_cast<uint32_t>(mask[lane] & 1) << lane;
+    return bits;
+#endif
+}
+
 template <class V, class T>
 inline void loadLanes(const T* lanes, V& v) {
     std::memcpy(&v, lanes, sizeof v);
@@ -302,6 +317,7 @@ struct alignas(64) FlatTriangles::PacketHits {
     static constexpr int64_t kNone = std::numeric_limits<int64_t>::max();
 };
 
+template <bool BeyondTMax>
 bool FlatTriangles::prepareLanes(const Ray* rays, int count, PacketLanes& lanes) const {
     lanes.filtered = 0;
     lanes.axisLanes[0] = lanes.axisLanes[1] = lanes.axisLanes[2] = 0;
@@ -381,12 +397,14 @@ bool FlatTriangles::prepareLanes(const Ray* rays, int count, PacketLanes& lanes)
         const DoubleV dKx = isX ? dy : (isY ? dz : dx), dKy = isX ? dz : (isY ? dx : dy);
         const DoubleV dKz = isX ? dx : (isY ? dy : dz);
         // B for the test beyond tMax: tMax |d_kz| s, widened (an infinite tMax stays infinite).
-        DoubleV tMax;
-        loadLanes(lanes.tMax + part, tMax);
-        const DoubleV adKz = dKz < 0 ? -dKz : dKz;
-        storeLanes(__builtin_convertvector(
-                       tMax * adKz * scale_ * (1 + kBeyondMargin) + kBeyondMargin * validM, FloatPart),
-                   lanes.beyondBound + part);
+        if constexpr (BeyondTMax) {
+            DoubleV tMax;
+            loadLanes(lanes.tMax + part, tMax);
+            const DoubleV adKz = dKz < 0 ? -dKz : dKz;
+            storeLanes(__builtin_convertvector(
+                           tMax * adKz * scale_ * (1 + kBeyondMargin) + kBeyondMargin * validM, FloatPart),
+                       lanes.beyondBound + part);
+        }
         // makeShearFrame's arithmetic (out-of-range lanes may divide by 0: never read).
         const DoubleV shearZ = 1 / dKz;
         storeLanes(dKx * shearZ, lanes.shear[0] + part);
@@ -403,13 +421,10 @@ bool FlatTriangles::prepareLanes(const Ray* rays, int count, PacketLanes& lanes)
         storeLanes(__builtin_convertvector(roz * rdx - rox * rdz, FloatPart), lanes.moment[1] + part);
         storeLanes(__builtin_convertvector(rox * rdy - roy * rdx, FloatPart), lanes.moment[2] + part);
         // The masks without branches, which the unpredictable axes would mispredict.
-        for (int lane = 0; lane < simd::kVectorLanes; ++lane) {
-            const uint32_t bit = static_cast<uint32_t>(valid[lane] & 1) << (part + lane);
-            lanes.filtered |= bit;
-            lanes.axisLanes[0] |= bit & static_cast<uint32_t>(isX[lane]);
-            lanes.axisLanes[1] |= bit & static_cast<uint32_t>(isY[lane]);
-            lanes.axisLanes[2] |= bit & static_cast<uint32_t>(isZ[lane]);
-        }
+        lanes.filtered |= vectorLaneBits(valid) << part;
+        lanes.axisLanes[0] |= vectorLaneBits(valid & isX) << part;
+        lanes.axisLanes[1] |= vectorLaneBits(valid & isY) << part;
+        lanes.axisLanes[2] |= vectorLaneBits(valid & isZ) << part;
     }
     // Lanes past count are not rays.
     const uint32_t real = count >= kPacketSize ? (1u << kPacketSize) - 1 : (1u << count) - 1;
@@ -436,7 +451,7 @@ void FlatTriangles::candidateMasks(const PacketLanes& lanes, size_t first, size_
     loadLanes(lanes.positive, positive);
     loadLanes(lanes.edgeBound, bound);
     loadLanes(lanes.behindBound, behindBound);
-    loadLanes(lanes.beyondBound, beyondBound);
+    if constexpr (BeyondTMax) loadLanes(lanes.beyondBound, beyondBound);
     const FloatV minusBound = -bound, minusBehindBound = -behindBound, zero{};
     // Bits 0-31 and 32-63 of the masks, one 32-bit lane per ray (the test written out in the loop: a function
     // returning a vector would change the ABI on narrower targets).
@@ -640,7 +655,7 @@ bool FlatTriangles::castSingle(const Ray& ray, Hit& hit) const {
 template <bool AnyHit>
 void FlatTriangles::castPacket(const Ray* rays, int count, Hit* hits, uint8_t* found) const {
     PacketLanes lanes;
-    prepareLanes(rays, count, lanes);
+    prepareLanes<AnyHit>(rays, count, lanes);
     // Rays out of the prefilter's range: the single-ray scan.
     for (int lane = 0; lane < count; ++lane) {
         if (lanes.filtered >> lane & 1) continue;
@@ -690,7 +705,7 @@ void FlatTriangles::occludedPacket(const Ray* rays, int count, uint8_t* occluded
 
 void FlatTriangles::countCandidates(const Ray* rays, int count, int* candidates, bool anyHit) const {
     PacketLanes lanes;
-    prepareLanes(rays, count, lanes);
+    prepareLanes<true>(rays, count, lanes);
     for (int lane = 0; lane < count; ++lane) candidates[lane] = lanes.filtered >> lane & 1 ? 0 : -1;
     for (size_t first = 0; first < triangles_.size() && lanes.filtered != 0; first += kGroupSize) {
         uint64_t masks[kPacketSize];

@@ -79,7 +79,9 @@ private:
     bool prepareSingle(const Ray& ray, SingleRayInputs& inputs) const;
     template <int Kz>
     bool testSingleCandidates(const Ray& ray, const SingleRayInputs& inputs, Hit& hit) const;
-    // The prefilter's per-ray inputs; false when no ray of the packet can use it.
+    // The prefilter's per-ray inputs (BeyondTMax: also the bound of the test beyond tMax); false when no ray
+    // of the packet can use it.
+    template <bool BeyondTMax>
     bool prepareLanes(const Ray* rays, int count, PacketLanes& lanes) const;
     // Bit k of candidates[lane] is set unless the prefilter proves that the double test misses triangle
     // first + k (k < count <= kGroupSize) for that lane's ray, or it is the triangle the ray leaves.
