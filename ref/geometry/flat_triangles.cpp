@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <limits>
 
@@ -150,6 +151,41 @@ inline uint32_t vectorLaneBits(const simd::IntV& mask) {
     return bits;
 #endif
 }
+
+#if defined(__AVX512F__)
+// The rays rays[min(first + k, count - 1)], k < 8, as eight columns of eight doubles (origin, direction,
+// tMax, and the word whose low half is originTriangle): a transpose in registers, which reads each ray once
+// and writes no scalar that a register load would wait for.
+inline void transposeRays(const Ray* rays, int first, int count, __m512d column[8]) {
+    static_assert(sizeof(Ray) == 8 * sizeof(double) && offsetof(Ray, direction) == 3 * sizeof(double) &&
+                      offsetof(Ray, tMax) == 6 * sizeof(double) &&
+                      offsetof(Ray, originTriangle) == 7 * sizeof(double),
+                  "a ray is eight doubles");
+    static_assert(simd::kVectorLanes == 8, "one ray per double lane");
+    __m512d row[8];
+    for (int k = 0; k < 8; ++k) row[k] = _mm512_loadu_pd(&rays[std::min(first + k, count - 1)]);
+    // Pairs of rows interleaved, then 128-bit lanes gathered twice: column j holds element j of each row.
+    // (The zero-masking forms with every lane kept: GCC 12's unmasked ones warn of an uninitialized
+    // pass-through.)
+    __m512d pair[8], quad[8];
+    for (int k = 0; k < 8; k += 2) {
+        pair[k] = _mm512_maskz_unpacklo_pd(0xff, row[k], row[k + 1]);
+        pair[k + 1] = _mm512_maskz_unpackhi_pd(0xff, row[k], row[k + 1]);
+    }
+    for (int half = 0; half < 8; half += 4)
+        for (int k = 0; k < 2; ++k) {
+            quad[half + 2 * k] = _mm512_maskz_shuffle_f64x2(0xff, pair[half + k], pair[half + k + 2], 0x88);
+            quad[half + 2 * k + 1] =
+                _mm512_maskz_shuffle_f64x2(0xff, pair[half + k], pair[half + k + 2], 0xdd);
+        }
+    // quad[0]: elements 0, 4 of rows 0-3; quad[1]: 2, 6; quad[2]: 1, 5; quad[3]: 3, 7; quad[4..7] rows 4-7.
+    const int element[4][2] = {{0, 4}, {2, 6}, {1, 5}, {3, 7}};
+    for (int k = 0; k < 4; ++k) {
+        column[element[k][0]] = _mm512_maskz_shuffle_f64x2(0xff, quad[k], quad[k + 4], 0x88);
+        column[element[k][1]] = _mm512_maskz_shuffle_f64x2(0xff, quad[k], quad[k + 4], 0xdd);
+    }
+}
+#endif
 
 template <class V, class T>
 inline void loadLanes(const T* lanes, V& v) {
@@ -322,30 +358,47 @@ bool FlatTriangles::prepareLanes(const Ray* rays, int count, PacketLanes& lanes)
     lanes.filtered = 0;
     lanes.axisLanes[0] = lanes.axisLanes[1] = lanes.axisLanes[2] = 0;
     if (!prefilter_ || count <= 0) return false;
-    // One lane per ray; lanes past count repeat the last ray and are masked off at the end.
-    double direction[3][kPacketSize];
-    for (int lane = 0; lane < kPacketSize; ++lane) {
-        const Ray& ray = rays[std::min(lane, count - 1)];
-        for (int axis = 0; axis < 3; ++axis) {
-            lanes.origin[axis][lane] = ray.origin[axis];
-            direction[axis][lane] = ray.direction[axis];
-        }
-        lanes.tMax[lane] = ray.tMax;
-        lanes.originTriangle[lane] = ray.originTriangle;
-    }
     // A register of lanes at a time, branch-free (the lanes' dominant axes are unpredictable).
     using simd::DoubleV;
     using simd::IntV;
     const DoubleV zero{};
     const double inverseScale = 1 / scale_;
     for (int part = 0; part < kPacketSize; part += simd::kVectorLanes) {
+        // One lane per ray; lanes past count repeat the last ray and are masked off at the end.
         DoubleV ox, oy, oz, dx, dy, dz;
+#if defined(__AVX512F__)
+        __m512d column[8];
+        transposeRays(rays, part, count, column);
+        std::memcpy(&ox, &column[0], sizeof ox);
+        std::memcpy(&oy, &column[1], sizeof oy);
+        std::memcpy(&oz, &column[2], sizeof oz);
+        std::memcpy(&dx, &column[3], sizeof dx);
+        std::memcpy(&dy, &column[4], sizeof dy);
+        std::memcpy(&dz, &column[5], sizeof dz);
+        _mm512_store_pd(lanes.tMax + part, column[6]);
+        _mm512_store_si512(lanes.originTriangle + part,
+                           _mm512_and_si512(_mm512_castpd_si512(column[7]), _mm512_set1_epi64(0xffffffff)));
+#else
+        double direction[3][simd::kVectorLanes];
+        for (int lane = 0; lane < simd::kVectorLanes; ++lane) {
+            const Ray& ray = rays[std::min(part + lane, count - 1)];
+            for (int axis = 0; axis < 3; ++axis) {
+                lanes.origin[axis][part + lane] = ray.origin[axis];
+                direction[axis][lane] = ray.direction[axis];
+            }
+            lanes.tMax[part + lane] = ray.tMax;
+            lanes.originTriangle[part + lane] = ray.originTriangle;
+        }
         loadLanes(lanes.origin[0] + part, ox);
         loadLanes(lanes.origin[1] + part, oy);
         loadLanes(lanes.origin[2] + part, oz);
-        loadLanes(direction[0] + part, dx);
-        loadLanes(direction[1] + part, dy);
-        loadLanes(direction[2] + part, dz);
+        loadLanes(direction[0], dx);
+        loadLanes(direction[1], dy);
+        loadLanes(direction[2], dz);
+#endif
+        storeLanes(ox, lanes.origin[0] + part);
+        storeLanes(oy, lanes.origin[1] + part);
+        storeLanes(oz, lanes.origin[2] + part);
         const DoubleV adx = dx < 0 ? -dx : dx, ady = dy < 0 ? -dy : dy, adz = dz < 0 ? -dz : dz;
         const DoubleV adxy = adx > ady ? adx : ady, directionMax = adxy > adz ? adxy : adz;
         // The float frame, first in double: the scalings by powers of two are exact (inversePowerOfTwo's
@@ -665,11 +718,17 @@ void FlatTriangles::castPacket(const Ray* rays, int count, Hit* hits, uint8_t* f
             found[lane] = intersect(rays[lane], hits[lane]);
     }
     if (lanes.filtered == 0) return;
+    // Written a register at a time, as the double test reads them.
     PacketHits best;
-    for (int lane = 0; lane < kPacketSize; ++lane) {
-        best.t[lane] = lanes.tMax[lane];
-        best.v[lane] = best.w[lane] = best.det[lane] = 0;
-        best.index[lane] = PacketHits::kNone;
+    for (int part = 0; part < kPacketSize; part += simd::kVectorLanes) {
+        simd::DoubleV tMax;
+        loadLanes(lanes.tMax + part, tMax);
+        storeLanes(tMax, best.t + part);
+        const simd::DoubleV zero{};
+        storeLanes(zero, best.v + part);
+        storeLanes(zero, best.w + part);
+        storeLanes(zero, best.det + part);
+        storeLanes(simd::IntV{} + PacketHits::kNone, best.index + part);
     }
     // The lanes still searching: any-hit lanes leave after the group of their first hit.
     uint32_t open = lanes.filtered;
@@ -684,14 +743,31 @@ void FlatTriangles::castPacket(const Ray* rays, int count, Hit* hits, uint8_t* f
             for (int lane = 0; lane < kPacketSize; ++lane)
                 if (best.index[lane] != PacketHits::kNone) open &= ~(1u << lane);
     }
-    for (int lane = 0; lane < count; ++lane) {
-        if (!(lanes.filtered >> lane & 1)) continue;
-        found[lane] = best.index[lane] != PacketHits::kNone;
-        if constexpr (!AnyHit) {
-            // The record the scalar test fills from the same edge functions.
-            const EdgeFunctions e{0, best.v[lane], best.w[lane], best.det[lane], best.t[lane]};
-            if (found[lane]) fillHit(e, static_cast<uint32_t>(best.index[lane]), hits[lane]);
+    if constexpr (!AnyHit) {
+        // The records the scalar test fills from the same edge functions: fillHit's arithmetic, a register at
+        // a time (lanes without a hit divide by 0 and are not read).
+        alignas(64) double b1[kPacketSize], b2[kPacketSize];
+        for (int part = 0; part < kPacketSize; part += simd::kVectorLanes) {
+            simd::DoubleV v, w, det;
+            loadLanes(best.v + part, v);
+            loadLanes(best.w + part, w);
+            loadLanes(best.det + part, det);
+            const simd::DoubleV inverseDet = 1 / det;
+            storeLanes(v * inverseDet, b1 + part);
+            storeLanes(w * inverseDet, b2 + part);
         }
+        for (int lane = 0; lane < count; ++lane) {
+            if (!(lanes.filtered >> lane & 1)) continue;
+            found[lane] = best.index[lane] != PacketHits::kNone;
+            if (!found[lane]) continue;
+            hits[lane].t = best.t[lane];
+            hits[lane].triangle = static_cast<uint32_t>(best.index[lane]);
+            hits[lane].b1 = b1[lane];
+            hits[lane].b2 = b2[lane];
+        }
+    } else {
+        for (int lane = 0; lane < count; ++lane)
+            if (lanes.filtered >> lane & 1) found[lane] = best.index[lane] != PacketHits::kNone;
     }
 }
 
