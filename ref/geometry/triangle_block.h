@@ -107,8 +107,10 @@ template <int Kz>
 inline IntV testLanes(const TriangleBlock& block, int first, const BlockRay<Kz>& r, DoubleV& t, DoubleV& v,
                       DoubleV& w, DoubleV& det, IntV& index) {
     constexpr int kx = (Kz + 1) % 3, ky = (Kz + 2) % 3;
-    const DoubleV shear[3] = {DoubleV{} + r.frame.shearX, DoubleV{} + r.frame.shearY,
-                              DoubleV{} + r.frame.shearZ};
+    // Broadcast as x - 0, which is x for every x: 0 + x would turn a shear of -0 into +0, and with it the
+    // sign of a zero edge function, which the scalar test keeps.
+    const DoubleV shear[3] = {r.frame.shearX - DoubleV{}, r.frame.shearY - DoubleV{},
+                              r.frame.shearZ - DoubleV{}};
     DoubleV translated[3][3];  // [vertex][kx, ky, Kz]
     for (int vertex = 0; vertex < 3; ++vertex) {
         translated[vertex][0] = load<DoubleV>(block.coordinate[vertex][kx] + first) - r.ox;
