@@ -42,7 +42,9 @@ using namespace watertight;
 //   |L_i| <= 2 r D and L~ errs by <= 6 eps r D (4 from o_f and d_f, 2 from its rounding).
 // - n~.d_f errs by 12 eps R^2 D from its inputs and 16 eps R^2 D from its three products and two sums (terms
 //   of at most 2 R^2 D); e~.L~ by 48 eps R r D and 32 eps R r D (terms of at most 4 R r D); the last
-//   difference by eps (6 R^2 + 12 R r) D.
+//   difference by eps (6 R^2 + 12 R r) D. On AVX-512 targets each dot product is one product and two fused
+//   multiply-adds, each rounded once at its result (at most 2, 4, 6 R^2 D; 4, 8, 12 R r D): 12 eps R^2 D and
+//   24 eps R r D instead of 16 and 32, so the bound below holds there too.
 // So |P~ - P| <= 34 eps R^2 D + 92 eps R r D <= 46 eps m^2 D. A triangle is rejected when some P~ > E and
 // some P~ < -E, with E = 2^-17 m^2 D = 128 eps m^2 D: a margin of more than 2x, which also covers the
 // second-order terms and the rounding of E. Then the exact P have mixed signs with |P| > 82 eps m^2 D, so |u|
@@ -194,6 +196,32 @@ inline void loadLanes(const T* lanes, V& v) {
 template <class V, class T>
 inline void storeLanes(const V& v, T* lanes) {
     std::memcpy(lanes, &v, sizeof v);
+}
+
+// a * b + c in float lanes: fused (rounded once) on AVX-512 targets, a product and a sum elsewhere; the
+// prefilter's error bound covers both (above).
+inline void multiplyAdd(const FloatV& a, const FloatV& b, const FloatV& c, FloatV& result) {
+#if defined(__AVX512F__)
+    __m512 va, vb, vc;
+    std::memcpy(&va, &a, sizeof va);
+    std::memcpy(&vb, &b, sizeof vb);
+    std::memcpy(&vc, &c, sizeof vc);
+    const __m512 sum = _mm512_fmadd_ps(va, vb, vc);
+    std::memcpy(&result, &sum, sizeof result);
+#else
+    result = a * b + c;
+#endif
+}
+
+// P = n . d - e . L of one edge, each dot product a product and two multiply-adds, then their difference.
+inline void edgeProduct(const FloatV (&n)[3], const FloatV (&e)[3], const FloatV (&d)[3],
+                        const FloatV (&l)[3], FloatV& p) {
+    FloatV nd = n[0] * d[0], el = e[0] * l[0];
+    for (int axis = 1; axis < 3; ++axis) {
+        multiplyAdd(n[axis], d[axis], nd, nd);
+        multiplyAdd(e[axis], l[axis], el, el);
+    }
+    p = nd - el;
 }
 
 }  // namespace
@@ -506,6 +534,7 @@ void FlatTriangles::candidateMasks(const PacketLanes& lanes, size_t first, size_
     loadLanes(lanes.behindBound, behindBound);
     if constexpr (BeyondTMax) loadLanes(lanes.beyondBound, beyondBound);
     const FloatV minusBound = -bound, minusBehindBound = -behindBound, zero{};
+    const FloatV rayDirection[3] = {dx, dy, dz}, rayMoment[3] = {lx, ly, lz};
     // Bits 0-31 and 32-63 of the masks, one 32-bit lane per ray (the test written out in the loop: a function
     // returning a vector would change the ABI on narrower targets).
     MaskV half[2] = {};
@@ -514,14 +543,16 @@ void FlatTriangles::candidateMasks(const PacketLanes& lanes, size_t first, size_
         for (size_t k = 32 * part; k < std::min(count, 32 * part + 32); ++k) {
             const FloatTriangle& t = floatTriangles_[first + k];
             // P_u, P_v, P_w = n . d - e . (o x d) for the edges (p2, p1), (p0, p2), (p1, p0).
-            const FloatV pu = (t.moment[0][0] * dx + t.moment[0][1] * dy + t.moment[0][2] * dz) -
-                              (t.edge[0][0] * lx + t.edge[0][1] * ly + t.edge[0][2] * lz);
-            const FloatV pv = (t.moment[1][0] * dx + t.moment[1][1] * dy + t.moment[1][2] * dz) -
-                              (t.edge[1][0] * lx + t.edge[1][1] * ly + t.edge[1][2] * lz);
-            const FloatV pw = (t.moment[2][0] * dx + t.moment[2][1] * dy + t.moment[2][2] * dz) -
-                              (t.edge[2][0] * lx + t.edge[2][1] * ly + t.edge[2][2] * lz);
-            const MaskV above = (pu > bound) | (pv > bound) | (pw > bound);
-            const MaskV below = (pu < minusBound) | (pv < minusBound) | (pw < minusBound);
+            FloatV p[3];
+            for (int edge = 0; edge < 3; ++edge) {
+                // x - 0 is x for every x (x + 0 is not for -0), so these are plain broadcasts.
+                const FloatV n[3] = {t.moment[edge][0] - zero, t.moment[edge][1] - zero,
+                                     t.moment[edge][2] - zero};
+                const FloatV e[3] = {t.edge[edge][0] - zero, t.edge[edge][1] - zero, t.edge[edge][2] - zero};
+                edgeProduct(n, e, rayDirection, rayMoment, p[edge]);
+            }
+            const MaskV above = (p[0] > bound) | (p[1] > bound) | (p[2] > bound);
+            const MaskV below = (p[0] < minusBound) | (p[1] < minusBound) | (p[2] < minusBound);
             // Behind the origin along kz: the vertex farthest along the ray, its kz coordinate picked per
             // lane.
             const FloatV upper = axisZ ? t.upper[2] - zero : (axisY ? t.upper[1] - zero : t.upper[0] - zero);
@@ -645,8 +676,10 @@ bool FlatTriangles::prepareSingle(const Ray& ray, SingleRayInputs& inputs) const
 template <int Kz>
 bool FlatTriangles::testSingleCandidates(const Ray& ray, const SingleRayInputs& inputs, Hit& hit) const {
     // The ray's prefilter inputs, one value for every triangle lane.
-    const float dx = inputs.direction[0], dy = inputs.direction[1], dz = inputs.direction[2];
-    const float lx = inputs.moment[0], ly = inputs.moment[1], lz = inputs.moment[2];
+    const FloatV zero{};
+    const FloatV rayDirection[3] = {inputs.direction[0] - zero, inputs.direction[1] - zero,
+                                    inputs.direction[2] - zero};
+    const FloatV rayMoment[3] = {inputs.moment[0] - zero, inputs.moment[1] - zero, inputs.moment[2] - zero};
     const float originKz = inputs.originKz, sign = inputs.sign;
     const float bound = inputs.edgeBound, minusBound = -bound, minusBehindBound = -inputs.behindBound;
     const bool positive = inputs.positive;
@@ -664,14 +697,10 @@ bool FlatTriangles::testSingleCandidates(const Ray& ray, const SingleRayInputs& 
             }
         loadLanes(positive ? t.upper[Kz] : t.lower[Kz], farthest);
         // candidateMasks' arithmetic operation for operation, a lane per triangle.
-        const FloatV pu =
-            (m[0][0] * dx + m[0][1] * dy + m[0][2] * dz) - (e[0][0] * lx + e[0][1] * ly + e[0][2] * lz);
-        const FloatV pv =
-            (m[1][0] * dx + m[1][1] * dy + m[1][2] * dz) - (e[1][0] * lx + e[1][1] * ly + e[1][2] * lz);
-        const FloatV pw =
-            (m[2][0] * dx + m[2][1] * dy + m[2][2] * dz) - (e[2][0] * lx + e[2][1] * ly + e[2][2] * lz);
-        const MaskV above = (pu > bound) | (pv > bound) | (pw > bound);
-        const MaskV below = (pu < minusBound) | (pv < minusBound) | (pw < minusBound);
+        FloatV p[3];
+        for (int edge = 0; edge < 3; ++edge) edgeProduct(m[edge], e[edge], rayDirection, rayMoment, p[edge]);
+        const MaskV above = (p[0] > bound) | (p[1] > bound) | (p[2] > bound);
+        const MaskV below = (p[0] < minusBound) | (p[1] < minusBound) | (p[2] < minusBound);
         const MaskV behind = (farthest - originKz) * sign < minusBehindBound;
         const MaskV rejected = (above & below) | behind;
         uint32_t candidates = ~laneBits(rejected) & ((1u << kPacketSize) - 1);
