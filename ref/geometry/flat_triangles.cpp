@@ -403,6 +403,9 @@ bool FlatTriangles::prepareLanes(const Ray* rays, int count, PacketLanes& lanes)
         std::memcpy(&dx, &column[3], sizeof dx);
         std::memcpy(&dy, &column[4], sizeof dy);
         std::memcpy(&dz, &column[5], sizeof dz);
+        storeLanes(ox, lanes.origin[0] + part);
+        storeLanes(oy, lanes.origin[1] + part);
+        storeLanes(oz, lanes.origin[2] + part);
         _mm512_store_pd(lanes.tMax + part, column[6]);
         _mm512_store_si512(lanes.originTriangle + part,
                            _mm512_and_si512(_mm512_castpd_si512(column[7]), _mm512_set1_epi64(0xffffffff)));
@@ -424,9 +427,6 @@ bool FlatTriangles::prepareLanes(const Ray* rays, int count, PacketLanes& lanes)
         loadLanes(direction[1], dy);
         loadLanes(direction[2], dz);
 #endif
-        storeLanes(ox, lanes.origin[0] + part);
-        storeLanes(oy, lanes.origin[1] + part);
-        storeLanes(oz, lanes.origin[2] + part);
         const DoubleV adx = dx < 0 ? -dx : dx, ady = dy < 0 ? -dy : dy, adz = dz < 0 ? -dz : dz;
         const DoubleV adxy = adx > ady ? adx : ady, directionMax = adxy > adz ? adxy : adz;
         // The float frame, first in double: the scalings by powers of two are exact (inversePowerOfTwo's
