@@ -125,32 +125,33 @@ typedef uint64_t UIntV __attribute__((vector_size(simd::kVectorLanes * sizeof(ui
 static_assert(FlatTriangles::kPacketSize % simd::kVectorLanes == 0, "a packet is whole registers");
 
 // Vectors pass through references: a function returning one would change the ABI on narrower targets.
-// Bit k set where lane k of a comparison's result is set (all ones).
+// Bit k set where lane k of a comparison's result is set (all ones): the portable loop over the lanes.
+template <class Mask>
+inline uint32_t laneBitsOfEveryLane(const Mask& mask) {
+    uint32_t bits = 0;
+    for (int lane = 0; lane < static_cast<int>(sizeof mask / sizeof mask[0]); ++lane)
+        bits |= static_cast<uint32_t>(mask[lane] & 1) << lane;
+    return bits;
+}
+
+// The same for float lanes (a ray or a triangle per lane) and for double lanes (a register of the set-up).
 inline uint32_t laneBits(const MaskV& mask) {
 #if defined(__AVX512F__)
     __m512i lanes;
     std::memcpy(&lanes, &mask, sizeof lanes);
     return _mm512_cmplt_epi32_mask(lanes, _mm512_setzero_si512());
 #else
-    uint32_t bits = 0;
-    for (int lane = 0; lane < FlatTriangles::kPacketSize; ++lane)
-        bits |= static_cast<uint32_t>(mask[lane] & 1) << lane;
-    return bits;
+    return laneBitsOfEveryLane(mask);
 #endif
 }
-
-// Bit k set where lane k of a comparison's result in double lanes is set (all ones).
-inline uint32_t vectorLaneBits(const simd::IntV& mask) {
+inline uint32_t laneBits(const simd::IntV& mask) {
 #if defined(__AVX512DQ__)
     static_assert(simd::kVectorLanes == 8, "one AVX-512 register");
     __m512i lanes;
     std::memcpy(&lanes, &mask, sizeof lanes);
     return _mm512_movepi64_mask(lanes);
 #else
-    uint32_t bits = 0;
-    for (int lane = 0; lane < simd::kVectorLanes; ++lane)
-        bits |= static_cast<uint32_t>(mask[lane] & 1) << lane;
-    return bits;
+    return laneBitsOfEveryLane(mask);
 #endif
 }
 
@@ -502,10 +503,10 @@ bool FlatTriangles::prepareLanes(const Ray* rays, int count, PacketLanes& lanes)
         storeLanes(__builtin_convertvector(roz * rdx - rox * rdz, FloatPart), lanes.moment[1] + part);
         storeLanes(__builtin_convertvector(rox * rdy - roy * rdx, FloatPart), lanes.moment[2] + part);
         // The masks without branches, which the unpredictable axes would mispredict.
-        lanes.filtered |= vectorLaneBits(valid) << part;
-        lanes.axisLanes[0] |= vectorLaneBits(valid & isX) << part;
-        lanes.axisLanes[1] |= vectorLaneBits(valid & isY) << part;
-        lanes.axisLanes[2] |= vectorLaneBits(valid & isZ) << part;
+        lanes.filtered |= laneBits(valid) << part;
+        lanes.axisLanes[0] |= laneBits(valid & isX) << part;
+        lanes.axisLanes[1] |= laneBits(valid & isY) << part;
+        lanes.axisLanes[2] |= laneBits(valid & isZ) << part;
     }
     // Lanes past count are not rays.
     const uint32_t real = count >= kPacketSize ? (1u << kPacketSize) - 1 : (1u << count) - 1;
@@ -772,10 +773,10 @@ void FlatTriangles::castPacket(const Ray* rays, int count, Hit* hits, uint8_t* f
             for (int lane = 0; lane < kPacketSize; ++lane)
                 if (best.index[lane] != PacketHits::kNone) open &= ~(1u << lane);
     }
+    // The records the scalar test fills from the same edge functions: fillHit's arithmetic, a register at a
+    // time (lanes without a hit divide by 0 and are not read).
+    alignas(64) double b1[kPacketSize], b2[kPacketSize];
     if constexpr (!AnyHit) {
-        // The records the scalar test fills from the same edge functions: fillHit's arithmetic, a register at
-        // a time (lanes without a hit divide by 0 and are not read).
-        alignas(64) double b1[kPacketSize], b2[kPacketSize];
         for (int part = 0; part < kPacketSize; part += simd::kVectorLanes) {
             simd::DoubleV v, w, det;
             loadLanes(best.v + part, v);
@@ -785,18 +786,17 @@ void FlatTriangles::castPacket(const Ray* rays, int count, Hit* hits, uint8_t* f
             storeLanes(v * inverseDet, b1 + part);
             storeLanes(w * inverseDet, b2 + part);
         }
-        for (int lane = 0; lane < count; ++lane) {
-            if (!(lanes.filtered >> lane & 1)) continue;
-            found[lane] = best.index[lane] != PacketHits::kNone;
+    }
+    for (int lane = 0; lane < count; ++lane) {
+        if (!(lanes.filtered >> lane & 1)) continue;
+        found[lane] = best.index[lane] != PacketHits::kNone;
+        if constexpr (!AnyHit) {
             if (!found[lane]) continue;
             hits[lane].t = best.t[lane];
             hits[lane].triangle = static_cast<uint32_t>(best.index[lane]);
             hits[lane].b1 = b1[lane];
             hits[lane].b2 = b2[lane];
         }
-    } else {
-        for (int lane = 0; lane < count; ++lane)
-            if (lanes.filtered >> lane & 1) found[lane] = best.index[lane] != PacketHits::kNone;
     }
 }
 
