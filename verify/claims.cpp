@@ -430,6 +430,22 @@ Judged claimRoundingDeparture(const RadiusRun& d, double alpha) {
     return j;
 }
 
+// log(measured CPU time per iteration / (9')) of a sweep member at mean rays n.
+Replicated timeModelError(const RenderRun& run, const ReplicatedSums& sums, double n) {
+    return combineIndexed({cpuPerIteration(run)}, sums.count(), [&](const std::vector<double>& x, int b) {
+        return std::log(x[0] / iterationTime(sums.at(b, n), run.lightPaths, n));  // [Eq. (9')]
+    });
+}
+
+// The mean measured variance over the mean (D) of the mask's pixels, (D) from the independent estimate with
+// the N_C(p) the render used [Eq. (D)].
+double noiseModelRatio(const RadiusRun& d, const RenderRun& run, const std::vector<char>& mask) {
+    double predicted = 0;
+    for (size_t p = 0; p < mask.size(); ++p)
+        if (mask[p]) predicted += predictPixel(d.checkCoeffs, p, run.lightPaths, run.cameraPaths[p]).total();
+    return maskedVariance(run, mask).value / (predicted / count(mask));
+}
+
 // Claim 3: the slope of log(measured mean sigma) on log (S) over the fractional sweep.
 Judged claimSweep(const RadiusRun& d, const Manifest& m, const ReplicatedSums& sums, double alpha) {
     std::vector<const RenderRun*> runs;
@@ -471,9 +487,14 @@ Judged claimSweep(const RadiusRun& d, const Manifest& m, const ReplicatedSums& s
     auto model = [&](size_t k) {
         return sigmaOfRays(sums.at(-1, m.fractionalSweep[k]), runs[k]->lightPaths, m.fractionalSweep[k]);
     };
-    for (size_t k = 0; k < members; ++k)
-        statistic += fmt("n_C=%g: %.3f vs (S') %.3f; ", m.fractionalSweep[k], inputs[k].value / last,
-                         model(k) / model(members - 1));
+    // Beside each ratio, its two factors' own departures: the noise from (D) and the time from (9').
+    for (size_t k = 0; k < members; ++k) {
+        const double n = m.fractionalSweep[k];
+        statistic +=
+            fmt("n_C=%g: %.3f vs (S') %.3f (noise/(D) %.3f, time/(9') %.3f); ", n, inputs[k].value / last,
+                model(k) / model(members - 1), noiseModelRatio(d, *runs[k], mask),
+                std::exp(timeModelError(*runs[k], sums, n).value));
+    }
     std::vector<double> values;
     for (const Replicated& r : inputs) values.push_back(r.value);
     statistic += fmt("slope on the paper's (S) without the fixed cost %.3f (tau_0 = %.3g s); ",
@@ -519,13 +540,6 @@ Judged claimWideOptimum(const RadiusRun& d, const ReplicatedSums& sums, double n
     j.statistic = fmt("n_C=%g, N_L*=%g: ", n, centre.lightPaths) + statistic + fmt("%d pixels", count(mask));
     j.why = "departures from the ratios (S) predicts with the fixed cost (S')";
     return j;
-}
-
-// log(measured CPU time per iteration / (9)) of a paper-rounded sweep member.
-Replicated timeModelError(const RenderRun& run, const ReplicatedSums& sums, double n) {
-    return combineIndexed({cpuPerIteration(run)}, sums.count(), [&](const std::vector<double>& x, int b) {
-        return std::log(x[0] / iterationTime(sums.at(b, n), run.lightPaths, n));  // [Eq. (9')]
-    });
 }
 
 Judged claimTimeModel(const RadiusRun& d, const Manifest& m, const ReplicatedSums& sums, double alpha) {
