@@ -63,9 +63,13 @@ public:
             __builtin_prefetch(&cellStart_[cells.buckets[index]]);
     }
     void prefetchPhotons(const Cells& cells) const {
-        // The first photon's tested part: 32 bytes aligned to 32, within one line.
-        for (int index = 0; index < cells.count; ++index)
-            __builtin_prefetch(&tested_[cellStart_[cells.buckets[index]]]);
+        // The first photon's tested part and its rest (read if it lies within the radius): 32 bytes aligned
+        // to 32 each, within one line.
+        for (int index = 0; index < cells.count; ++index) {
+            const uint32_t first = cellStart_[cells.buckets[index]];
+            __builtin_prefetch(&tested_[first]);
+            __builtin_prefetch(&rest_[first]);
+        }
     }
 
     // The stored photons, sorted by bucket.
