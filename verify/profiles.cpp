@@ -27,7 +27,6 @@ const std::vector<Profile>& profileTable() {
         paper.estimateIterations = 2560;
         paper.timingIterations = 32;
         paper.memberCpuSeconds = 240;
-        paper.maxIterations = 16384;
         paper.convergedCpuSeconds = 2400;
         paper.referenceSamples = 8192;
         return std::vector<Profile>{ci, standard, paper};

@@ -22,7 +22,9 @@ struct Profile {
     std::vector<double> fractionalSweep = {0.5, 1, 2, 5, 50};  // fractional allocation (claims 3, 5b)
     // The render set: each member gets about this much CPU time, as (2) predicts, in whole batches.
     double memberCpuSeconds = 6;
-    int minIterations = 128, maxIterations = 4096;  // >= 4 iterations in each of the 32 batches
+    // At least 4 iterations in each of the 32 batches. At most 16384, which bounds the records of a member with
+    // cheap iterations; 4096 before, which capped the ci profile's nc0.5 members below their budget.
+    int minIterations = 128, maxIterations = 16384;
     // The noise reference (a long render of the optimal rays) and the path tracer.
     double convergedCpuSeconds = 40;
     int referenceSamples = 2048;
