@@ -531,9 +531,14 @@ Judged claimWideOptimum(const RadiusRun& d, const ReplicatedSums& sums, double n
             });
         cells.push_back(estimateOf(departure));
         const TimingSums t = sums.at(-1, n);
-        statistic += fmt("N_L=%g: sigma/sigma* %.3f, (S') %.3f; ", variant->lightPaths,
-                         inputs[0].value / inputs[1].value,
-                         sigmaOfRays(t, variant->lightPaths, n) / sigmaOfRays(t, centre.lightPaths, n));
+        // Beside the ratio, its two factors' own departures at N_L and at N_L*, as claim 3 prints them.
+        statistic +=
+            fmt("N_L=%g: sigma/sigma* %.3f, (S') %.3f (noise/(D) %.3f vs %.3f, time/(9') %.3f vs %.3f); ",
+                variant->lightPaths, inputs[0].value / inputs[1].value,
+                sigmaOfRays(t, variant->lightPaths, n) / sigmaOfRays(t, centre.lightPaths, n),
+                noiseModelRatio(d, *variant, mask), noiseModelRatio(d, centre, mask),
+                std::exp(timeModelError(*variant, sums, n).value),
+                std::exp(timeModelError(centre, sums, n).value));
     }
     Judged j;
     j.decision = decideEvery(cells, claimSpec(id).band, alpha, nullptr);
