@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 #include <map>
+#include <regex>
 #include <string>
 #include <tuple>
 
@@ -177,6 +178,54 @@ TEST_CASE("verify: sigma 40 % lower at 3 N_L* fails 4a (n_C = 5) and 4b (n_C = 5
         const std::string id = std::string(name) == "nc5_nl_triple" ? "4a R=0.0083" : "4b R=0.0083";
         requireVerdicts(judge(run, std::string("break_") + name), {id});
     }
+}
+
+namespace {
+
+// The factors claim 4 prints for its 3 N_L* member at n_C = 50: noise/(D) and time/(9') there and at N_L*.
+struct PrintedFactors {
+    double noise = NAN, noiseAtOptimum = NAN, time = NAN, timeAtOptimum = NAN;
+};
+PrintedFactors factorsAtTriple(const Run& run, const std::string& name) {
+    const std::string out = folder(name);
+    bdpm::fixture::writeRun(run, out);
+    std::string statistic;
+    for (const bdpm::verify::ClaimResult& c : bdpm::verify::evaluateClaims(out).claims)
+        if (c.id == "4b") statistic = c.statistic;
+    INFO(statistic);
+    const std::regex entry(
+        R"(N_L=[0-9.e+]+: sigma/sigma\* [0-9.]+, \(S'\) [0-9.]+ \(noise/\(D\) ([0-9.]+) vs )"
+        R"(([0-9.]+), time/\(9'\) ([0-9.]+) vs ([0-9.]+)\))");
+    PrintedFactors factors;
+    // The second entry is the 3 N_L* member's.
+    int entries = 0;
+    for (auto it = std::sregex_iterator(statistic.begin(), statistic.end(), entry);
+         it != std::sregex_iterator(); ++it, ++entries)
+        factors = {std::stod((*it)[1]), std::stod((*it)[2]), std::stod((*it)[3]), std::stod((*it)[4])};
+    REQUIRE(entries == 2);
+    return factors;
+}
+
+}  // namespace
+
+TEST_CASE("verify: claim 4 puts a departure of the time and of the noise in the factor it came from",
+          "[verify]") {
+    // The fixture's times are exact and its variances fixed by seed, so scaling one member's time or variance
+    // scales its printed factor by the same amount. The tolerance 0.003 covers the two printed values'
+    // rounding to 3 decimals (0.0005 each, over values near 0.6-1.5).
+    const PrintedFactors consistent = factorsAtTriple(bdpm::fixture::makeRun({}), "factors_consistent");
+    Run slower = bdpm::fixture::makeRun({});
+    bdpm::fixture::scaleTime(first(slower).member("nc50_nl_triple"), 0.6);
+    const PrintedFactors timed = factorsAtTriple(slower, "factors_time");
+    CHECK(std::fabs(timed.time / consistent.time - 0.6) <= 0.003);
+    CHECK(timed.noise == consistent.noise);
+    CHECK(timed.timeAtOptimum == consistent.timeAtOptimum);
+    Run noisier = bdpm::fixture::makeRun({});
+    bdpm::fixture::scaleVariance(first(noisier).member("nc50_nl_triple"), 1.5);
+    const PrintedFactors noised = factorsAtTriple(noisier, "factors_noise");
+    CHECK(std::fabs(noised.noise / consistent.noise - 1.5) <= 0.003);
+    CHECK(noised.time == consistent.time);
+    CHECK(noised.noiseAtOptimum == consistent.noiseAtOptimum);
 }
 
 TEST_CASE("verify: an iteration 40 % slower than (9) at n_C = 20 fails 5a alone", "[verify]") {
