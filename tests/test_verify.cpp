@@ -214,18 +214,27 @@ TEST_CASE("verify: claim 4 puts a departure of the time and of the noise in the 
     // scales its printed factor by the same amount. The tolerance 0.003 covers the two printed values'
     // rounding to 3 decimals (0.0005 each, over values near 0.6-1.5).
     const PrintedFactors consistent = factorsAtTriple(bdpm::fixture::makeRun({}), "factors_consistent");
-    Run slower = bdpm::fixture::makeRun({});
-    bdpm::fixture::scaleTime(first(slower).member("nc50_nl_triple"), 0.6);
-    const PrintedFactors timed = factorsAtTriple(slower, "factors_time");
-    CHECK(std::fabs(timed.time / consistent.time - 0.6) <= 0.003);
-    CHECK(timed.noise == consistent.noise);
-    CHECK(timed.timeAtOptimum == consistent.timeAtOptimum);
-    Run noisier = bdpm::fixture::makeRun({});
-    bdpm::fixture::scaleVariance(first(noisier).member("nc50_nl_triple"), 1.5);
-    const PrintedFactors noised = factorsAtTriple(noisier, "factors_noise");
-    CHECK(std::fabs(noised.noise / consistent.noise - 1.5) <= 0.003);
-    CHECK(noised.time == consistent.time);
-    CHECK(noised.noiseAtOptimum == consistent.noiseAtOptimum);
+    struct Departure {
+        const char* name;
+        bool ofTime;  // the time scaled, or else the variance
+        double factor;
+    };
+    for (const Departure& departure :
+         {Departure{"factors_time", true, 0.6}, Departure{"factors_noise", false, 1.5}}) {
+        INFO(departure.name);
+        Run run = bdpm::fixture::makeRun({});
+        Member& triple = first(run).member("nc50_nl_triple");
+        if (departure.ofTime)
+            bdpm::fixture::scaleTime(triple, departure.factor);
+        else
+            bdpm::fixture::scaleVariance(triple, departure.factor);
+        const PrintedFactors moved = factorsAtTriple(run, departure.name);
+        const double ratio = departure.ofTime ? moved.time / consistent.time : moved.noise / consistent.noise;
+        CHECK(std::fabs(ratio - departure.factor) <= 0.003);
+        CHECK((departure.ofTime ? moved.noise == consistent.noise : moved.time == consistent.time));
+        CHECK(moved.noiseAtOptimum == consistent.noiseAtOptimum);
+        CHECK(moved.timeAtOptimum == consistent.timeAtOptimum);
+    }
 }
 
 TEST_CASE("verify: an iteration 40 % slower than (9) at n_C = 20 fails 5a alone", "[verify]") {
