@@ -430,7 +430,7 @@ Judged claimRoundingDeparture(const RadiusRun& d, double alpha) {
     return j;
 }
 
-// log(measured CPU time per iteration / (9')) of a sweep member at mean rays n.
+// log(measured CPU time per iteration / (9')) of a member rendered at mean rays n.
 Replicated timeModelError(const RenderRun& run, const ReplicatedSums& sums, double n) {
     return combineIndexed({cpuPerIteration(run)}, sums.count(), [&](const std::vector<double>& x, int b) {
         return std::log(x[0] / iterationTime(sums.at(b, n), run.lightPaths, n));  // [Eq. (9')]
@@ -521,6 +521,9 @@ Judged claimWideOptimum(const RadiusRun& d, const ReplicatedSums& sums, double n
         return nothingToJudge("fewer than 16 pixels with N_C >= 3 in all three");
     std::vector<Estimate> cells;
     std::string statistic;
+    // The two factors of sigma at N_L*, against which each variant's are printed.
+    const double centreNoise = noiseModelRatio(d, centre, mask);
+    const double centreTime = std::exp(timeModelError(centre, sums, n).value);
     for (const RenderRun* variant : {&third, &triple}) {
         const std::vector<Replicated> inputs = {meanSigma(*variant, mask), meanSigma(centre, mask)};
         const Replicated departure =
@@ -536,9 +539,8 @@ Judged claimWideOptimum(const RadiusRun& d, const ReplicatedSums& sums, double n
             fmt("N_L=%g: sigma/sigma* %.3f, (S') %.3f (noise/(D) %.3f vs %.3f, time/(9') %.3f vs %.3f); ",
                 variant->lightPaths, inputs[0].value / inputs[1].value,
                 sigmaOfRays(t, variant->lightPaths, n) / sigmaOfRays(t, centre.lightPaths, n),
-                noiseModelRatio(d, *variant, mask), noiseModelRatio(d, centre, mask),
-                std::exp(timeModelError(*variant, sums, n).value),
-                std::exp(timeModelError(centre, sums, n).value));
+                noiseModelRatio(d, *variant, mask), centreNoise,
+                std::exp(timeModelError(*variant, sums, n).value), centreTime);
     }
     Judged j;
     j.decision = decideEvery(cells, claimSpec(id).band, alpha, nullptr);
