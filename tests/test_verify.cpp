@@ -690,3 +690,51 @@ TEST_CASE("verify: the jackknife standard error of a mean is the standard error"
     for (double v : values) mean.leaveOut.push_back((total - v) / 31);
     CHECK(mean.standardError() == Approx(bdpm::verify::summarise(values).stderrOfMean).epsilon(1e-12));
 }
+
+TEST_CASE("verify: runs checked together pool every claim's cells: the mean, its se over sqrt 2, one rule",
+          "[verify]") {
+    // Two runs of the consistent experiment with different noise seeds, each judged alone and then pooled.
+    std::vector<std::string> outs;
+    std::vector<bdpm::verify::CheckResult> alone;
+    for (unsigned seed : {1u, 2u}) {
+        RunOptions options;
+        options.seed = seed;
+        outs.push_back(folder("pool_" + std::to_string(seed)));
+        bdpm::fixture::writeRun(bdpm::fixture::makeRun(options), outs.back());
+        alone.push_back(bdpm::verify::evaluateClaims(outs.back()));
+    }
+    const bdpm::verify::CheckResult pooled = bdpm::verify::evaluateClaims(outs);
+    REQUIRE(pooled.claims.size() == alone[0].claims.size());
+    CHECK(pooled.subClaims == alone[0].subClaims);
+    std::map<std::string, Verdict> verdicts;
+    for (size_t c = 0; c < pooled.claims.size(); ++c) {
+        const bdpm::verify::ClaimResult &p = pooled.claims[c], &a = alone[0].claims[c],
+                                        &b = alone[1].claims[c];
+        const std::string id = p.id + (p.where.empty() ? "" : " " + p.where);
+        INFO(id << ": " << p.statistic);
+        verdicts[id] = p.verdict;
+        // The claims decided on one cell: the pooled cell is the mean of the runs' and its se theirs over
+        // sqrt 2 (equal se's); arithmetic on doubles, so 1e-12.
+        const bool oneCell = id.rfind("3 ", 0) == 0 || id.rfind("2b ", 0) == 0 || id.rfind("7 ", 0) == 0 ||
+                             id.rfind("8a ", 0) == 0 || id.rfind("5b ", 0) == 0 || id.rfind("5c ", 0) == 0;
+        if (!oneCell) continue;
+        CHECK(p.estimate.value == Approx(0.5 * (a.estimate.value + b.estimate.value)).epsilon(1e-12));
+        CHECK(p.estimate.standardError ==
+              Approx(0.5 * std::hypot(a.estimate.standardError, b.estimate.standardError)).epsilon(1e-12));
+        CHECK(p.statistic.find("2 runs pooled") == 0);
+    }
+    // Both runs pass every claim they judge, and so does the pool; the skips stay skips.
+    requireVerdicts(verdicts, {});
+
+    // Runs that are not one experiment with independent seeds are input errors naming the second run.
+    bdpm::fixture::writeRun(bdpm::fixture::makeRun(RunOptions{}), folder("pool_same_seed"));
+    CHECK_THROWS_WITH(
+        bdpm::verify::evaluateClaims(std::vector<std::string>{outs[0], folder("pool_same_seed")}),
+        Catch::Contains("pool_same_seed/profile.json") && Catch::Contains("seed 1"));
+    RunOptions twoRadii;
+    twoRadii.twoRadii = true;
+    twoRadii.seed = 3;
+    bdpm::fixture::writeRun(bdpm::fixture::makeRun(twoRadii), folder("pool_other"));
+    CHECK_THROWS_AS(bdpm::verify::evaluateClaims(std::vector<std::string>{outs[0], folder("pool_other")}),
+                    bdpm::InputError);
+}

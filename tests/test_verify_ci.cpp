@@ -102,11 +102,14 @@ TEST_CASE("verify: the ci profile passes or skips every claim, and its report op
     const std::string command = "bash '" + std::string(BDPM_SOURCE_DIR) + "/verify/ci_check.sh' '" +
                                 std::string(BDPM_BINARY_DIR) + "' '" + out + "' > '" + out + ".log' 2>&1";
     const int status = std::system(command.c_str());
-    const std::string log = readText(out + ".log");
+    const std::string whole = readText(out + ".log");
+    // The verdicts that count are the last look's: the second look's, pooled, when there was one.
+    const size_t second = whole.find("== second look");
+    const std::string log = second == std::string::npos ? whole : whole.substr(second);
     // The verdicts that are not PASS or SKIP first, with their statistic and band lines: a CI log that keeps
     // only the head and tail of a long message still names them.
     INFO("not PASS or SKIP:\n" << verdictsNotPassing(log));
-    INFO(log);
+    INFO(whole);
     REQUIRE(WIFEXITED(status));
     // 0: every claim PASS or SKIP; 1: a claim FAILs and 3: one is UNDECIDED (its lines in the log say which
     // and why); 2: an output of bdpm missing, malformed or not what its role says; 4: a verifier bug.

@@ -403,7 +403,7 @@ void writeRun(const Run& run, const std::string& out) {
     Json manifest = Json::object();
     manifest["profile"] = "synthetic";
     manifest["scene"] = "synthetic";
-    manifest["seed"] = 1;
+    manifest["seed"] = static_cast<int>(run.options.seed);
     manifest["radii"] = Json(radii);
     manifest["paper_sweep"] = Json(std::vector<double>{5, 10, 20, 50});
     manifest["fractional_sweep"] = Json(std::vector<double>{0.5, 1, 2, 5, 50});

@@ -153,6 +153,7 @@ ClaimResult report(const std::string& id, const std::string& where, const Judged
                    fmt("; PASSes with 90 %% probability when it lies inside by %.3g", d.passableWithin);
     result.statistic +=
         fmt(" [estimate %.4g, se %.3g, fail t %.2f]", d.estimate.value, d.estimate.standardError, d.failT);
+    result.estimate = d.estimate;
     result.why = d.verdict == Verdict::Pass ? "holds: the interval lies inside the band. " + judged.why
                  : d.verdict == Verdict::Fail
                      ? "does not hold: the interval lies outside the band. " + judged.why
@@ -888,27 +889,27 @@ Judged claimObjectiveWins(const RadiusRun& d, const std::string& id, double alph
     return j;
 }
 
-}  // namespace
+// One sub-claim as judged on one run folder, before its texts are made.
+struct JudgedClaim {
+    std::string id, where;
+    Judged judged;
+    bool logScale = false;
+};
 
-CheckResult evaluateClaims(const std::string& out) {
-    const Manifest manifest = loadManifest(out);
+// Every sub-claim of one run folder, in the table's order; alpha is the profile's Bonferroni level.
+std::vector<JudgedClaim> judgeRun(const std::string& out, const Manifest& manifest, double alpha) {
     std::vector<RadiusRun> radii;
     std::vector<ReplicatedSums> sums;
     for (double r : manifest.radii) {
         radii.push_back(loadRadius(out, manifest, r));
         sums.push_back(remeasuredSums(radii.back()));
     }
-    CheckResult result;
-    // Every sub-claim but 6 per radius, and 6 once with two radii: the count is the profile's, not the
-    // data's.
-    const int perRadius = static_cast<int>(claimTable().size()) - 1;
-    result.subClaims = perRadius * static_cast<int>(radii.size()) + (radii.size() >= 2 ? 1 : 0);
-    const double alpha = result.alphaPerClaim = kFamilyAlpha / result.subClaims;
+    std::vector<JudgedClaim> claims;
     for (size_t k = 0; k < radii.size(); ++k) {
         const RadiusRun& d = radii[k];
         const std::string where = fmt("R=%g", d.radius);
         auto add = [&](const std::string& id, const Judged& judged, bool logScale) {
-            result.claims.push_back(report(id, where, judged, logScale));
+            claims.push_back({id, where, judged, logScale});
         };
         add("1a", claimPredictionCells(d, manifest, 0, "1a", alpha), true);
         add("1b", claimPredictionCells(d, manifest, 1, "1b", alpha), true);
@@ -928,7 +929,90 @@ CheckResult evaluateClaims(const std::string& out) {
         add("8b", claimSmallBoxBelow(d, manifest, alpha), true);
         for (const char* id : {"9a", "9b", "9c"}) add(id, claimObjectiveWins(d, id, alpha), true);
     }
-    result.claims.push_back(report("6", "", claimSmallRadius(radii, sums, manifest, alpha), true));
+    claims.push_back({"6", "", claimSmallRadius(radii, sums, manifest, alpha), true});
+    return claims;
+}
+
+// One sub-claim over several runs: every cell's estimates pooled (pooledMean) and decided by the one run's
+// rule at the same alpha. A sub-claim that a run skipped, had nothing to judge in or judged on other cells
+// keeps the first run's verdict.
+Judged pooledClaim(const std::vector<const Judged*>& runs, const std::string& id, double alpha) {
+    const Judged& first = *runs.front();
+    bool allSkipped = true, poolable = true;
+    for (const Judged* run : runs) {
+        allSkipped = allSkipped && run->skipped;
+        poolable = poolable && !run->skipped && !run->empty && !run->decision.cells.empty() &&
+                   run->decision.cells.size() == first.decision.cells.size();
+    }
+    if (allSkipped) return first;
+    if (!poolable) {
+        Judged kept = first;
+        kept.statistic = "not pooled (a run skipped it, judged nothing or other cells); the first run's: " +
+                         first.statistic;
+        return kept;
+    }
+    std::vector<Estimate> cells;
+    for (size_t c = 0; c < first.decision.cells.size(); ++c) {
+        std::vector<Estimate> perRun;
+        for (const Judged* run : runs) perRun.push_back(run->decision.cells[c]);
+        cells.push_back(pooledMean(perRun));
+    }
+    Judged j = first;
+    j.decision = decideEvery(cells, claimSpec(id).band, alpha, nullptr);
+    j.statistic = fmt("%zu runs pooled, each run's reported cell:", runs.size());
+    for (const Judged* run : runs)
+        j.statistic += fmt(" [estimate %.4g, se %.3g]", run->decision.estimate.value,
+                           run->decision.estimate.standardError);
+    j.statistic += "; the first run's: " + first.statistic;
+    return j;
+}
+
+// The manifests of runs to pool must describe one experiment with different seeds.
+void requireOneExperiment(const std::vector<std::string>& outs, const std::vector<Manifest>& manifests) {
+    const Manifest& first = manifests.front();
+    for (size_t k = 1; k < manifests.size(); ++k) {
+        const Manifest& m = manifests[k];
+        const std::string path = outs[k] + "/" + kManifest;
+        if (m.profile != first.profile || m.scene != first.scene || m.radii != first.radii ||
+            m.paperSweep != first.paperSweep || m.fractionalSweep != first.fractionalSweep ||
+            m.eps != first.eps)
+            throw InputError(path, 0,
+                             "not the experiment of " + outs[0] + " (profile '" + m.profile + "' vs '" +
+                                 first.profile + "', scene, radii, sweeps and eps must match)");
+        for (size_t j = 0; j < k; ++j)
+            if (manifests[j].seed == m.seed)
+                throw InputError(path, 0,
+                                 fmt("seed %u is also the seed of ", m.seed) + outs[j] +
+                                     ": pooled runs must be independent");
+    }
+}
+
+}  // namespace
+
+CheckResult evaluateClaims(const std::string& out) { return evaluateClaims(std::vector<std::string>{out}); }
+
+CheckResult evaluateClaims(const std::vector<std::string>& outs) {
+    if (outs.empty()) throw std::logic_error("evaluateClaims: needs a run folder");
+    std::vector<Manifest> manifests;
+    for (const std::string& out : outs) manifests.push_back(loadManifest(out));
+    requireOneExperiment(outs, manifests);
+    CheckResult result;
+    // Every sub-claim but 6 per radius, and 6 once with two radii: the count is the profile's, not the
+    // data's.
+    const int perRadius = static_cast<int>(claimTable().size()) - 1;
+    const size_t radii = manifests.front().radii.size();
+    result.subClaims = perRadius * static_cast<int>(radii) + (radii >= 2 ? 1 : 0);
+    const double alpha = result.alphaPerClaim = kFamilyAlpha / result.subClaims;
+    std::vector<std::vector<JudgedClaim>> runs;
+    for (size_t k = 0; k < outs.size(); ++k) runs.push_back(judgeRun(outs[k], manifests[k], alpha));
+    for (size_t c = 0; c < runs.front().size(); ++c) {
+        const JudgedClaim& claim = runs.front()[c];
+        std::vector<const Judged*> judged;
+        for (const std::vector<JudgedClaim>& run : runs) judged.push_back(&run[c].judged);
+        result.claims.push_back(report(claim.id, claim.where,
+                                       runs.size() == 1 ? claim.judged : pooledClaim(judged, claim.id, alpha),
+                                       claim.logScale));
+    }
     return result;
 }
 

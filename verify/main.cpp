@@ -33,12 +33,14 @@ const char* kUsage =
     "usage: bdpm-verify run --profile {ci,default,paper} SCENE OUT [--seed S] [--bdpm PATH]\n"
     "                       [--direct shadow|photons] [--smooth R] [--smooth-tolerance K]\n"
     "                       [--pipeline paths|wavefront]\n"
-    "       bdpm-verify check OUT\n"
+    "       bdpm-verify check OUT [OUT2 ...]\n"
     "       bdpm-verify report OUT\n"
     "check prints one line per sub-claim (PASS, FAIL, UNDECIDED or SKIP, the statistic, the band, the "
     "power)\n"
     "and exits 0 when every sub-claim is PASS or SKIP, 1 when one FAILs, 3 when none FAILs but one is\n"
-    "UNDECIDED, 2 when an input is missing, malformed or not what its role says, 4 on an internal error.\n";
+    "UNDECIDED, 2 when an input is missing, malformed or not what its role says, 4 on an internal error.\n"
+    "With several OUT (runs of one profile and scene with different seeds) each sub-claim is judged on\n"
+    "their estimates pooled: the second look of paper_notes.md 5.1.\n";
 
 // bdpm next to this executable unless --bdpm is given.
 std::string defaultBdpm() {
@@ -49,8 +51,8 @@ std::string defaultBdpm() {
     return self.substr(0, self.rfind('/') + 1) + "bdpm";
 }
 
-int check(const std::string& out) {
-    const bdpm::verify::CheckResult result = bdpm::verify::evaluateClaims(out);
+int check(const std::vector<std::string>& outs) {
+    const bdpm::verify::CheckResult result = bdpm::verify::evaluateClaims(outs);
     for (const bdpm::verify::ClaimResult& c : result.claims)
         std::cout << bdpm::verify::verdictName(c.verdict) << "  " << c.id
                   << (c.where.empty() ? "" : " " + c.where) << "  " << c.title
@@ -114,7 +116,7 @@ int main(int argc, char** argv) {
                 chosen.smoothTolerance = numberOption("--smooth-tolerance", smoothTolerance);
             return bdpm::verify::runExperiment(chosen, positional[0], positional[1], bdpmPath, seed);
         }
-        if (command == "check" && positional.size() == 1) return check(positional[0]);
+        if (command == "check" && !positional.empty()) return check(positional);
         if (command == "report" && positional.size() == 1) {
             bdpm::verify::writeReport(positional[0]);
             std::cout << "bdpm-verify: wrote " << positional[0] << "/report.html" << std::endl;

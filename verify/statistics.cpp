@@ -94,6 +94,7 @@ const char* verdictName(Verdict verdict) {
 Decision decide(const Estimate& estimate, const Band& band, double alpha) {
     Decision decision;
     decision.estimate = estimate;
+    decision.cells = {estimate};
     decision.failT = studentQuantile(1 - alpha / 2, estimate.dof);
     const double s = estimate.standardError;
     decision.detectableBeyond = (decision.failT + kPowerZ) * s;
@@ -135,7 +136,23 @@ Decision decideEvery(const std::vector<Estimate>& cells, const Band& band, doubl
         }
     }
     result.verdict = anyFail ? Verdict::Fail : allPass ? Verdict::Pass : Verdict::Undecided;
+    result.cells = cells;
     return result;
+}
+
+Estimate pooledMean(const std::vector<Estimate>& runs) {
+    if (runs.empty()) throw std::logic_error("pooledMean: needs at least one estimate");
+    const double n = static_cast<double>(runs.size());
+    Estimate pooled;
+    double squares = 0;
+    pooled.dof = 0;
+    for (const Estimate& run : runs) {
+        pooled.value += run.value / n;
+        squares += run.standardError * run.standardError;
+        pooled.dof += run.dof;
+    }
+    pooled.standardError = std::sqrt(squares) / n;
+    return pooled;
 }
 
 }  // namespace bdpm::verify

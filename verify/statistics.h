@@ -76,7 +76,8 @@ constexpr double kPassZ = 1.6448536269514722;   // one-sided 95 %
 constexpr double kPowerZ = 1.2815515655446004;  // one-sided 90 %
 struct Decision {
     Verdict verdict = Verdict::Undecided;
-    Estimate estimate;
+    Estimate estimate;            // the reported cell's
+    std::vector<Estimate> cells;  // every cell judged (one for decide)
     double failT = 0;
     double detectableBeyond = 0;  // (failT + kPowerZ) s
     double passableWithin = 0;    // (kPassZ + kPowerZ) s
@@ -85,5 +86,9 @@ Decision decide(const Estimate& estimate, const Band& band, double alpha);
 // Several cells that must all hold: FAIL when one cell FAILs at alpha / cells, PASS when every cell PASSes,
 // else UNDECIDED; the reported estimate is the cell furthest from the band's inside. Empty: UNDECIDED.
 Decision decideEvery(const std::vector<Estimate>& cells, const Band& band, double alpha, size_t* worstCell);
+
+// Independent runs' estimates of one quantity as one: the mean, its standard error sqrt(sum s_i^2) / n and
+// the runs' degrees of freedom summed. Throws std::logic_error for no estimates.
+Estimate pooledMean(const std::vector<Estimate>& runs);
 
 }  // namespace bdpm::verify
