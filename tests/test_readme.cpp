@@ -73,9 +73,10 @@ TEST_CASE("readme: the output table lists exactly the schema's channels of every
         REQUIRE(rows.size() == 1);
         CHECK(readmeChannels(rows[0]) == asSet(declared));
     }
-    // The batch count the README states in words is the schema's.
-    const std::string batchRow =
-        "floor(" + std::to_string(schema::kVarianceBatches) + " frac(k / golden ratio))";
+    // The batch count and block the README states in words are the schema's.
+    const std::string batchRow = "block k / " + std::to_string(schema::kVarianceBatches) +
+                                 " of iterations is dealt to the " +
+                                 std::to_string(schema::kVarianceBatches) + " batches";
     CHECK(readText(kReadme).find(batchRow) != std::string::npos);
 }
 

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "ref/io/run_schema.h"
+#include "ref/render/render_outputs.h"
 #include "tests/render_test_support.h"
 
 using namespace bdpm;
@@ -231,4 +233,37 @@ TEST_CASE("Phase CPU times are measured and never exceed the phases' wall times"
         CHECK(record.lightSeconds + record.cameraSeconds + record.mergeSeconds <=
               record.wallSeconds + kSlack);
     }
+}
+
+TEST_CASE("A fractionally allocated render's batch variances average to its variance", "[render][variance]") {
+    // 0.29 camera paths per pixel and iteration by fractional allocation: each batch's per-path variance is
+    // over the render's mean paths, as `variance`, so the batches estimate the same D(p) and their mean over
+    // pixels and batches matches the whole render's. Dividing by each batch's own paths would weigh a batch
+    // with few of a pixel's paths by their inverse (+9 % at the 11.6 paths per pixel and batch here, more
+    // where the batches and the allocation line up). The tolerance: 4 standard errors of the mean of the 32
+    // batches' ratios (their spread measured here; fixed seed). Each pixel's batches over its own variance,
+    // on the closed sphere, so that no pixel's noise outweighs the rest.
+    const Scene scene = loadScene("sphere_analytic.scene", 16, 16);
+    const SceneGeometry geometry(scene);
+    RenderSettings settings = uniformSettings(scene, 200, 0.29, 0.05, 1, 7);
+    settings.directLight = DirectLight::NextEvent;
+    settings.rounding = RoundingRule::Fractional;
+    const int iterations = 32 * 40;
+    const PixelAccumulators pixels = renderBdpm(geometry, settings, iterations, 2);
+    const ExrImage image =
+        renderImage(scene, settings, pixels, iterations, std::vector<int>(scene.pixelCount(), 0));
+    const std::vector<float>& variance = image.channels.at(run_schema::channel::kVariance);
+    RunningStats batchRatio;
+    for (int b = 0; b < run_schema::kVarianceBatches; ++b) {
+        const std::vector<float>& batch = image.channels.at(run_schema::channel::varianceBatch(b));
+        double sum = 0;
+        for (size_t p = 0; p < batch.size(); ++p) {
+            REQUIRE(variance[p] > 0);
+            sum += batch[p] / variance[p];
+        }
+        batchRatio.add(sum / static_cast<double>(batch.size()));
+    }
+    INFO("mean batch / whole " << batchRatio.mean() << ", se " << batchRatio.standardError());
+    CHECK(std::abs(batchRatio.mean() - 1) < 4 * batchRatio.standardError());
+    CHECK(batchRatio.standardError() < 0.02);
 }

@@ -3,6 +3,7 @@
 // script, bdpm-verify) that uses the schema finds what it asks for.
 #include <algorithm>
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <set>
 #include <string>
 #include <vector>
@@ -10,6 +11,7 @@
 #include "ref/io/exr_io.h"
 #include "ref/io/json.h"
 #include "ref/io/run_schema.h"
+#include "ref/optimiser/ray_rounding.h"
 #include "ref/render/render_json.h"
 #include "tests/cli_test_support.h"
 #include "tests/render_test_support.h"
@@ -167,4 +169,46 @@ TEST_CASE("schema: the renderer's records, parameters and option names", "[schem
     requireSameNames(keysOf(parameters), declared, "run parameters");
     CHECK(parameters.at(schema::key::kRadius).number() == 0.01 * scene.sceneSize());
     CHECK(parameters.at(schema::key::kMeanCameraRaysTarget).number() == 2);
+}
+
+TEST_CASE("schema: every variance batch holds K/32 iterations within one", "[schema]") {
+    std::vector<int> held(schema::kVarianceBatches, 0);
+    for (int k = 0; k < 5000; ++k) {
+        const int batch = schema::varianceBatchOf(k);
+        REQUIRE(batch >= 0);
+        REQUIRE(batch < schema::kVarianceBatches);
+        ++held[batch];
+        const auto [fewest, most] = std::minmax_element(held.begin(), held.end());
+        INFO("after " << k + 1 << " iterations");
+        REQUIRE(*most - *fewest <= 1);
+    }
+}
+
+TEST_CASE("schema: a fractionally allocated pixel's camera paths fall on the variance batches at random",
+          "[schema]") {
+    // The per-pixel counts of fractional allocation (a Beatty sequence in k) over the ci profile's 10144
+    // iterations of nc0.5_frac, for fractional parts that lie near multiples of the golden ratio (0.2918 ~
+    // frac(-6 phi): with the old batch floor(32 frac(k phi)) its pixel had no path in 15 of the 32 batches)
+    // and others. The paths per batch are then multinomial with equal cells; their chi-square on 31 degrees
+    // of freedom exceeds 75 with probability 1.4e-5 (13 fractions x 4 phases: family rate 7e-4). The old
+    // assignment gave chi-square in the thousands for 0.2918.
+    const int iterations = 10144;
+    for (double fraction :
+         {0.05, 0.1, 0.2361, 0.2918, 0.3, 0.382, 0.4721, 0.5, 0.618, 0.7082, 0.75, 0.9, 1.382})
+        for (uint64_t pixel : {3u, 17u, 1390u, 4000u}) {
+            std::vector<double> paths(schema::kVarianceBatches, 0.0);
+            double total = 0;
+            for (int k = 0; k < iterations; ++k) {
+                const double count = fractionalAllocation(fraction, 1004, k, pixel);
+                paths[schema::varianceBatchOf(k)] += count - std::floor(fraction);
+                total += count - std::floor(fraction);
+            }
+            double chiSquare = 0;
+            const double expected = total / schema::kVarianceBatches;
+            for (double n : paths) chiSquare += (n - expected) * (n - expected) / expected;
+            INFO("fraction " << fraction << " pixel " << pixel << ": paths per batch "
+                             << *std::min_element(paths.begin(), paths.end()) << " .. "
+                             << *std::max_element(paths.begin(), paths.end()));
+            CHECK(chiSquare < 75);
+        }
 }

@@ -1,6 +1,39 @@
 #include "ref/io/run_schema.h"
 
+#include <array>
+#include <cstdint>
+#include <utility>
+
 namespace bdpm::run_schema {
+
+namespace {
+
+// splitmix64's output function.
+uint64_t mixBits(uint64_t z) {
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+// The block's permutation: position in the block -> batch.
+std::array<int, kVarianceBatches> blockPermutation(long long block) {
+    std::array<int, kVarianceBatches> batchAt;
+    for (int j = 0; j < kVarianceBatches; ++j) batchAt[j] = j;
+    uint64_t state = mixBits(static_cast<uint64_t>(block) ^ 0x5ca1ab1e0ddba11ULL);
+    for (int j = kVarianceBatches - 1; j > 0; --j) {
+        state += 0x9e3779b97f4a7c15ULL;
+        // Lemire's multiply-shift: uniform on [0, j] up to 2^-32.
+        const uint64_t pick = ((mixBits(state) >> 32) * static_cast<uint64_t>(j + 1)) >> 32;
+        std::swap(batchAt[j], batchAt[pick]);
+    }
+    return batchAt;
+}
+
+}  // namespace
+
+int varianceBatchOf(long long iteration) {
+    return blockPermutation(iteration / kVarianceBatches)[iteration % kVarianceBatches];
+}
 
 std::string file::rankFolder(int rank) { return "rank" + std::to_string(rank); }
 

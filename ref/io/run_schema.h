@@ -14,14 +14,13 @@ namespace bdpm::run_schema {
 // 32 keeps Student's t within 10 % of the normal at the verifier's Bonferroni-corrected levels (t_31 = 3.9
 // against z = 3.5 at 5e-4).
 inline constexpr int kVarianceBatches = 32;
-// floor(32 frac(k / golden ratio)): after K iterations every batch holds K/32 of them within two, and unlike
-// k mod 32 it never lines up with the period of a fractional allocation of N_C(p) (a pixel with 1/32 of a
-// ray per iteration would put all its camera paths into one batch of k mod 32).
-inline int varianceBatchOf(long long iteration) {
-    const double position = static_cast<double>(iteration) * 0.61803398874989484820;
-    return static_cast<int>((position - static_cast<double>(static_cast<long long>(position))) *
-                            kVarianceBatches);
-}
+// Iterations in blocks of 32 (k / 32), each block's 32 iterations dealt to the 32 batches by its own
+// permutation (Fisher-Yates on a splitmix64 stream of the block index, no seed: a property of the schema).
+// After K iterations every batch holds K/32 of them within one, and a pixel's camera paths fall on the
+// batches at random whatever pattern its N_C(p) follows across iterations. Until stop 26 the batch was
+// floor(32 frac(k / golden ratio)), which lined up with fractional allocation's Beatty sequence: a pixel with
+// 0.29 rays per iteration had no paths in 15 of the 32 batches and 4 in two others (paper_notes.md 5.4).
+int varianceBatchOf(long long iteration);
 
 // File names inside an output folder.
 namespace file {
@@ -83,7 +82,8 @@ inline constexpr char kVariancePaper[] = "D_paper";               // (D') with A
 inline constexpr char kVariancePaperExactA[] = "D_paper_exactA";  // (D') with A = V - B - C
 inline constexpr char kVarianceNoLightTerm[] = "D_4";             // (4)
 
-// "variance_batch<b>": the variance of the iterations k with varianceBatchOf(k) = b.
+// "variance_batch<b>": kVariance over the iterations k with varianceBatchOf(k) = b: their per-path variance
+// over the render's mean camera paths per iteration.
 std::string varianceBatch(int batch);
 // checkpoints.exr: "mean_at_<n>", the image after n iterations.
 std::string checkpointMean(int iterations);

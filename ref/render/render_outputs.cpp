@@ -12,13 +12,6 @@ void addChannel(ExrImage& image, const std::string& name, const std::vector<doub
     image.channels[name].assign(values.begin(), values.end());
 }
 
-// Iterations of batch b among the first `iterationsDone`.
-int batchIterations(int batch, int iterationsDone) {
-    int count = 0;
-    for (int k = 0; k < iterationsDone; ++k) count += run_schema::varianceBatchOf(k) == batch;
-    return count;
-}
-
 }  // namespace
 
 std::vector<double> iterationVariance(const std::vector<WeightedRunningStats>& pathEstimate,
@@ -53,15 +46,12 @@ ExrImage renderImage(const Scene& scene, const RenderSettings& settings, const P
     addChannel(image, run_schema::channel::kCameraPathsTarget, settings.cameraRays);
     addChannel(image, run_schema::channel::kIterations, iterationsCounted);
     for (int batch = 0; batch < run_schema::kVarianceBatches; ++batch) {
-        // Each batch's variance over the camera paths it had per iteration of the batch.
-        const int count = batchIterations(batch, iterationsDone);
+        // Each batch's per-path variance over the render's mean paths per iteration, as `variance`: the
+        // batch's own mean paths would weigh a batch that drew few of a pixel's paths by their inverse.
         const auto first = pixels.batchEstimate.begin() + static_cast<std::ptrdiff_t>(batch) * pixelCount;
         const std::vector<WeightedRunningStats> batchStats(first, first + pixelCount);
-        std::vector<double> batchPaths(pixelCount, 0.0);
-        for (int p = 0; p < pixelCount; ++p)
-            if (count > 0) batchPaths[p] = batchStats[p].weightSum() / count;
         addChannel(image, run_schema::channel::varianceBatch(batch),
-                   iterationVariance(batchStats, batchPaths));
+                   iterationVariance(batchStats, meanPaths));
     }
     if (settings.timePixels) {
         addChannel(image, run_schema::channel::kCameraTime, cameraTime);
