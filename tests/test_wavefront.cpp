@@ -161,6 +161,8 @@ TEST_CASE("camera time per pixel: the job's measured time shared out by counted 
 
 namespace {
 
+constexpr int kTimedIterations = 24;
+
 // The camera time of `other`'s rays that the t_C(p) maps of `measured` predict, over the time they take:
 // sum_p N'(p) t_C(p) / measured T_C, both renderers run iteration by iteration on one thread.
 double predictedOverMeasuredCameraTime(const SceneGeometry& geometry, const RenderSettings& measured,
@@ -168,7 +170,7 @@ double predictedOverMeasuredCameraTime(const SceneGeometry& geometry, const Rend
     ThreadPool pool(1);
     BdpmRenderer timed(geometry, measured, pool), predicted(geometry, other, pool);
     double measuredTime = 0;
-    for (int iteration = 0; iteration < 6; ++iteration) {
+    for (int iteration = 0; iteration < kTimedIterations; ++iteration) {
         timed.renderIteration(iteration);
         measuredTime += predicted.renderIteration(iteration).cameraCpuSeconds;
     }
@@ -194,7 +196,8 @@ TEST_CASE("camera time per pixel: maps from one camera map predict the camera ti
     // So the counted maps must predict within 25 % (a sanity bound for a shared machine; a t_C that ignored
     // the rays a pixel casts would predict 0.44 of the measured time, and one that fell on a job's first
     // pixel kPixelsPerJob = 512 times more) and at least as well as the clocked maps, with 10 % to spare for
-    // the noise of the 6 iterations.
+    // the noise of the iterations. With 6 iterations the counted maps read 1.27 once in 30 runs beside a
+    // 2-thread load (stop 26); with 24, 0.91-1.04 alone and 0.94-1.09 beside the load over 30 runs each.
     const Scene scene = loadScene("cornell_paper.scene", 64, 32);
     const SceneGeometry geometry(scene);
     RenderSettings measured = uniformSettings(scene, 4000, 1, 0.02, 1, 18);
