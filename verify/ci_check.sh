@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # CTest entry: the ci profile end to end (run + check + report), with the declared second look
-# (paper_notes.md 5.1): when the first run leaves a claim UNDECIDED and none FAILs, a second run with its own
-# seed, and the verdicts of the two pooled. Args: BUILD_DIR OUT.
+# (paper_notes.md 5.2, "The second look"): when the first run leaves a claim UNDECIDED and none FAILs, a
+# second run with its own seed, and the verdicts of the two pooled. Args: BUILD_DIR OUT.
 set -euo pipefail
 BUILD_DIR=${1:?usage: ci_check.sh BUILD_DIR OUT}
 OUT=${2:?usage: ci_check.sh BUILD_DIR OUT}

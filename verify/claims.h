@@ -30,7 +30,7 @@ struct CheckResult {
 CheckResult evaluateClaims(const std::string& out);
 // Independent runs of one experiment (profile, scene, radii, sweeps and eps alike, seeds different) judged as
 // one: each sub-claim's estimates, cell by cell, pooled across the runs (pooledMean) and decided by the one
-// run's rule at the same alpha (paper_notes.md 5.1, "The second look"). Throws InputError naming a run's
+// run's rule at the same alpha (paper_notes.md 5.2, "The second look"). Throws InputError naming a run's
 // profile.json when the runs are not one experiment.
 CheckResult evaluateClaims(const std::vector<std::string>& outs);
 

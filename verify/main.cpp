@@ -40,7 +40,7 @@ const char* kUsage =
     "and exits 0 when every sub-claim is PASS or SKIP, 1 when one FAILs, 3 when none FAILs but one is\n"
     "UNDECIDED, 2 when an input is missing, malformed or not what its role says, 4 on an internal error.\n"
     "With several OUT (runs of one profile and scene with different seeds) each sub-claim is judged on\n"
-    "their estimates pooled: the second look of paper_notes.md 5.1.\n";
+    "their estimates pooled: the second look of paper_notes.md 5.2.\n";
 
 // bdpm next to this executable unless --bdpm is given.
 std::string defaultBdpm() {
