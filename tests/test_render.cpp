@@ -239,10 +239,10 @@ TEST_CASE("A fractionally allocated render's batch variances average to its vari
     // 0.29 camera paths per pixel and iteration by fractional allocation: each batch's per-path variance is
     // over the render's mean paths, as `variance`, so the batches estimate the same D(p) and their mean over
     // pixels and batches matches the whole render's. Dividing by each batch's own paths would weigh a batch
-    // with few of a pixel's paths by their inverse (+9 % at the 11.6 paths per pixel and batch here, more
-    // where the batches and the allocation line up). The tolerance: 4 standard errors of the mean of the 32
-    // batches' ratios (their spread measured here; fixed seed). Each pixel's batches over its own variance,
-    // on the closed sphere, so that no pixel's noise outweighs the rest.
+    // with few of a pixel's paths by their inverse (1.055, se 0.009, here at 11.6 paths per pixel and batch,
+    // more where the batches and the allocation line up). The tolerance: 4 standard errors of the mean of the
+    // 32 batches' ratios (their spread measured here; fixed seed). Each pixel's batches over its own
+    // variance, on the closed sphere, so that no pixel's noise outweighs the rest.
     const Scene scene = loadScene("sphere_analytic.scene", 16, 16);
     const SceneGeometry geometry(scene);
     RenderSettings settings = uniformSettings(scene, 200, 0.29, 0.05, 1, 7);

@@ -189,9 +189,9 @@ TEST_CASE("schema: a fractionally allocated pixel's camera paths fall on the var
     // The per-pixel counts of fractional allocation (a Beatty sequence in k) over the ci profile's 10144
     // iterations of nc0.5_frac, for fractional parts that lie near multiples of the golden ratio (0.2918 ~
     // frac(-6 phi): with the old batch floor(32 frac(k phi)) its pixel had no path in 15 of the 32 batches)
-    // and others. The paths per batch are then multinomial with equal cells; their chi-square on 31 degrees
-    // of freedom exceeds 75 with probability 1.4e-5 (13 fractions x 4 phases: family rate 7e-4). The old
-    // assignment gave chi-square in the thousands for 0.2918.
+    // and others. The paths per batch are then at most as spread as multinomial with equal cells, whose
+    // chi-square on 31 degrees of freedom exceeds 75 with probability about 2e-5 (13 fractions x 4 pixels,
+    // each with its own phase: family rate 1e-3). The old assignment put 0 to 317 paths in a batch.
     const int iterations = 10144;
     for (double fraction :
          {0.05, 0.1, 0.2361, 0.2918, 0.3, 0.382, 0.4721, 0.5, 0.618, 0.7082, 0.75, 0.9, 1.382})
