@@ -14,9 +14,11 @@
 #include "ref/io/exr_io.h"
 #include "ref/io/json.h"
 #include "ref/io/run_schema.h"
+#include "tests/cli_test_support.h"
 #include "tests/verify_fixture.h"
 #include "verify/claims.h"
 #include "verify/layout.h"
+#include "verify/report.h"
 #include "verify/statistics.h"
 
 namespace {
@@ -725,6 +727,11 @@ TEST_CASE("verify: runs checked together pool every claim's cells: the mean, its
     }
     // Both runs pass every claim they judge, and so does the pool; the skips stay skips.
     requireVerdicts(verdicts, {});
+    // The report of the two shows the pooled verdicts and says which runs it pooled.
+    bdpm::verify::writeReport(outs);
+    const std::string html = bdpm::test::readText(outs[0] + "/report.html");
+    CHECK(html.find("runs of seed 2") != std::string::npos);
+    CHECK(html.find("2 runs pooled") != std::string::npos);
 
     // Runs that are not one experiment with independent seeds are input errors naming the second run.
     bdpm::fixture::writeRun(bdpm::fixture::makeRun(RunOptions{}), folder("pool_same_seed"));

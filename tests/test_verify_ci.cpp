@@ -1,6 +1,7 @@
 // The CI gate: the verifier's ci profile on the paper's Cornell box, end to end, passes every claim of the
-// paper and its report opens. Registered in CMakeLists.txt as its own serial CTest (it measures iteration
-// times); `make verify-seeds` runs the same profile with five seeds.
+// paper and its report opens, through scripts/run_experiment.sh as `make verify-ci` runs it (with its second
+// look). Registered in CMakeLists.txt as its own serial CTest (it measures iteration times); `make
+// verify-seeds` runs the same profile, one look per seed, on many seeds.
 #include <sys/wait.h>
 
 #include <catch2/catch.hpp>
@@ -11,14 +12,11 @@
 #include <string>
 #include <vector>
 
+#include "tests/cli_test_support.h"
+
 namespace {
 
-std::string readText(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::ostringstream text;
-    text << in.rdbuf();
-    return text.str();
-}
+using bdpm::test::readText;
 
 std::vector<uint8_t> decodeBase64(const std::string& text) {
     std::vector<uint8_t> bytes;
@@ -99,8 +97,10 @@ std::string verdictsNotPassing(const std::string& log) {
 
 TEST_CASE("verify: the ci profile passes or skips every claim, and its report opens", "[verify][ci]") {
     const std::string out = std::string(BDPM_BINARY_DIR) + "/verify_ci_profile";
-    const std::string command = "bash '" + std::string(BDPM_SOURCE_DIR) + "/verify/ci_check.sh' '" +
-                                std::string(BDPM_BINARY_DIR) + "' '" + out + "' > '" + out + ".log' 2>&1";
+    const std::string source = BDPM_SOURCE_DIR;
+    const std::string command = "bash '" + source + "/scripts/run_experiment.sh' '" + std::string(BDPM_BINARY_DIR) +
+                                "' '" + source + "/scenes/cornell_paper.scene' '" + out + "' ci > '" + out +
+                                ".log' 2>&1";
     const int status = std::system(command.c_str());
     const std::string whole = readText(out + ".log");
     // The verdicts that count are the last look's: the second look's, pooled, when there was one.
@@ -119,6 +119,11 @@ TEST_CASE("verify: the ci profile passes or skips every claim, and its report op
         for (size_t at = log.find(verdict); at != std::string::npos; at = log.find(verdict, at + 1))
             ++verdicts;
     CHECK(verdicts == 20);  // 19 sub-claims for the one radius, and claim 6 (SKIP)
+    if (second != std::string::npos) {
+        INFO("the second look pooled seed 2 into the verdicts and the report");
+        CHECK(log.find("2 runs pooled") != std::string::npos);
+        CHECK(readText(out + "/report.html").find("runs of seed 2") != std::string::npos);
+    }
 
     // The report names every claim and every embedded image decodes.
     const std::string html = readText(out + "/report.html");

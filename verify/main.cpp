@@ -34,13 +34,14 @@ const char* kUsage =
     "                       [--direct shadow|photons] [--smooth R] [--smooth-tolerance K]\n"
     "                       [--pipeline paths|wavefront]\n"
     "       bdpm-verify check OUT [OUT2 ...]\n"
-    "       bdpm-verify report OUT\n"
+    "       bdpm-verify report OUT [OUT2 ...]\n"
     "check prints one line per sub-claim (PASS, FAIL, UNDECIDED or SKIP, the statistic, the band, the "
     "power)\n"
     "and exits 0 when every sub-claim is PASS or SKIP, 1 when one FAILs, 3 when none FAILs but one is\n"
     "UNDECIDED, 2 when an input is missing, malformed or not what its role says, 4 on an internal error.\n"
     "With several OUT (runs of one profile and scene with different seeds) each sub-claim is judged on\n"
-    "their estimates pooled: the second look of paper_notes.md 5.2.\n";
+    "their estimates pooled: the second look of paper_notes.md 5.2; report OUT OUT2 ... writes\n"
+    "OUT/report.html with those pooled verdicts.\n";
 
 // bdpm next to this executable unless --bdpm is given.
 std::string defaultBdpm() {
@@ -62,7 +63,11 @@ int check(const std::vector<std::string>& outs) {
     std::cout << (status == 0   ? "every claim PASS or SKIP"
                   : status == 1 ? "some claims FAIL"
                                 : "no claim FAILs, some are UNDECIDED")
-              << " (" << result.subClaims << " sub-claims, family false-alarm rate 0.01)" << std::endl;
+              << " (" << result.subClaims << " sub-claims, family false-alarm rate 0.01"
+              << (outs.size() > 1 ? " at each look, at most " + std::to_string(outs.size()) + " x 0.01 over the " +
+                                        std::to_string(outs.size()) + " looks"
+                                  : std::string())
+              << ")" << std::endl;
     return status == 0 ? 0 : status == 1 ? kExitFail : kExitUndecided;
 }
 
@@ -117,8 +122,8 @@ int main(int argc, char** argv) {
             return bdpm::verify::runExperiment(chosen, positional[0], positional[1], bdpmPath, seed);
         }
         if (command == "check" && !positional.empty()) return check(positional);
-        if (command == "report" && positional.size() == 1) {
-            bdpm::verify::writeReport(positional[0]);
+        if (command == "report" && !positional.empty()) {
+            bdpm::verify::writeReport(positional);
             std::cout << "bdpm-verify: wrote " << positional[0] << "/report.html" << std::endl;
             return 0;
         }

@@ -445,9 +445,13 @@ std::string radiusSection(Report& report, const std::string& out, const Manifest
 
 }  // namespace
 
-void writeReport(const std::string& out) {
+void writeReport(const std::vector<std::string>& outs) {
+    const std::string& out = outs.at(0);
     const Manifest manifest = loadManifest(out);
-    const CheckResult result = evaluateClaims(out);
+    const CheckResult result = evaluateClaims(outs);
+    std::string pooled;
+    for (size_t k = 1; k < outs.size(); ++k)
+        pooled += fmt("%s%u", k == 1 ? "" : ", ", loadManifest(outs[k]).seed);
     Report report(out);
     std::string html =
         "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>bdpm-verify report</title><style>"
@@ -462,6 +466,10 @@ void writeReport(const std::string& out) {
         "verification report</h1><p>Profile <b>" +
         escapeHtml(manifest.profile) + "</b>, scene " + escapeHtml(manifest.scene) +
         fmt(", seed %u. ", manifest.seed) +
+        (pooled.empty() ? std::string()
+                        : "The verdicts pool this run with the runs of seed " + pooled +
+                              " (the second look, paper_notes.md 5.2: at most 0.01 false alarms per look); "
+                              "the maps and curves are this run's. ") +
         "Every number is read from the EXR and JSON files that <code>bdpm</code> wrote; the formulas are "
         "those of "
         "Ershov &amp; Voloboy (GraphiCon 2021) as paper_notes.md in the repository restores them. sigma(p) = "
