@@ -959,11 +959,13 @@ Judged pooledClaim(const std::vector<const Judged*>& runs, const std::string& id
     }
     Judged j = first;
     j.decision = decideEvery(cells, claimSpec(id).band, alpha, nullptr);
-    j.statistic = fmt("%zu runs pooled, each run's reported cell:", runs.size());
+    // The pooled estimate follows the last word, "pooled", where `report` appends the decided cell.
+    j.statistic = fmt("%zu runs pooled; the first run's: ", runs.size()) + first.statistic +
+                  "; each run's reported cell:";
     for (const Judged* run : runs)
         j.statistic += fmt(" [estimate %.4g, se %.3g]", run->decision.estimate.value,
                            run->decision.estimate.standardError);
-    j.statistic += "; the first run's: " + first.statistic;
+    j.statistic += "; pooled";
     return j;
 }
 
