@@ -98,9 +98,9 @@ std::string verdictsNotPassing(const std::string& log) {
 TEST_CASE("verify: the ci profile passes or skips every claim, and its report opens", "[verify][ci]") {
     const std::string out = std::string(BDPM_BINARY_DIR) + "/verify_ci_profile";
     const std::string source = BDPM_SOURCE_DIR;
-    const std::string command = "bash '" + source + "/scripts/run_experiment.sh' '" + std::string(BDPM_BINARY_DIR) +
-                                "' '" + source + "/scenes/cornell_paper.scene' '" + out + "' ci > '" + out +
-                                ".log' 2>&1";
+    const std::string command = "bash '" + source + "/scripts/run_experiment.sh' '" +
+                                std::string(BDPM_BINARY_DIR) + "' '" + source +
+                                "/scenes/cornell_paper.scene' '" + out + "' ci > '" + out + ".log' 2>&1";
     const int status = std::system(command.c_str());
     const std::string whole = readText(out + ".log");
     // The verdicts that count are the last look's: the second look's, pooled, when there was one.

@@ -64,8 +64,8 @@ int check(const std::vector<std::string>& outs) {
                   : status == 1 ? "some claims FAIL"
                                 : "no claim FAILs, some are UNDECIDED")
               << " (" << result.subClaims << " sub-claims, family false-alarm rate 0.01"
-              << (outs.size() > 1 ? " at each look, at most " + std::to_string(outs.size()) + " x 0.01 over the " +
-                                        std::to_string(outs.size()) + " looks"
+              << (outs.size() > 1 ? " at each look, at most " + std::to_string(outs.size()) +
+                                        " x 0.01 over the " + std::to_string(outs.size()) + " looks"
                                   : std::string())
               << ")" << std::endl;
     return status == 0 ? 0 : status == 1 ? kExitFail : kExitUndecided;
