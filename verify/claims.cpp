@@ -960,8 +960,10 @@ Judged pooledClaim(const std::vector<const Judged*>& runs, const std::string& id
     Judged j = first;
     j.decision = decideEvery(cells, claimSpec(id).band, alpha, nullptr);
     // The pooled estimate follows the last word, "pooled", where `report` appends the decided cell.
-    j.statistic = fmt("%zu runs pooled; the first run's: ", runs.size()) + first.statistic +
-                  "; each run's reported cell:";
+    std::string firstText = first.statistic;
+    while (!firstText.empty() && (firstText.back() == ' ' || firstText.back() == ';')) firstText.pop_back();
+    j.statistic =
+        fmt("%zu runs pooled; the first run's: ", runs.size()) + firstText + "; each run's reported cell:";
     for (const Judged* run : runs)
         j.statistic += fmt(" [estimate %.4g, se %.3g]", run->decision.estimate.value,
                            run->decision.estimate.standardError);
