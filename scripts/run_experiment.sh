@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# The verifier's experiment: bdpm-verify run and check, with the declared second look (paper_notes.md 5.2,
-# "The second look"): when the first run leaves a sub-claim UNDECIDED and none FAILs, a second run with the
-# next seed into OUT.second, and the verdicts of the two pooled. Then the report (the pooled verdicts when
-# there was a second look) and the rays chosen. `make run`, `make verify-ci` and the CTest gate run it.
+# The verifier's experiment: bdpm-verify run, the rays chosen, and check, with the declared second look
+# (paper_notes.md 5.2, "The second look"): when the first run leaves a sub-claim UNDECIDED and none FAILs, a
+# second run with the next seed into OUT.second, and the verdicts of the two pooled. Then the report (the
+# pooled verdicts when there was a second look). `make run`, `make verify-ci` and the CTest gate run it.
 # usage: scripts/run_experiment.sh BUILD_DIR SCENE OUT PROFILE [SEED]
 # Exits with the last check's status: 0 when every claim is PASS or SKIP, 1 when one FAILs, 3 when none FAILs
 # but one is UNDECIDED, 2 on missing or malformed input, 4 on an internal error. The steps of the runs go to
