@@ -253,6 +253,9 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     const bool asWavefront = settings_.pipeline == RenderPipeline::Wavefront;
     const double inverseLightPaths = 1.0 / static_cast<double>(lightPathCount);
     const size_t cameraJobs = (pixelCount + kPixelsPerJob - 1) / kPixelsPerJob;
+    // The variance batch this iteration's estimates go into (a permutation of its block of 32: once, not
+    // per job).
+    const size_t batch = static_cast<size_t>(run_schema::varianceBatchOf(iteration));
     progress.beginPhase(IterationProgress::Phase::CameraPaths, cameraJobs);
     ++run;
     pool_.runInBlocks(cameraJobs, [&](size_t job, int thread) {
@@ -324,7 +327,6 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
             }
             // The job's pixels into the accumulators, in a loop of their own: without the queries between
             // them, the divisions and the stores of different pixels overlap.
-            const size_t batch = static_cast<size_t>(run_schema::varianceBatchOf(iteration));
             for (int pixel = firstPixel; pixel < endPixel; ++pixel) {
                 const int pathCount = paths.pixelPathCount[pixel - firstPixel];
                 const double pixelSum = paths.pixelSum[pixel - firstPixel];
