@@ -215,6 +215,52 @@ TEST_CASE("photon grid: range queries equal brute force for random clouds and ra
     REQUIRE(tally.found > tally.queries);
 }
 
+TEST_CASE(
+    "photon grid: cells that share a bucket are kept once, in cell order, as the scalar reference keeps them",
+    "[grid]") {
+    // The conflict-detection code (AVX-512 builds) against the scalar loop it replaced, which other builds
+    // run (there the two are one code, and the examples and the tiny grids below still check it).
+    auto kept = [](const PhotonGrid::Cells& cells) {
+        return std::vector<uint64_t>(cells.buckets, cells.buckets + cells.count);
+    };
+    const uint64_t example[8] = {5, 3, 5, 7, 3, 3, 9, 5};
+    REQUIRE(kept(PhotonGrid::distinctBuckets(example)) == std::vector<uint64_t>{5, 3, 7, 9});
+    const uint64_t same[8] = {4, 4, 4, 4, 4, 4, 4, 4};
+    REQUIRE(kept(PhotonGrid::distinctBuckets(same)) == std::vector<uint64_t>{4});
+    const uint64_t distinct[8] = {8, 1, 7, 2, 6, 3, 5, 0};
+    REQUIRE(kept(PhotonGrid::distinctBuckets(distinct)) == std::vector<uint64_t>(distinct, distinct + 8));
+    // Every pattern of repeats among 8 values (alphabets of 1 to 8 letters, so every count of distinct
+    // values), and large values that differ only in high bits.
+    TestRandom random(8);
+    for (int trial = 0; trial < 100000; ++trial) {
+        const uint64_t letters = 1 + trial % 8;
+        uint64_t bucket[8];
+        for (uint64_t& value : bucket)
+            value = (random.index(letters) << (trial % 3 == 0 ? 60 : 0)) + (trial % 5 == 0 ? 1ull << 40 : 0);
+        INFO("trial " << trial);
+        REQUIRE(kept(PhotonGrid::distinctBuckets(bucket)) ==
+                kept(PhotonGrid::distinctBucketsReference(bucket)));
+    }
+    // Grids of 2 to 6 photons (makeCloud's two corners and up to 4 more) have tables of 4 to 16 buckets, so a
+    // query's 8 cells share buckets: each photon must still be visited once (a bucket kept twice would visit
+    // its photons twice, and the sorted visits would differ from the brute force).
+    for (size_t count = 2; count <= 6; ++count) {
+        for (int trial = 0; trial < 50; ++trial) {
+            const std::vector<Photon> photons =
+                makeCloud(CloudKind::Clusters, count, {0, 0, 0}, 1, 0.2, random);
+            PhotonGrid grid;
+            grid.build(photons, 0.2);
+            REQUIRE(grid.tableSize() <= 16);
+            for (int query = 0; query < 20; ++query) {
+                const Vec3 centre = makeQueryCentre(photons, {0, 0, 0}, 1, grid.cellSize(), 0.2, random);
+                const Vec3 frontNormal = random.unitVector();
+                REQUIRE(sorted(gridQuery(grid, centre, frontNormal, 0.2)) ==
+                        bruteForce(photons, centre, frontNormal, 0.2));
+            }
+        }
+    }
+}
+
 TEST_CASE("photon grid: far from the origin and radii down to 1e-12 of the scene size", "[grid]") {
     TestRandom random(7);
     const double fractions[] = {1e-12, 1e-9, 1e-6, 1e-3};

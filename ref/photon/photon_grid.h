@@ -9,6 +9,10 @@
 #include <functional>
 #include <vector>
 
+#if defined(__AVX512CD__)
+#include <immintrin.h>
+#endif
+
 #include "ref/photon/photon.h"
 
 namespace bdpm {
@@ -53,6 +57,12 @@ public:
         int count = 0;
     };
     Cells cellsAround(const Vec3& centre) const;
+    // The distinct values of bucket[0..8), in order of first appearance: what cellsAround keeps of its 8
+    // cells' buckets (two cells share a bucket only by a collision of their hashes, and a shared bucket is
+    // visited once). distinctBuckets runs cellsAround's code (AVX-512 conflict detection where the build has
+    // it); distinctBucketsReference is the scalar loop it replaces, which other builds run.
+    static Cells distinctBuckets(const uint64_t (&bucket)[8]);
+    static Cells distinctBucketsReference(const uint64_t (&bucket)[8]);
     template <class Visitor>
     uint64_t query(const Cells& cells, const Vec3& centre, const Vec3& frontNormal, double radius,
                    Visitor&& visit) const;
@@ -112,6 +122,9 @@ private:
 
     static int64_t floorToCell(double cellUnits);
     static uint64_t mixHash(uint64_t key);
+    // Eight 64-bit lanes (one AVX-512 register): a query's 8 cells.
+    typedef uint64_t CellLanes __attribute__((vector_size(8 * sizeof(uint64_t))));
+    static Cells distinctBucketsOf(CellLanes bucketLanes);
     // mixHash in place, of one key or of a vector of keys (lane by lane).
     template <class Key>
     static void mix(Key& key);
@@ -198,8 +211,7 @@ inline int64_t PhotonGrid::cellCoordinate(double value, int axis) const {
 }
 
 inline PhotonGrid::Cells PhotonGrid::cellsAround(const Vec3& centre) const {
-    Cells cells;
-    if (cellStart_.empty()) return cells;
+    if (cellStart_.empty()) return Cells();
 
     // Nearest cell corner per axis: the sphere lies in the cells corner - 1 and corner along each axis.
     int64_t corner[3];
@@ -220,7 +232,6 @@ inline PhotonGrid::Cells PhotonGrid::cellsAround(const Vec3& centre) const {
     // cellHash of each of the 8 cells, in cell order (x slowest), all 8 at once in 64-bit lanes (one AVX-512
     // register): hashing each distinct super-cell once took branches that mispredict, and cost more
     // (paper_notes.md section 8).
-    typedef uint64_t CellLanes __attribute__((vector_size(8 * sizeof(uint64_t))));
     const CellLanes termX = {term[0][0], term[0][0], term[0][0], term[0][0],
                              term[0][1], term[0][1], term[0][1], term[0][1]};
     const CellLanes termY = {term[1][0], term[1][0], term[1][1], term[1][1],
@@ -237,11 +248,12 @@ inline PhotonGrid::Cells PhotonGrid::cellsAround(const Vec3& centre) const {
                                subCellBit[0][1] | subCellBit[1][1] | subCellBit[2][1]};
     CellLanes key = termX + termY + termZ;
     mix(key);
-    const CellLanes bucketLanes = ((key << 3) | subCell) & tableMask_;
-    uint64_t bucket[8];
-    std::memcpy(bucket, &bucketLanes, sizeof bucket);
-    // The distinct buckets in cell order, without branches; two cells share a bucket only by a collision of
-    // their hashes, and a shared bucket is visited once.
+    return distinctBucketsOf(((key << 3) | subCell) & tableMask_);
+}
+
+inline PhotonGrid::Cells PhotonGrid::distinctBucketsReference(const uint64_t (&bucket)[8]) {
+    // Without branches: whether a cell repeats an earlier one cannot be predicted.
+    Cells cells;
     for (int cell = 0; cell < 8; ++cell) {
         bool seen = false;
         for (int earlier = 0; earlier < cell; ++earlier) seen |= bucket[earlier] == bucket[cell];
@@ -249,6 +261,31 @@ inline PhotonGrid::Cells PhotonGrid::cellsAround(const Vec3& centre) const {
         cells.count += seen ? 0 : 1;
     }
     return cells;
+}
+
+inline PhotonGrid::Cells PhotonGrid::distinctBucketsOf(CellLanes bucketLanes) {
+#if defined(__AVX512CD__)
+    // Each lane's conflict mask has a bit per earlier lane of equal value: the lanes whose mask is empty are
+    // the first appearances, packed down in lane order. With the scalar loop cellsAround took 25 ns, with
+    // this 10 (a driver outside the repository, paper_notes.md section 8).
+    const __m512i lanes = (__m512i)bucketLanes;
+    const __m512i earlierEqual = _mm512_conflict_epi64(lanes);
+    const __mmask8 first = _mm512_testn_epi64_mask(earlierEqual, earlierEqual);
+    Cells cells;
+    _mm512_storeu_si512(cells.buckets, _mm512_maskz_compress_epi64(first, lanes));
+    cells.count = __builtin_popcount(first);
+    return cells;
+#else
+    uint64_t bucket[8];
+    std::memcpy(bucket, &bucketLanes, sizeof bucket);
+    return distinctBucketsReference(bucket);
+#endif
+}
+
+inline PhotonGrid::Cells PhotonGrid::distinctBuckets(const uint64_t (&bucket)[8]) {
+    CellLanes lanes;
+    std::memcpy(&lanes, bucket, sizeof lanes);
+    return distinctBucketsOf(lanes);
 }
 
 template <class Visitor>
