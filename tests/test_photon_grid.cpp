@@ -229,7 +229,7 @@ TEST_CASE(
     REQUIRE(kept(PhotonGrid::distinctBuckets(same)) == std::vector<uint64_t>{4});
     const uint64_t distinct[8] = {8, 1, 7, 2, 6, 3, 5, 0};
     REQUIRE(kept(PhotonGrid::distinctBuckets(distinct)) == std::vector<uint64_t>(distinct, distinct + 8));
-    // Every pattern of repeats among 8 values (alphabets of 1 to 8 letters, so every count of distinct
+    // Random patterns of repeats among 8 values (alphabets of 1 to 8 letters, so every count of distinct
     // values), and large values that differ only in high bits.
     TestRandom random(8);
     for (int trial = 0; trial < 100000; ++trial) {
