@@ -218,8 +218,8 @@ TEST_CASE("photon grid: range queries equal brute force for random clouds and ra
 TEST_CASE(
     "photon grid: cells that share a bucket are kept once, in cell order, as the scalar reference keeps them",
     "[grid]") {
-    // The conflict-detection code (AVX-512 builds) against the scalar loop it replaced, which other builds
-    // run (there the two are one code, and the examples and the tiny grids below still check it).
+    // The conflict-detection code (builds with AVX-512 CD) against the scalar loop it replaced, which other
+    // builds run (there the two are one code, and the examples and the tiny grids below still check it).
     auto kept = [](const PhotonGrid::Cells& cells) {
         return std::vector<uint64_t>(cells.buckets, cells.buckets + cells.count);
     };
