@@ -653,6 +653,153 @@ TEST_CASE("photon grid: the parallel build over chunks equals the serial build b
     }
 }
 
+TEST_CASE(
+    "photon grid: a chunk's cell keys are cellKey of each photon, and the frame admits as Frame::admits",
+    "[grid]") {
+    // cellKeys runs 8 photons at a time in lanes where the build has AVX-512 and cellKey on the rest: every
+    // key must be cellKey's, bit for bit, and the answer the conjunction of Frame::admits, whatever the
+    // chunk's length (the tail) and wherever a photon outside the frame sits among the lanes. The positions
+    // include cell boundaries, the frame's faces, far outside (the coordinate limit), negative zero and
+    // non-finite values.
+    TestRandom random(31);
+    const Bounds3 box{{-1, 2, 0.5}, {3, 4, 2}};
+    const PhotonGrid::Frame frame = PhotonGrid::frameAround(box, 0.01);
+    const double infinity = std::numeric_limits<double>::infinity();
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    auto coordinate = [&](int axis, bool inside) {
+        const double lower = box.lower[axis], upper = box.upper[axis];
+        switch (random.index(inside ? 4 : 9)) {
+            case 0:
+                return random.uniform(lower, upper);
+            case 1:
+                return random.index(2) == 0 ? lower : upper;
+            case 2:
+                return lower + frame.cellSize * static_cast<double>(random.index(100));
+            case 3:
+                return axis == 0 ? -0.0 : lower;
+            case 4:
+                return lower - random.uniform(1e-12, 1.0);
+            case 5:
+                return upper + random.uniform(1e-12, 1.0);
+            case 6:
+                return random.index(2) == 0 ? 1e300 : -1e300;
+            case 7:
+                return random.index(2) == 0 ? infinity : -infinity;
+            default:
+                return nan;
+        }
+    };
+    size_t admittedChunks = 0, refusedChunks = 0;
+    for (int trial = 0; trial < 2000; ++trial) {
+        std::vector<Photon> photons(random.index(41));
+        // Most chunks inside the frame; in the others some photons anywhere.
+        const bool allInside = random.index(3) != 0;
+        for (Photon& photon : photons) {
+            const bool inside = allInside || random.index(4) != 0;
+            photon.position = {coordinate(0, inside), coordinate(1, inside), coordinate(2, inside)};
+        }
+        std::vector<uint32_t> keys(3, 7);  // resized by cellKeys
+        const bool admitted = PhotonGrid::cellKeys(frame, photons, keys);
+        REQUIRE(keys.size() == photons.size());
+        bool expected = true;
+        for (size_t k = 0; k < photons.size(); ++k) {
+            INFO("trial " << trial << ", photon " << k << " of " << photons.size() << " at "
+                          << photons[k].position.x << " " << photons[k].position.y << " "
+                          << photons[k].position.z);
+            REQUIRE(keys[k] == PhotonGrid::cellKey(frame, photons[k].position));
+            expected = expected && frame.admits(photons[k].position);
+        }
+        REQUIRE(admitted == expected);
+        (admitted ? admittedChunks : refusedChunks) += photons.empty() ? 0 : 1;
+    }
+    // Both answers occur, so neither is a constant.
+    REQUIRE(admittedChunks > 500);
+    REQUIRE(refusedChunks > 300);
+    SECTION("Frame::admits: the box, faces included, and any non-finite position") {
+        REQUIRE(frame.admits({-1, 2, 0.5}));
+        REQUIRE(frame.admits({3, 4, 2}));
+        REQUIRE(frame.admits({0, 3, 1}));
+        REQUIRE_FALSE(frame.admits({std::nextafter(-1.0, -2.0), 3, 1}));
+        REQUIRE_FALSE(frame.admits({0, 3, std::nextafter(2.0, 3.0)}));
+        REQUIRE_FALSE(frame.admits({1e300, 3, 1}));
+        REQUIRE(frame.admits({nan, 3, 1}));
+        REQUIRE(frame.admits({0, -infinity, 1}));
+    }
+}
+
+TEST_CASE("photon grid: the build from keys in a fixed frame equals the build from positions in that frame",
+          "[grid]") {
+    // In the frame of the photons' own bounds the keyed build must be the ordinary build bit for bit (the
+    // same photons in the same slots, the same queries in the same order), whatever the parts. In a larger
+    // frame, as the renderer's (the scene's box), the cells differ but every query must still equal the
+    // brute force, also at radii below the build radius.
+    TestRandom random(37);
+    const double radius = 0.01;
+    const std::vector<Photon> photons = makeCloud(CloudKind::Clusters, 5000, {0, 0, 0}, 1, radius, random);
+    std::vector<std::vector<Photon>> chunks;
+    for (size_t first = 0, size = 0; first < photons.size(); first += size, size += 3)
+        chunks.emplace_back(photons.begin() + first,
+                            photons.begin() + std::min(photons.size(), first + size));
+    const ParallelFor reversed = [](size_t partCount, const std::function<void(size_t)>& body) {
+        for (size_t part = partCount; part-- > 0;) body(part);
+    };
+    auto keysOf = [&](const PhotonGrid::Frame& frame) {
+        std::vector<std::vector<uint32_t>> keys(chunks.size());
+        for (size_t c = 0; c < chunks.size(); ++c) REQUIRE(PhotonGrid::cellKeys(frame, chunks[c], keys[c]));
+        return keys;
+    };
+    PhotonGrid ordinary;
+    ordinary.build(photons, radius);
+    Bounds3 cloudBounds;
+    for (const Photon& photon : photons) cloudBounds.extend(photon.position);
+    const PhotonGrid::Frame ownFrame = PhotonGrid::frameAround(cloudBounds, radius);
+    REQUIRE(ownFrame.cellSize == ordinary.cellSize());
+    const std::vector<std::vector<uint32_t>> ownKeys = keysOf(ownFrame);
+    for (size_t parts : {size_t(1), size_t(2), size_t(3), size_t(1000)}) {
+        INFO("parts " << parts);
+        PhotonGrid keyed;
+        keyed.build(chunks, ownKeys, ownFrame, parts, reversed);
+        REQUIRE(keyed.photonCount() == ordinary.photonCount());
+        REQUIRE(keyed.tableSize() == ordinary.tableSize());
+        for (size_t k = 0; k < photons.size(); ++k)
+            REQUIRE(keyed.photon(k).lightPathIndex == ordinary.photon(k).lightPathIndex);
+        for (int query = 0; query < 200; ++query) {
+            const Vec3 centre = photons[random.index(photons.size())].position;
+            const Vec3 frontNormal = random.unitVector();
+            REQUIRE(gridQuery(keyed, centre, frontNormal, radius) ==
+                    gridQuery(ordinary, centre, frontNormal, radius));
+        }
+    }
+    // A frame from a box 1.7 times the cloud's, off its centre: other cells, the same photons found.
+    const PhotonGrid::Frame largerFrame =
+        PhotonGrid::frameAround(Bounds3{{-0.4, -0.1, -0.3}, {1.3, 1.2, 1.05}}, radius);
+    REQUIRE(largerFrame.cellSize > ownFrame.cellSize);
+    const std::vector<std::vector<uint32_t>> largerKeys = keysOf(largerFrame);
+    REQUIRE(largerKeys != ownKeys);
+    for (size_t parts : {size_t(1), size_t(2), size_t(7)}) {
+        INFO("parts " << parts);
+        PhotonGrid keyed;
+        keyed.build(chunks, largerKeys, largerFrame, parts, reversed);
+        REQUIRE(keyed.cellSize() == largerFrame.cellSize);
+        for (int query = 0; query < 400; ++query) {
+            const double queryRadius = query % 2 == 0 ? radius : radius * random.uniform(0.25, 1.0);
+            const Vec3 centre =
+                makeQueryCentre(photons, largerFrame.origin, 1, keyed.cellSize(), radius, random);
+            const Vec3 frontNormal = random.unitVector();
+            REQUIRE(sorted(gridQuery(keyed, centre, frontNormal, queryRadius)) ==
+                    bruteForce(photons, centre, frontNormal, queryRadius));
+        }
+    }
+    SECTION("keys that do not match the chunks are rejected") {
+        PhotonGrid keyed;
+        std::vector<std::vector<uint32_t>> fewerChunks(ownKeys.begin(), ownKeys.end() - 1);
+        REQUIRE_THROWS_AS(keyed.build(chunks, fewerChunks, ownFrame, 1, reversed), std::invalid_argument);
+        std::vector<std::vector<uint32_t>> shortChunk = ownKeys;
+        shortChunk.back().pop_back();
+        REQUIRE_THROWS_WITH(keyed.build(chunks, shortChunk, ownFrame, 1, reversed), Catch::Contains("keys"));
+    }
+}
+
 TEST_CASE("photon grid: the merge lookahead hands out every vertex's own cells, whatever the run's length",
           "[grid]") {
     // The lookahead keeps the located cells in a ring of kStartsAhead slots, filled ahead of the queries; a

@@ -2,6 +2,7 @@
 #include "ref/photon/photon_grid.h"
 
 #include <algorithm>
+#include <cstddef>
 #include <iomanip>
 #include <limits>
 #include <sstream>
@@ -36,7 +37,78 @@ void PhotonGrid::build(const std::vector<Photon>& photons, double queryRadius) {
     const ParallelFor serial = [](size_t partCount, const std::function<void(size_t)>& body) {
         for (size_t part = 0; part < partCount; ++part) body(part);
     };
-    buildFromSpans({Span{photons.data(), photons.size(), 0}}, queryRadius, 1, serial);
+    buildFromSpans({Span{photons.data(), nullptr, photons.size(), 0}}, queryRadius, 1, serial);
+}
+
+PhotonGrid::Frame PhotonGrid::frameAround(const Bounds3& box, double queryRadius) {
+    if (!(queryRadius > 0) || !std::isfinite(queryRadius))
+        throw std::invalid_argument("PhotonGrid::build: query radius must be finite and > 0, got " +
+                                    formatRadius(queryRadius));
+    Frame frame;
+    frame.origin = box.empty() ? Vec3() : box.lower;
+    frame.upper = box.empty() ? Vec3() : box.upper;
+    const double extent = box.largestEdge();
+    // Cell edge 2R, widened by a relative 1e-9 and by 64 ulps of the extent: the cell coordinates of a
+    // photon and of a centre each carry ~3 roundings relative to the extent (plus one for the corner),
+    // so a photon the distance test accepts still falls in the 2x2x2 block around the nearest corner.
+    // The ulp term also keeps extent / cellSize below 2^46, far from the int64 and 2^53 limits.
+    constexpr double kEpsilon = std::numeric_limits<double>::epsilon();
+    frame.buildRadius = queryRadius;
+    frame.cellSize = 2 * queryRadius * (1 + 1e-9) + 64 * kEpsilon * (extent + queryRadius);
+    frame.inverseCellSize = 1 / frame.cellSize;
+    return frame;
+}
+
+bool PhotonGrid::cellKeys(const Frame& frame, const std::vector<Photon>& photons,
+                          std::vector<uint32_t>& keys) {
+    keys.resize(photons.size());
+    size_t k = 0;
+    bool admitted = true;
+#if defined(__AVX512F__) && defined(__AVX512DQ__)
+    // 8 photons at a time in 64-bit lanes, with cellKey's and Frame::admits' operations in their order, so
+    // the same keys and the same answer (cellKey in a loop took 6 ns a photon; GCC does not vectorise it,
+    // for its floor).
+    static_assert(sizeof(Photon) == 8 * sizeof(double) && offsetof(Photon, position) == 0,
+                  "a photon's coordinates 8 doubles apart");
+    typedef double DoubleLanes __attribute__((vector_size(8 * sizeof(double))));
+    typedef int64_t SignedLanes __attribute__((vector_size(8 * sizeof(int64_t))));
+    typedef uint32_t KeyLanes __attribute__((vector_size(8 * sizeof(uint32_t))));
+    const __m512i photonStride = _mm512_setr_epi64(0, 8, 16, 24, 32, 40, 48, 56);
+    const uint64_t multiplier[3] = {kGridHashX, kGridHashY, kGridHashZ};
+    constexpr double kLargest = std::numeric_limits<double>::max();
+    SignedLanes outside = {};
+    for (; k + 8 <= photons.size(); k += 8) {
+        const double* const first = &photons[k].position.x;
+        CellLanes key = {}, subCell = {};
+        SignedLanes finite = ~SignedLanes{}, inside = ~SignedLanes{};
+        for (int axis = 0; axis < 3; ++axis) {
+            const DoubleLanes value = (DoubleLanes)_mm512_mask_i64gather_pd(
+                _mm512_setzero_pd(), 0xFF, photonStride, first + axis, sizeof(double));
+            // floorToCell: NaN and values below the limit go to the lower limit.
+            DoubleLanes cellUnits = (value - frame.origin[axis]) * frame.inverseCellSize;
+            cellUnits = cellUnits >= -kCellCoordinateLimit ? cellUnits : -kCellCoordinateLimit;
+            cellUnits = cellUnits > kCellCoordinateLimit ? kCellCoordinateLimit : cellUnits;
+            const DoubleLanes floored = (DoubleLanes)_mm512_maskz_roundscale_pd(
+                0xFF, (__m512d)cellUnits, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+            const SignedLanes cell = __builtin_convertvector(floored, SignedLanes);
+            // unmaskedCellHash's terms.
+            key += (CellLanes)(cell >> 1) * multiplier[axis];
+            subCell |= (CellLanes)(cell & 1) << (2 - axis);
+            finite &= (value >= -kLargest) & (value <= kLargest);
+            inside &= (value >= frame.origin[axis]) & (value <= frame.upper[axis]);
+        }
+        mix(key);
+        const KeyLanes lowBits = __builtin_convertvector((key << 3) | subCell, KeyLanes);
+        std::memcpy(keys.data() + k, &lowBits, sizeof lowBits);
+        outside |= finite & ~inside;
+    }
+    for (int lane = 0; lane < 8; ++lane) admitted &= outside[lane] == 0;
+#endif
+    for (; k < photons.size(); ++k) {
+        keys[k] = cellKey(frame, photons[k].position);
+        admitted &= frame.admits(photons[k].position);
+    }
+    return admitted;
 }
 
 void PhotonGrid::reserve(size_t photonCount, size_t partCount) {
@@ -54,17 +126,53 @@ void PhotonGrid::build(const std::vector<std::vector<Photon>>& chunks, double qu
     std::vector<Span> spans;
     size_t total = 0;
     for (const std::vector<Photon>& chunk : chunks) {
-        spans.push_back({chunk.data(), chunk.size(), total});
+        spans.push_back({chunk.data(), nullptr, chunk.size(), total});
         total += chunk.size();
     }
     buildFromSpans(spans, queryRadius, partCount, parallelFor);
 }
 
+void PhotonGrid::build(const std::vector<std::vector<Photon>>& chunks,
+                       const std::vector<std::vector<uint32_t>>& keys, const Frame& frame, size_t partCount,
+                       const ParallelFor& parallelFor) {
+    if (keys.size() != chunks.size())
+        throw std::invalid_argument("PhotonGrid::build: " + std::to_string(keys.size()) + " key chunks for " +
+                                    std::to_string(chunks.size()) + " photon chunks");
+    std::vector<Span> spans;
+    size_t total = 0;
+    for (size_t c = 0; c < chunks.size(); ++c) {
+        if (keys[c].size() != chunks[c].size())
+            throw std::invalid_argument("PhotonGrid::build: chunk " + std::to_string(c) + " has " +
+                                        std::to_string(chunks[c].size()) + " photons and " +
+                                        std::to_string(keys[c].size()) + " keys");
+        spans.push_back({chunks[c].data(), keys[c].data(), chunks[c].size(), total});
+        total += chunks[c].size();
+    }
+    buildInFrame(spans, frame, partCount, parallelFor);
+}
+
 void PhotonGrid::buildFromSpans(const std::vector<Span>& spans, double queryRadius, size_t partCount,
                                 const ParallelFor& parallelFor) {
-    if (!(queryRadius > 0) || !std::isfinite(queryRadius))
-        throw std::invalid_argument("PhotonGrid::build: query radius must be finite and > 0, got " +
-                                    formatRadius(queryRadius));
+    const size_t parts = std::max<size_t>(1, std::min(partCount, spans.size()));
+    // Part p owns spans [p * spans.size() / parts, (p + 1) * spans.size() / parts), as in buildInFrame.
+    auto firstSpan = [&](size_t part) { return part * spans.size() / parts; };
+    // Bounds of the finite positions; a non-finite photon is never within a finite distance, so it only
+    // has to land in some valid cell (the clamped one).
+    std::vector<Bounds3> partBounds(parts);
+    parallelFor(parts, [&](size_t part) {
+        for (size_t s = firstSpan(part); s < firstSpan(part + 1); ++s)
+            for (size_t k = 0; k < spans[s].count; ++k)
+                if (isFinite(spans[s].photons[k].position))
+                    partBounds[part].extend(spans[s].photons[k].position);
+    });
+    Bounds3 bounds;
+    for (const Bounds3& b : partBounds)
+        if (!b.empty()) bounds.extend(b);
+    buildInFrame(spans, frameAround(bounds, queryRadius), partCount, parallelFor);
+}
+
+void PhotonGrid::buildInFrame(const std::vector<Span>& spans, const Frame& frame, size_t partCount,
+                              const ParallelFor& parallelFor) {
     size_t photonCount = 0;
     for (const Span& span : spans) photonCount += span.count;
     // Bucket offsets are uint32 and the table holds 2x the photons.
@@ -77,32 +185,7 @@ void PhotonGrid::buildFromSpans(const std::vector<Span>& spans, double queryRadi
         for (size_t s = firstSpan(part); s < firstSpan(part + 1); ++s)
             for (size_t k = 0; k < spans[s].count; ++k) visit(spans[s].firstIndex + k, spans[s].photons[k]);
     };
-
-    // Bounds of the finite positions; a non-finite photon is never within a finite distance, so it only
-    // has to land in some valid cell (the clamped one).
-    std::vector<Bounds3> partBounds(parts);
-    parallelFor(parts, [&](size_t part) {
-        forEachPhoton(part, [&](size_t, const Photon& photon) {
-            if (isFinite(photon.position)) partBounds[part].extend(photon.position);
-        });
-    });
-    Bounds3 bounds;
-    for (const Bounds3& b : partBounds)
-        if (!b.empty()) {
-            bounds.extend(b.lower);
-            bounds.extend(b.upper);
-        }
-    origin_ = bounds.empty() ? Vec3() : bounds.lower;
-    const double extent = bounds.largestEdge();
-
-    // Cell edge 2R, widened by a relative 1e-9 and by 64 ulps of the extent: the cell coordinates of a
-    // photon and of a centre each carry ~3 roundings relative to the extent (plus one for the corner),
-    // so a photon the distance test accepts still falls in the 2x2x2 block around the nearest corner.
-    // The ulp term also keeps extent / cellSize below 2^46, far from the int64 and 2^53 limits.
-    constexpr double kEpsilon = std::numeric_limits<double>::epsilon();
-    buildRadius_ = queryRadius;
-    cellSize_ = 2 * queryRadius * (1 + 1e-9) + 64 * kEpsilon * (extent + queryRadius);
-    inverseCellSize_ = 1 / cellSize_;
+    frame_ = frame;
 
     const uint64_t tableSize = tableSizeFor(photonCount);
     tableMask_ = tableSize - 1;
@@ -129,13 +212,19 @@ void PhotonGrid::buildFromSpans(const std::vector<Span>& spans, double queryRadi
         size_t* const row = partRanges_.data() + part * stride;
         std::fill(row, row + ranges + 1, size_t{0});
         const size_t partFirst = firstSpan(part) < spans.size() ? spans[firstSpan(part)].firstIndex : 0;
-        forEachPhoton(part, [&](size_t index, const Photon& photon) {
-            const Vec3& position = photon.position;
-            const uint64_t bucket = cellHash(cellCoordinate(position.x, 0), cellCoordinate(position.y, 1),
-                                             cellCoordinate(position.z, 2));
-            photonBucket_[index] = static_cast<uint32_t>(bucket);
-            ++row[rangeOf(bucket) + 1];
-        });
+        // Each photon's bucket: from its key (the photon itself is not read), or hashed from its position.
+        for (size_t s = firstSpan(part); s < firstSpan(part + 1); ++s) {
+            const Span& span = spans[s];
+            for (size_t k = 0; k < span.count; ++k) {
+                const uint64_t bucket = span.keys
+                                            ? span.keys[k] & tableMask_
+                                            : cellHash(cellCoordinate(frame_, span.photons[k].position.x, 0),
+                                                       cellCoordinate(frame_, span.photons[k].position.y, 1),
+                                                       cellCoordinate(frame_, span.photons[k].position.z, 2));
+                photonBucket_[span.firstIndex + k] = static_cast<uint32_t>(bucket);
+                ++row[rangeOf(bucket) + 1];
+            }
+        }
         row[0] = partFirst;
         for (size_t range = 0; range < ranges; ++range) row[range + 1] += row[range];
         if (inputOrder) return;

@@ -37,6 +37,42 @@ public:
     void build(const std::vector<std::vector<Photon>>& chunks, double queryRadius, size_t partCount,
                const ParallelFor& parallelFor);
 
+    // Where the cells lie: a box's lower corner (the origin) and the cell size for queries of radius up to
+    // buildRadius. build(photons, ...) takes the frame of the photons' own bounds. A caller that knows ahead
+    // a box that holds the photons (the scene's) fixes the frame before they exist, takes each photon's
+    // cellKey while the photon is in its cache, and builds from the keys: that build reads no photon until it
+    // places it, where the other reads each twice from memory first (its bounds, then its cell).
+    struct Frame {
+        Vec3 origin;                 // the box's lower corner
+        double inverseCellSize = 1;  // next to the origin: what a query's cellsAround reads
+        double cellSize = 1;
+        double buildRadius = 0;
+        Vec3 upper;  // the box's upper corner
+        // Whether a photon at position may be built with this frame's keys: inside the box, or not finite (a
+        // non-finite photon is never within a finite distance, so any valid cell does).
+        bool admits(const Vec3& position) const {
+            if (!isFinite(position)) return true;
+            for (int axis = 0; axis < 3; ++axis)
+                if (!(position[axis] >= origin[axis] && position[axis] <= upper[axis])) return false;
+            return true;
+        }
+    };
+    // The frame of a box that holds the photons, as build takes it from their bounds: the cell edge is 2R
+    // widened by the rounding margin, which grows with the box's size. Throws std::invalid_argument when
+    // queryRadius is not finite and positive.
+    static Frame frameAround(const Bounds3& box, double queryRadius);
+    // A photon's cell key in a frame: its cell's hash before the table's mask, the low 32 bits (all that a
+    // table of up to 2^31 buckets keeps).
+    static uint32_t cellKey(const Frame& frame, const Vec3& position);
+    // The keys of photons into keys (resized); returns whether the frame admits every photon.
+    static bool cellKeys(const Frame& frame, const std::vector<Photon>& photons, std::vector<uint32_t>& keys);
+    // The build over chunks (as above) in a fixed frame, with keys[c][k] the cellKey of chunks[c][k]; the
+    // frame must admit every photon (cellKeys says whether it does). Its result is that of build over the
+    // photons with the frame's origin and cell size. Throws std::invalid_argument when the keys do not match
+    // the chunks.
+    void build(const std::vector<std::vector<Photon>>& chunks, const std::vector<std::vector<uint32_t>>& keys,
+               const Frame& frame, size_t partCount, const ParallelFor& parallelFor);
+
     // Sizes (and touches) the build's arrays for photonCount photons in partCount parts, so that a first
     // build of about that size pays no allocation or page faults.
     void reserve(size_t photonCount, size_t partCount);
@@ -93,8 +129,8 @@ public:
         photon.power = rest_[index].power;
         return photon;
     }
-    double cellSize() const { return cellSize_; }
-    double buildRadius() const { return buildRadius_; }
+    double cellSize() const { return frame_.cellSize; }
+    double buildRadius() const { return frame_.buildRadius; }
     size_t tableSize() const { return cellStart_.empty() ? 0 : cellStart_.size() - 1; }
     // Bytes that queries read from: the sorted photons and the bucket starts.
     size_t footprintBytes() const {
@@ -111,11 +147,16 @@ public:
 private:
     struct Span {
         const Photon* photons;
+        const uint32_t* keys;  // the photons' cell keys, or null: the build hashes their positions
         size_t count;
         size_t firstIndex;  // index of photons[0] in the concatenation
     };
+    // The build over the concatenated spans: in the frame of their bounds (a pass over their positions), or
+    // in a given one.
     void buildFromSpans(const std::vector<Span>& spans, double queryRadius, size_t partCount,
                         const ParallelFor& parallelFor);
+    void buildInFrame(const std::vector<Span>& spans, const Frame& frame, size_t partCount,
+                      const ParallelFor& parallelFor);
 
     // Cell coordinates are clamped to +-2^50, where double holds every integer and int64 cannot overflow.
     static constexpr double kCellCoordinateLimit = 1125899906842624.0;
@@ -128,8 +169,12 @@ private:
     // mixHash in place, of one key or of a vector of keys (lane by lane).
     template <class Key>
     static void mix(Key& key);
-    uint64_t cellHash(int64_t ix, int64_t iy, int64_t iz) const;
-    int64_t cellCoordinate(double value, int axis) const;
+    // A cell's hash, before the table's mask and after it.
+    static uint64_t unmaskedCellHash(int64_t ix, int64_t iy, int64_t iz);
+    uint64_t cellHash(int64_t ix, int64_t iy, int64_t iz) const {
+        return unmaskedCellHash(ix, iy, iz) & tableMask_;
+    }
+    static int64_t cellCoordinate(const Frame& frame, double value, int axis);
 
     // The photons sorted by hash bucket, in two arrays: what a query tests for every photon of its cells,
     // two to a cache line, and the rest, read only for the photons within the radius (a query at the speed
@@ -147,11 +192,8 @@ private:
     std::vector<TestedPart> tested_;
     std::vector<RestPart> rest_;
     std::vector<uint32_t> cellStart_;  // bucket b holds photons [cellStart_[b], cellStart_[b + 1])
-    Vec3 origin_;                      // lower corner of the finite photon positions' bounds
-    double buildRadius_ = 0;
-    double cellSize_ = 1;
-    double inverseCellSize_ = 1;
     uint64_t tableMask_ = 0;
+    Frame frame_;  // the finite photon positions' bounds, or the caller's box
     // Build scratch, kept so that steady iterations allocate nothing.
     struct SortEntry {
         const Photon* photon;
@@ -195,7 +237,7 @@ inline uint64_t PhotonGrid::mixHash(uint64_t key) {
     return key;
 }
 
-inline uint64_t PhotonGrid::cellHash(int64_t ix, int64_t iy, int64_t iz) const {
+inline uint64_t PhotonGrid::unmaskedCellHash(int64_t ix, int64_t iy, int64_t iz) {
     // The 2x2x2 cells of a super-cell (coordinates >> 1) share one hash and take 8 consecutive buckets, so
     // a query's block, which lies in 1 to 8 super-cells (3.4 on average), reads few cache lines of cellStart_
     // and few runs of photons_.
@@ -203,11 +245,17 @@ inline uint64_t PhotonGrid::cellHash(int64_t ix, int64_t iy, int64_t iz) const {
                          static_cast<uint64_t>(iy >> 1) * kGridHashY +
                          static_cast<uint64_t>(iz >> 1) * kGridHashZ;
     const uint64_t subCell = static_cast<uint64_t>(((ix & 1) << 2) | ((iy & 1) << 1) | (iz & 1));
-    return ((mixHash(key) << 3) | subCell) & tableMask_;
+    return (mixHash(key) << 3) | subCell;
 }
 
-inline int64_t PhotonGrid::cellCoordinate(double value, int axis) const {
-    return floorToCell((value - origin_[axis]) * inverseCellSize_);
+inline int64_t PhotonGrid::cellCoordinate(const Frame& frame, double value, int axis) {
+    return floorToCell((value - frame.origin[axis]) * frame.inverseCellSize);
+}
+
+inline uint32_t PhotonGrid::cellKey(const Frame& frame, const Vec3& position) {
+    return static_cast<uint32_t>(unmaskedCellHash(cellCoordinate(frame, position.x, 0),
+                                                  cellCoordinate(frame, position.y, 1),
+                                                  cellCoordinate(frame, position.z, 2)));
 }
 
 inline PhotonGrid::Cells PhotonGrid::cellsAround(const Vec3& centre) const {
@@ -216,7 +264,7 @@ inline PhotonGrid::Cells PhotonGrid::cellsAround(const Vec3& centre) const {
     // Nearest cell corner per axis: the sphere lies in the cells corner - 1 and corner along each axis.
     int64_t corner[3];
     for (int axis = 0; axis < 3; ++axis)
-        corner[axis] = floorToCell((centre[axis] - origin_[axis]) * inverseCellSize_ + 0.5);
+        corner[axis] = floorToCell((centre[axis] - frame_.origin[axis]) * frame_.inverseCellSize + 0.5);
 
     // Per axis the block's cells corner - 1 and corner: their super-cells' hash terms (equal when both lie in
     // one super-cell) and their sub-cell bits.
@@ -292,7 +340,7 @@ template <class Visitor>
 uint64_t PhotonGrid::query(const Cells& cells, const Vec3& centre, const Vec3& frontNormal, double radius,
                            Visitor&& visit) const {
     if (cellStart_.empty()) return 0;  // never built: no cells, no build radius
-    assert(!(radius > buildRadius_));
+    assert(!(radius > frame_.buildRadius));
     const double radiusSquared = radius * radius;
     uint64_t testedCount = 0;
     for (int index = 0; index < cells.count; ++index) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "ref/core/thread_cpu_clock.h"
@@ -88,6 +89,19 @@ void apportionCameraTime(const CameraJob& job, int firstPixel, std::vector<doubl
         cameraSeconds[firstPixel + k] += perRay * job.pixelRays[k] + perShadowRay * job.pixelShadowRays[k];
 }
 
+// A box that holds every photon: they lie on the scene's triangles, at hit points computed with a few
+// roundings, so the scene's box widened by 2^-20 of its size and 64 ulps of its coordinates.
+Bounds3 photonBox(const Scene& scene) {
+    Bounds3 box = scene.bounds();
+    if (box.empty()) return box;
+    const double magnitude = maxComponent(componentMax(absolute(box.lower), absolute(box.upper)));
+    const double margin =
+        0x1p-20 * box.largestEdge() + 64 * std::numeric_limits<double>::epsilon() * magnitude;
+    box.lower = box.lower - Vec3(margin, margin, margin);
+    box.upper = box.upper + Vec3(margin, margin, margin);
+    return box;
+}
+
 }  // namespace
 
 void PixelAccumulators::reset(int pixelCount) {
@@ -118,6 +132,8 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
     merge_.directLight = settings_.directLight;
     merge_.radius = settings_.radiusFraction * geometry.scene().sceneSize();
     if (!(merge_.radius > 0)) throw std::invalid_argument("merge radius must be positive");
+    // One frame for every iteration's grid, so that the light jobs key their photons (photon_grid.h, Frame).
+    gridFrame_ = PhotonGrid::frameAround(photonBox(geometry.scene()), merge_.radius);
     accumulators_.reset(pixelCount);
     if (settings_.timePixels) cpuClockCost_ = measureCpuClockCost();
     // The camera buffers' steady size, reserved now so the first iteration does not pay for their growth: a
@@ -127,6 +143,8 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
     const double photonsPerPath = reservedPhotonsPerLightPath(geometry.scene());
     const size_t lightJobs = (settings_.lightPathCount + kLightPathsPerJob - 1) / kLightPathsPerJob;
     photonChunks_.resize(lightJobs);
+    photonKeys_.resize(lightJobs);
+    chunkInFrame_.resize(lightJobs);
     size_t expectedPhotons = 0;
     for (size_t job = 0; job < lightJobs; ++job) {
         const uint32_t paths = std::min(
@@ -134,6 +152,8 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
         const size_t photons = static_cast<size_t>(paths * photonsPerPath);
         photonChunks_[job].resize(photons);  // touched now, then emptied: the capacity stays
         photonChunks_[job].clear();
+        photonKeys_[job].resize(photons);
+        photonKeys_[job].clear();
         expectedPhotons += photons;
     }
     grid_.reserve(expectedPhotons, static_cast<size_t>(pool_.threadCount()));
@@ -213,6 +233,8 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     const uint32_t lightPathCount = settings_.lightPathCount;
     const size_t lightJobs = (lightPathCount + kLightPathsPerJob - 1) / kLightPathsPerJob;
     photonChunks_.resize(lightJobs);
+    photonKeys_.resize(lightJobs);
+    chunkInFrame_.resize(lightJobs);
     // Each run of the pool has its number, so that a thread's timers chain only within one run.
     uint64_t run = 1;
     progress.beginPhase(IterationProgress::Phase::LightPaths, lightJobs);
@@ -228,6 +250,8 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
             else
                 traceLightPaths(geometry_, settings_.seed, static_cast<uint64_t>(iteration), first, count,
                                 photonChunks_[job], tally.lightCounters);
+            // The photons' cells, while the chunk is in this core's cache.
+            chunkInFrame_[job] = PhotonGrid::cellKeys(gridFrame_, photonChunks_[job], photonKeys_[job]);
         });
         progress.finishJob();
     });
@@ -241,7 +265,13 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
         });
     };
     progress.beginPhase(IterationProgress::Phase::PhotonGrid, 0);
-    grid_.build(photonChunks_, merge_.radius, static_cast<size_t>(pool_.threadCount()), parallelFor);
+    // In the fixed frame from the keys; should a photon fall outside the frame, in the frame of the photons'
+    // own bounds (the result differs only in the cells, so the image only in the order of its sums).
+    const size_t parts = static_cast<size_t>(pool_.threadCount());
+    if (std::all_of(chunkInFrame_.begin(), chunkInFrame_.end(), [](uint8_t inFrame) { return inFrame != 0; }))
+        grid_.build(photonChunks_, photonKeys_, gridFrame_, parts, parallelFor);
+    else
+        grid_.build(photonChunks_, merge_.radius, parts, parallelFor);
 
     // Camera paths and merging, a job of pixels at a time: first every camera path of the job up to its merge
     // vertices (T_C), then the grid queries in pixel and path order (T_M). The jobs run in blocks, so that a

@@ -132,8 +132,11 @@ private:
     PinholeModel camera_;
     MergeSettings merge_;
     PhotonGrid grid_;
+    PhotonGrid::Frame gridFrame_;
     std::vector<std::vector<Photon>> photonChunks_;
-    std::vector<CameraJob> cameraJobs_;  // one per thread: a job's camera paths and their outputs
+    std::vector<std::vector<uint32_t>> photonKeys_;  // the cell keys of photonChunks_ in gridFrame_
+    std::vector<uint8_t> chunkInFrame_;              // whether gridFrame_ admits every photon of the chunk
+    std::vector<CameraJob> cameraJobs_;              // one per thread: a job's camera paths and their outputs
     PixelAccumulators accumulators_;
     double cpuClockCost_ = 0;  // taken off every per-pixel CPU time
 };

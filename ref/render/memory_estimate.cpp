@@ -204,7 +204,8 @@ MemoryEstimate rendererMemory(const Scene& scene, const RenderSettings& settings
     MemoryEstimate estimate;
     const double threads = std::max(1, threadCount);
     const double photons = photonCapacityBound(scene, settings.lightPathCount);
-    estimate.add(kPhotons, photons * sizeof(Photon));
+    // The light jobs' photons and their cell keys.
+    estimate.add(kPhotons, photons * (sizeof(Photon) + sizeof(uint32_t)));
     // The sorted copy, the build's scratch (each photon's bucket and sort entry) and the bucket starts.
     const double table = static_cast<double>(PhotonGrid::tableSizeFor(static_cast<size_t>(photons)));
     estimate.add(kPhotonGrid, photons * (PhotonGrid::kBytesPerPhoton + PhotonGrid::kSortBytesPerPhoton) +

@@ -43,7 +43,7 @@ private:
 
 // Part names, as the refusal message prints them.
 namespace memory_part {
-inline constexpr char kPhotons[] = "photons";               // the light paths' photon chunks
+inline constexpr char kPhotons[] = "photons";               // the light jobs' photons and cell keys
 inline constexpr char kPhotonGrid[] = "photon grid";        // the grid's sorted copy and its tables
 inline constexpr char kPixelState[] = "per-pixel state";    // accumulators, variance batches, estimators
 inline constexpr char kCameraBuffers[] = "camera buffers";  // per thread: the largest job's merge vertices
