@@ -1,5 +1,6 @@
 #include "ref/light/light_paths.h"
 
+#include <limits>
 #include <utility>
 
 #include "ref/core/rng.h"
@@ -227,17 +228,22 @@ void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, ui
                     w.pz.data(), w.nx.data(), w.ny.data(), w.nz.data(), w.survives.data(), w.ox.data(),
                     w.oy.data(), w.oz.data(), w.dx.data(), w.dy.data(), w.dz.data());
         // The survivors carry on, in hit order.
-        w.surviving.clear();
-        w.survivingRays.clear();
+        w.surviving.resize(hits);
+        w.survivingRays.resize(hits);
+        size_t survivors = 0;
         for (size_t m = 0; m < hits; ++m) {
-            if (!w.survives[m]) continue;
-            ActiveLightPath& path = w.surviving.emplace_back(w.active[w.hitRay[m]]);
+            ActiveLightPath& path = w.surviving[survivors];
+            path = w.active[w.hitRay[m]];
             path.dimension += kRandomNumbersPerHit;
-            Ray& next = w.survivingRays.emplace_back();
+            Ray& next = w.survivingRays[survivors];
             next.origin = {w.ox[m], w.oy[m], w.oz[m]};
             next.direction = {w.dx[m], w.dy[m], w.dz[m]};
+            next.tMax = std::numeric_limits<double>::infinity();
             next.originTriangle = w.surfaces[w.hitRay[m]].triangle;
+            survivors += w.survives[m];
         }
+        w.surviving.resize(survivors);
+        w.survivingRays.resize(survivors);
         std::swap(w.active, w.surviving);
         std::swap(w.rays, w.survivingRays);
     }
