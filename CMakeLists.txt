@@ -15,6 +15,11 @@ add_compile_options(-ffp-contract=off)
 # sqrt without errno (nothing reads it after a math call): a loop over a wavefront's paths can then vectorise
 # its square roots; the results are the same IEEE square roots.
 add_compile_options(-fno-math-errno)
+# Every function starts on a cache line, so that an edit in one function does not move the code of the next
+# ones against the lines and the branch predictor's tables: with 16-byte starts, a change in the camera part
+# of the camera-and-merge job read merge CPU 0.976 in scripts/ab_render.sh, and 1.000 with this (paper_notes.md
+# section 8, stop 29).
+add_compile_options(-falign-functions=64)
 # The SIMD ray casters are plain loops over fixed-width arrays; -march=native lets the compiler use the
 # machine's full vector width (AVX-512 here). OFF gives a portable x86-64 build with the same results.
 option(BDPM_NATIVE "Compile for the building machine's instruction set (-march=native)" ON)
