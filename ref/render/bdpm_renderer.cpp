@@ -135,6 +135,10 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
     // One frame for every iteration's grid, so that the light jobs key their photons (photon_grid.h, Frame).
     gridFrame_ = PhotonGrid::frameAround(photonBox(geometry.scene()), merge_.radius);
     accumulators_.reset(pixelCount);
+    // The paper's rounding gives each pixel the same N_C in every iteration: rounded once, here.
+    if (settings_.rounding == RoundingRule::Paper)
+        for (double cameraRays : settings_.cameraRays)
+            paperPathCounts_.push_back(static_cast<int>(paperRound(cameraRays)));
     if (settings_.timePixels) cpuClockCost_ = measureCpuClockCost();
     // The camera buffers' steady size, reserved now so the first iteration does not pay for their growth: a
     // job's paths with up to BDD + 1 merges each.
@@ -217,6 +221,7 @@ double BdpmRenderer::reservedPhotonsPerLightPath(const Scene& scene) {
 }
 
 int BdpmRenderer::cameraPathsOfPixel(int pixelIndex, int iteration) const {
+    if (!paperPathCounts_.empty()) return paperPathCounts_[pixelIndex];
     return static_cast<int>(roundCameraRays(settings_.rounding, settings_.cameraRays[pixelIndex],
                                             settings_.seed, static_cast<uint64_t>(iteration),
                                             static_cast<uint64_t>(pixelIndex)));

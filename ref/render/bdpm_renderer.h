@@ -138,7 +138,8 @@ private:
     std::vector<uint8_t> chunkInFrame_;              // whether gridFrame_ admits every photon of the chunk
     std::vector<CameraJob> cameraJobs_;              // one per thread: a job's camera paths and their outputs
     PixelAccumulators accumulators_;
-    double cpuClockCost_ = 0;  // taken off every per-pixel CPU time
+    std::vector<int> paperPathCounts_;  // N_C(p) under RoundingRule::Paper (empty under the other rules)
+    double cpuClockCost_ = 0;           // taken off every per-pixel CPU time
 };
 
 }  // namespace bdpm

@@ -210,8 +210,9 @@ MemoryEstimate rendererMemory(const Scene& scene, const RenderSettings& settings
     const double table = static_cast<double>(PhotonGrid::tableSizeFor(static_cast<size_t>(photons)));
     estimate.add(kPhotonGrid, photons * (PhotonGrid::kBytesPerPhoton + PhotonGrid::kSortBytesPerPhoton) +
                                   table * sizeof(uint32_t));
-    // PixelAccumulators, and N_C(p) held by the settings of the command and of the renderer.
-    estimate.add(kPixelState, pixelCount(scene) * (accumulatorBytesPerPixel() + 2 * sizeof(double)));
+    // PixelAccumulators, N_C(p) held by the settings of the command and of the renderer, and its rounding.
+    estimate.add(kPixelState,
+                 pixelCount(scene) * (accumulatorBytesPerPixel() + 2 * sizeof(double) + sizeof(int)));
     const double pathsPerJob = static_cast<double>(BdpmRenderer::largestJobCameraPaths(settings.cameraRays));
     // Per path of a job: its merges, merge end and direct light; per pixel: N_C and the two ray counts. The
     // wavefront adds each path's pixel and index in the pixel, and its state of at most kWavefrontPaths
