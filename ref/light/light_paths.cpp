@@ -37,6 +37,15 @@ struct LightWavefront {
 
 thread_local LightWavefront wavefront;
 
+// Room for n elements in a buffer of the wavefront that is sized up and never shrunk (its count is kept
+// apart): a buffer shrunk and grown again zeroes, or constructs, what it regrows, in every job (light CPU
+// 1.039 at the speed settings without that, paper_notes.md section 8).
+template <class T>
+T* roomFor(std::vector<T>& buffer, size_t n) {
+    if (buffer.size() < n) buffer.resize(n);
+    return buffer.data();
+}
+
 // The first ray of a light path: emitted isotropically from the point light.
 Ray emittedRay(const PointLight& light, PathRng& rng) {
     const double u0 = rng.uniform(), u1 = rng.uniform();
@@ -149,16 +158,16 @@ void traceLightPaths(const SceneGeometry& geometry, uint64_t seed, uint64_t iter
 void reserveLightWavefront(uint32_t pathCount, size_t photonCount) {
     LightWavefront& w = wavefront;
     // Every buffer of one generation holds at most a ray per path; the photons of all generations at once.
-    for (auto* paths : {&w.active, &w.surviving}) paths->reserve(pathCount);
-    for (auto* rays : {&w.rays, &w.survivingRays}) rays->reserve(pathCount);
-    w.surfaces.reserve(pathCount);
-    w.found.reserve(pathCount);
+    for (auto* paths : {&w.active, &w.surviving}) roomFor(*paths, pathCount);
+    for (auto* rays : {&w.rays, &w.survivingRays}) roomFor(*rays, pathCount);
+    roomFor(w.surfaces, pathCount);
+    roomFor(w.found, pathCount);
     w.hitRay.reserve(pathCount);
-    for (auto* lanes : {&w.key, &w.dimension}) lanes->reserve(pathCount);
+    for (auto* lanes : {&w.key, &w.dimension}) roomFor(*lanes, pathCount);
     for (auto* lanes :
          {&w.albedo, &w.px, &w.py, &w.pz, &w.nx, &w.ny, &w.nz, &w.ox, &w.oy, &w.oz, &w.dx, &w.dy, &w.dz})
-        lanes->reserve(pathCount);
-    w.survives.reserve(pathCount);
+        roomFor(*lanes, pathCount);
+    roomFor(w.survives, pathCount);
     w.photonOffset.reserve(size_t(pathCount) + 1);
     w.photonsByGeneration.reserve(photonCount);
     w.pathOrder.reserve(photonCount);
@@ -169,33 +178,35 @@ void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, ui
                                 LightTraceCounters& counters) {
     const PointLight& light = geometry.scene().light;
     LightWavefront& w = wavefront;
-    w.active.clear();
-    w.rays.clear();
     w.photonsByGeneration.clear();
     w.photonOffset.assign(pathCount + 1, 0);
     // Emit every path isotropically from the point light: emittedRay's numbers and direction, in lanes.
-    for (auto* lanes : {&w.dx, &w.dy, &w.dz}) lanes->resize(pathCount);
-    w.key.resize(pathCount);
-    emitLanes(pathCount, PathRng::streamsPrefix(seed, iteration, RngRole::LightPath), firstPath, w.key.data(),
-              w.dx.data(), w.dy.data(), w.dz.data());
+    emitLanes(pathCount, PathRng::streamsPrefix(seed, iteration, RngRole::LightPath), firstPath,
+              roomFor(w.key, pathCount), roomFor(w.dx, pathCount), roomFor(w.dy, pathCount),
+              roomFor(w.dz, pathCount));
     // The records are written where they are kept: one built on the stack and copied as a whole is read back
     // by a 64-byte load that cannot be forwarded from its narrower stores (a stall on every record).
+    roomFor(w.active, pathCount);
+    roomFor(w.rays, pathCount);
     for (uint32_t k = 0; k < pathCount; ++k) {
-        ActiveLightPath& path = w.active.emplace_back();
+        ActiveLightPath& path = w.active[k];
         path.key = w.key[k];
         path.dimension = kRandomNumbersPerEmission;
         path.pathIndex = firstPath + k;
-        Ray& ray = w.rays.emplace_back();
+        Ray& ray = w.rays[k];
         ray.origin = light.position;
         ray.direction = {w.dx[k], w.dy[k], w.dz[k]};
+        ray.tMax = std::numeric_limits<double>::infinity();
+        ray.originTriangle = kNoTriangle;
     }
-    // One bounce of every surviving path at a time, the rays cast in packets (a wavefront).
-    for (int generation = 1; generation <= kMaxLightPathDepth && !w.active.empty(); ++generation) {
-        const int count = static_cast<int>(w.rays.size());
+    // One bounce of every surviving path at a time, the rays cast in packets (a wavefront): the first
+    // activeCount paths of w.active and rays of w.rays.
+    size_t activeCount = pathCount;
+    for (int generation = 1; generation <= kMaxLightPathDepth && activeCount > 0; ++generation) {
+        const int count = static_cast<int>(activeCount);
         counters.rays += static_cast<uint64_t>(count);
-        w.surfaces.resize(w.rays.size());
-        w.found.resize(w.rays.size());
-        geometry.intersect(w.rays.data(), count, w.surfaces.data(), w.found.data());
+        geometry.intersect(w.rays.data(), count, roomFor(w.surfaces, activeCount),
+                           roomFor(w.found, activeCount));
         // Each hit leaves its photon, and its inputs to the bounce go into the structure of arrays.
         w.hitRay.clear();
         for (int k = 0; k < count; ++k) {
@@ -209,11 +220,11 @@ void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, ui
         }
         const size_t hits = w.hitRay.size();
         counters.photons += hits;
-        for (auto* lanes : {&w.key, &w.dimension}) lanes->resize(hits);
+        for (auto* lanes : {&w.key, &w.dimension}) roomFor(*lanes, hits);
         for (auto* lanes :
              {&w.albedo, &w.px, &w.py, &w.pz, &w.nx, &w.ny, &w.nz, &w.ox, &w.oy, &w.oz, &w.dx, &w.dy, &w.dz})
-            lanes->resize(hits);
-        w.survives.resize(hits);
+            roomFor(*lanes, hits);
+        roomFor(w.survives, hits);
         for (size_t m = 0; m < hits; ++m) {
             const SurfacePoint& surface = w.surfaces[w.hitRay[m]];
             const ActiveLightPath& path = w.active[w.hitRay[m]];
@@ -227,9 +238,10 @@ void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, ui
         bounceLanes(hits, w.key.data(), w.dimension.data(), w.albedo.data(), w.px.data(), w.py.data(),
                     w.pz.data(), w.nx.data(), w.ny.data(), w.nz.data(), w.survives.data(), w.ox.data(),
                     w.oy.data(), w.oz.data(), w.dx.data(), w.dy.data(), w.dz.data());
-        // The survivors carry on, in hit order.
-        w.surviving.resize(hits);
-        w.survivingRays.resize(hits);
+        // The survivors carry on, in hit order: every hit is written, and the next slot taken only where the
+        // roulette let it survive (a branch on the roulette's outcome mispredicts).
+        roomFor(w.surviving, hits);
+        roomFor(w.survivingRays, hits);
         size_t survivors = 0;
         for (size_t m = 0; m < hits; ++m) {
             ActiveLightPath& path = w.surviving[survivors];
@@ -242,8 +254,7 @@ void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, ui
             next.originTriangle = w.surfaces[w.hitRay[m]].triangle;
             survivors += w.survives[m];
         }
-        w.surviving.resize(survivors);
-        w.survivingRays.resize(survivors);
+        activeCount = survivors;
         std::swap(w.active, w.surviving);
         std::swap(w.rays, w.survivingRays);
     }
