@@ -140,14 +140,22 @@ TEST_CASE("memory: the parts follow the settings", "[memory]") {
     CHECK(more.part(memory_part::kPixelState) == one.part(memory_part::kPixelState));
     // 65536 pixels of accumulators with 32 variance batches: over 1 KiB each.
     CHECK(one.part(memory_part::kPixelState) > 65536 * 1024.0);
-    // The camera buffers hold the largest job's paths: kPixelsPerJob pixels x 100 paths, one merge vertex
-    // each, their merge ends, direct light, pixels and indices; N_C and two ray counts per pixel; and with
-    // the wavefront its state of kWavefrontPaths paths, which does not grow with N_C.
-    const double jobPixels = BdpmRenderer::kPixelsPerJob;
+    // The camera buffers hold the largest job's paths: a job's pixels x 100 paths, one merge vertex each,
+    // their merge ends, direct light, pixels and indices; N_C and two ray counts per pixel; and with the
+    // wavefront its state of kWavefrontPaths paths, which does not grow with N_C.
     RenderSettings hundred = cliSettings(scene, 10000, 100);
+    const double jobPixels = BdpmRenderer::pixelsPerJob(hundred.timePixels);
     CHECK(rendererMemory(scene, hundred, 1).part(memory_part::kCameraBuffers) ==
           Approx(jobPixels * 100 * (sizeof(MergeVertex) + sizeof(uint32_t) + sizeof(double)) +
                  jobPixels * 3 * sizeof(int)));
+    // With per-pixel timers the jobs are smaller, and so are their buffers.
+    RenderSettings timed = hundred;
+    timed.timePixels = true;
+    const double timedPixels = BdpmRenderer::kPixelsPerTimedJob;
+    REQUIRE(timedPixels < jobPixels);
+    CHECK(rendererMemory(scene, timed, 1).part(memory_part::kCameraBuffers) ==
+          Approx(timedPixels * 100 * (sizeof(MergeVertex) + sizeof(uint32_t) + sizeof(double)) +
+                 timedPixels * 3 * sizeof(int)));
     hundred.pipeline = RenderPipeline::Wavefront;
     const double perPath = sizeof(MergeVertex) + 3 * sizeof(uint32_t) + sizeof(double);
     const double jobBuffers = jobPixels * 100 * perPath + jobPixels * 3 * sizeof(int);

@@ -195,9 +195,10 @@ TEST_CASE("camera time per pixel: maps from one camera map predict the camera ti
     // pair per pixel costs more than its calibrated reading cost when the pixel's path takes a microsecond).
     // So the counted maps must predict within 25 % (a sanity bound for a shared machine; a t_C that ignored
     // the rays a pixel casts would predict 0.44 of the measured time, and one that fell on a job's first
-    // pixel kPixelsPerJob = 512 times more) and at least as well as the clocked maps, with 10 % to spare for
-    // the noise of the iterations. With 6 iterations the counted maps read 1.27 once in 30 runs beside a
-    // 2-thread load (stop 26); with 24, 0.91-1.04 alone and 0.94-1.09 beside the load over 30 runs each.
+    // pixel kPixelsPerTimedJob = 512 times more) and at least as well as the clocked maps, with 10 % to
+    // spare for the noise of the iterations. With 6 iterations the counted maps read 1.27 once in 30 runs
+    // beside a 2-thread load (stop 26); with 24, 0.91-1.04 alone and 0.94-1.09 beside the load over 30 runs
+    // each.
     const Scene scene = loadScene("cornell_paper.scene", 64, 32);
     const SceneGeometry geometry(scene);
     RenderSettings measured = uniformSettings(scene, 4000, 1, 0.02, 1, 18);

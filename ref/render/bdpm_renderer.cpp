@@ -29,7 +29,6 @@ double measureCpuClockCost() {
 }
 
 constexpr uint32_t kLightPathsPerJob = BdpmRenderer::kLightPathsPerJob;
-constexpr int kPixelsPerJob = BdpmRenderer::kPixelsPerJob;
 
 // A thread's latest clock readings within one run of the pool. A thread runs a run's jobs back to back, so
 // the end of one timed stretch is the start of its next: one reading of the thread CPU clock per stretch
@@ -122,7 +121,11 @@ std::vector<double> PixelAccumulators::meanLuminance() const {
 }
 
 BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& settings, ThreadPool& pool)
-    : geometry_(geometry), settings_(settings), pool_(pool), camera_(geometry.scene().camera) {
+    : geometry_(geometry),
+      settings_(settings),
+      pool_(pool),
+      camera_(geometry.scene().camera),
+      pixelsPerJob_(pixelsPerJob(settings.timePixels)) {
     const int pixelCount = geometry.scene().pixelCount();
     if (static_cast<int>(settings_.cameraRays.size()) != pixelCount)
         throw std::invalid_argument("camera ray map has " + std::to_string(settings_.cameraRays.size()) +
@@ -142,7 +145,7 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
     if (settings_.timePixels) cpuClockCost_ = measureCpuClockCost();
     // The camera buffers' steady size, reserved now so the first iteration does not pay for their growth: a
     // job's paths with up to BDD + 1 merges each.
-    const size_t pathsPerJob = largestJobCameraPaths(settings_.cameraRays);
+    const size_t pathsPerJob = largestJobCameraPaths(settings_.cameraRays, pixelsPerJob_);
     // Likewise the photon buffers, so few chunks grow in the first iteration.
     const double photonsPerPath = reservedPhotonsPerLightPath(geometry.scene());
     const size_t lightJobs = (settings_.lightPathCount + kLightPathsPerJob - 1) / kLightPathsPerJob;
@@ -170,7 +173,7 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
     }
     cameraJobs_.resize(pool_.threadCount());
     for (CameraJob& job : cameraJobs_)
-        job.reserve(pathsPerJob, kPixelsPerJob, settings_.diffuseDepth,
+        job.reserve(pathsPerJob, static_cast<size_t>(pixelsPerJob_), settings_.diffuseDepth,
                     settings_.pipeline == RenderPipeline::Wavefront);
 }
 
@@ -202,12 +205,13 @@ void BdpmRenderer::traceCameraPathsOneByOne(int iteration, int firstPixel, Camer
     }
 }
 
-size_t BdpmRenderer::largestJobCameraPaths(const std::vector<double>& cameraRays) {
+size_t BdpmRenderer::largestJobCameraPaths(const std::vector<double>& cameraRays, int pixelsPerJob) {
     // Each pixel rounds up at most to ceil(N_C(p)), and the paper's rounding to at least 1.
     size_t largest = 0;
-    for (size_t first = 0; first < cameraRays.size(); first += kPixelsPerJob) {
+    const size_t jobPixels = static_cast<size_t>(pixelsPerJob);
+    for (size_t first = 0; first < cameraRays.size(); first += jobPixels) {
         size_t paths = 0;
-        for (size_t p = first; p < std::min(cameraRays.size(), first + kPixelsPerJob); ++p)
+        for (size_t p = first; p < std::min(cameraRays.size(), first + jobPixels); ++p)
             paths += static_cast<size_t>(std::max(1.0, std::ceil(cameraRays[p])));
         largest = std::max(largest, paths);
     }
@@ -287,7 +291,7 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     const bool timePixels = settings_.timePixels;
     const bool asWavefront = settings_.pipeline == RenderPipeline::Wavefront;
     const double inverseLightPaths = 1.0 / static_cast<double>(lightPathCount);
-    const size_t cameraJobs = (pixelCount + kPixelsPerJob - 1) / kPixelsPerJob;
+    const size_t cameraJobs = (pixelCount + pixelsPerJob_ - 1) / pixelsPerJob_;
     // The variance batch this iteration's estimates go into (a permutation of its block of 32: once, not
     // per job).
     const size_t batch = static_cast<size_t>(run_schema::varianceBatchOf(iteration));
@@ -296,8 +300,8 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     pool_.runInBlocks(cameraJobs, [&](size_t job, int thread) {
         ThreadTally& tally = tallies[thread];
         CameraJob& paths = cameraJobs_[thread];
-        const int firstPixel = static_cast<int>(job) * kPixelsPerJob;
-        const int endPixel = std::min(pixelCount, firstPixel + kPixelsPerJob);
+        const int firstPixel = static_cast<int>(job) * pixelsPerJob_;
+        const int endPixel = std::min(pixelCount, firstPixel + pixelsPerJob_);
         tally.camera.time(tally.clock, run, [&] {
             paths.pixelPathCount.clear();
             for (int pixel = firstPixel; pixel < endPixel; ++pixel)

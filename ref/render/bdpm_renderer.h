@@ -93,20 +93,23 @@ public:
     // Job sizes: large enough that the per-job clocks cost little, small enough for load balance on a few
     // threads. A job reads the thread CPU clock 2 (light) or 4 (camera, merge) times, a system call of 1.6 us
     // on the 2-core VM: 1.8 ms of a 33 ms iteration at the speed settings with jobs of 1024 paths and 256
-    // pixels, 0.9 ms with these (paper_notes.md section 8). Camera jobs of 1024 pixels made the wavefront's
-    // counted t_C(p) maps predict 0.8 of the camera time in "camera time per pixel: maps from one camera map
-    // predict ..." (0.95-1.11 with 512). Results do not depend on the sizes: photons are concatenated in path
-    // order and pixels are independent.
+    // pixels, 0.9 ms with 4096 and 512 (paper_notes.md section 8). With per-pixel timers camera jobs stay at
+    // 512 pixels: with 1024 the wavefront's counted t_C(p) maps predicted 0.8 of the camera time in "camera
+    // time per pixel: maps from one camera map predict ..." (0.95-1.11 with 512). Without them they are 1024
+    // pixels, half the clock readings and merge lookahead starts: wall 1.015 at 1 thread, 1.011 on 2. Results
+    // do not depend on the sizes: photons are concatenated in path order and pixels are independent.
     static constexpr uint32_t kLightPathsPerJob = 4096;
-    static constexpr int kPixelsPerJob = 512;
+    static constexpr int kPixelsPerTimedJob = 512;
+    static constexpr int kPixelsPerJob = 1024;
+    static int pixelsPerJob(bool timePixels) { return timePixels ? kPixelsPerTimedJob : kPixelsPerJob; }
     // The photon buffers hold this much more than 1 / (1 - rho_max) photons per light path.
     static constexpr double kPhotonMargin = 1.1;
 
     BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& settings, ThreadPool& pool);
 
-    // The most camera paths one job of pixels can have with the real rays cameraRays: what the camera
-    // buffers are reserved for.
-    static size_t largestJobCameraPaths(const std::vector<double>& cameraRays);
+    // The most camera paths one job of pixelsPerJob pixels can have with the real rays cameraRays: what the
+    // camera buffers are reserved for.
+    static size_t largestJobCameraPaths(const std::vector<double>& cameraRays, int pixelsPerJob);
     // The photons reserved per light path: kPhotonMargin / (1 - rho_max), capped at 8.8.
     static double reservedPhotonsPerLightPath(const Scene& scene);
 
@@ -131,6 +134,7 @@ private:
     ThreadPool& pool_;
     PinholeModel camera_;
     MergeSettings merge_;
+    int pixelsPerJob_;  // pixelsPerJob(settings_.timePixels)
     PhotonGrid grid_;
     PhotonGrid::Frame gridFrame_;
     std::vector<std::vector<Photon>> photonChunks_;

@@ -213,7 +213,9 @@ MemoryEstimate rendererMemory(const Scene& scene, const RenderSettings& settings
     // PixelAccumulators, N_C(p) held by the settings of the command and of the renderer, and its rounding.
     estimate.add(kPixelState,
                  pixelCount(scene) * (accumulatorBytesPerPixel() + 2 * sizeof(double) + sizeof(int)));
-    const double pathsPerJob = static_cast<double>(BdpmRenderer::largestJobCameraPaths(settings.cameraRays));
+    const int jobPixels = BdpmRenderer::pixelsPerJob(settings.timePixels);
+    const double pathsPerJob =
+        static_cast<double>(BdpmRenderer::largestJobCameraPaths(settings.cameraRays, jobPixels));
     // Per path of a job: its merges, merge end and direct light; per pixel: N_C and the two ray counts. The
     // wavefront adds each path's pixel and index in the pixel, and its state of at most kWavefrontPaths
     // paths.
@@ -227,7 +229,7 @@ MemoryEstimate rendererMemory(const Scene& scene, const RenderSettings& settings
     const double wavefrontPaths =
         wavefront ? std::min(pathsPerJob, static_cast<double>(kWavefrontPaths)) : 0.0;
     estimate.add(kCameraBuffers, threads * (pathsPerJob * perPath + wavefrontPaths * perWavefrontPath +
-                                            BdpmRenderer::kPixelsPerJob * 3 * sizeof(int)));
+                                            jobPixels * 3 * sizeof(int)));
     return estimate;
 }
 
