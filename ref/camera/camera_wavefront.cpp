@@ -45,6 +45,9 @@ void traceWavefront(const SceneGeometry& geometry, const MergeSettings& settings
     w.active.clear();
     w.rays.clear();
     w.pendingMerges.clear();
+    // Each path's merges, counted as they come (mergeCursor[path - firstPath + 1]).
+    const uint32_t base = static_cast<uint32_t>(w.merges.size());
+    w.mergeCursor.assign(endPath - firstPath + 1, 0);
     for (uint32_t path = firstPath; path < endPath; ++path) {
         const int pixel = firstPixel + static_cast<int>(w.pathPixel[path]);
         const CameraPathStart start =
@@ -77,10 +80,17 @@ void traceWavefront(const SceneGeometry& geometry, const MergeSettings& settings
                     w.shadowRays.push_back(shadow);
                     w.pendingShadows.push_back({path.path, path.pixel, path.throughput * radiance});
                 }
+            } else if (directByShadowRay) {
+                // Merge with the photons in the integration sphere around x_k (later, in mergeAtVertex). Only
+                // the last vertex merges, and the wavefront keeps its paths in path order: straight into the
+                // output.
+                w.merges.push_back(mergeVertexAt(surface, path.throughput, kernel, vertex));
+                ++w.mergeCursor[path.path - firstPath + 1];
             } else {
-                // Merge with the photons in the integration sphere around x_k (later, in mergeAtVertex).
+                // The same at every vertex: put in path order below.
                 w.pendingMerges.push_back(
                     {path.path, mergeVertexAt(surface, path.throughput, kernel, vertex)});
+                ++w.mergeCursor[path.path - firstPath + 1];
             }
             if (lastVertex) continue;
             // Scatter diffusely: the cosine-weighted Lambert bounce multiplies the throughput by rho.
@@ -108,14 +118,12 @@ void traceWavefront(const SceneGeometry& geometry, const MergeSettings& settings
     }
     // The merges in path order: a path's merges are its vertices in turn (at most one each), after those of
     // the paths before it.
-    w.mergeCursor.assign(endPath - firstPath + 1, 0);
-    for (const CameraJob::PendingMerge& merge : w.pendingMerges) ++w.mergeCursor[merge.path - firstPath + 1];
-    const uint32_t base = static_cast<uint32_t>(w.merges.size());
     w.mergeCursor[0] = base;
     for (uint32_t path = firstPath; path < endPath; ++path) {
         w.mergeCursor[path - firstPath + 1] += w.mergeCursor[path - firstPath];
         w.pathMergeEnd.push_back(w.mergeCursor[path - firstPath + 1]);
     }
+    if (directByShadowRay) return;
     w.merges.resize(base + w.pendingMerges.size());
     for (const CameraJob::PendingMerge& merge : w.pendingMerges)
         w.merges[w.mergeCursor[merge.path - firstPath]++] = merge.vertex;
