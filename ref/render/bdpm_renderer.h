@@ -96,7 +96,7 @@ public:
     // pixels, 0.9 ms with 4096 and 512 (paper_notes.md section 8). With per-pixel timers camera jobs stay at
     // 512 pixels: with 1024 the wavefront's counted t_C(p) maps predicted 0.8 of the camera time in "camera
     // time per pixel: maps from one camera map predict ..." (0.95-1.11 with 512). Without them they are 1024
-    // pixels, half the clock readings and merge lookahead starts: wall 1.015 at 1 thread, 1.011 on 2. Results
+    // pixels, half the clock readings and merge lookahead starts: wall 1.018 at 1 thread, 1.011 on 2. Results
     // do not depend on the sizes: photons are concatenated in path order and pixels are independent.
     static constexpr uint32_t kLightPathsPerJob = 4096;
     static constexpr int kPixelsPerTimedJob = 512;
