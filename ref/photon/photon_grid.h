@@ -44,7 +44,7 @@ public:
     // places it, where the other reads each twice from memory first (its bounds, then its cell).
     struct Frame {
         Vec3 origin;                 // the box's lower corner
-        double inverseCellSize = 1;  // next to the origin: what a query's cellsAround reads
+        double inverseCellSize = 1;  // 1 / cellSize: what a cell coordinate multiplies by
         double cellSize = 1;
         double buildRadius = 0;
         Vec3 upper;  // the box's upper corner
