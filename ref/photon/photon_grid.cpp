@@ -121,34 +121,33 @@ void PhotonGrid::reserve(size_t photonCount, size_t partCount) {
     partRanges_.resize(parts * rangeRowStride(parts));
 }
 
-void PhotonGrid::build(const std::vector<std::vector<Photon>>& chunks, double queryRadius, size_t partCount,
-                       const ParallelFor& parallelFor) {
+std::vector<PhotonGrid::Span> PhotonGrid::spansOf(const std::vector<std::vector<Photon>>& chunks,
+                                                  const std::vector<std::vector<uint32_t>>* keys) {
+    if (keys && keys->size() != chunks.size())
+        throw std::invalid_argument("PhotonGrid::build: " + std::to_string(keys->size()) +
+                                    " key chunks for " + std::to_string(chunks.size()) + " photon chunks");
     std::vector<Span> spans;
     size_t total = 0;
-    for (const std::vector<Photon>& chunk : chunks) {
-        spans.push_back({chunk.data(), nullptr, chunk.size(), total});
-        total += chunk.size();
+    for (size_t c = 0; c < chunks.size(); ++c) {
+        if (keys && (*keys)[c].size() != chunks[c].size())
+            throw std::invalid_argument("PhotonGrid::build: chunk " + std::to_string(c) + " has " +
+                                        std::to_string(chunks[c].size()) + " photons and " +
+                                        std::to_string((*keys)[c].size()) + " keys");
+        spans.push_back({chunks[c].data(), keys ? (*keys)[c].data() : nullptr, chunks[c].size(), total});
+        total += chunks[c].size();
     }
-    buildFromSpans(spans, queryRadius, partCount, parallelFor);
+    return spans;
+}
+
+void PhotonGrid::build(const std::vector<std::vector<Photon>>& chunks, double queryRadius, size_t partCount,
+                       const ParallelFor& parallelFor) {
+    buildFromSpans(spansOf(chunks, nullptr), queryRadius, partCount, parallelFor);
 }
 
 void PhotonGrid::build(const std::vector<std::vector<Photon>>& chunks,
                        const std::vector<std::vector<uint32_t>>& keys, const Frame& frame, size_t partCount,
                        const ParallelFor& parallelFor) {
-    if (keys.size() != chunks.size())
-        throw std::invalid_argument("PhotonGrid::build: " + std::to_string(keys.size()) + " key chunks for " +
-                                    std::to_string(chunks.size()) + " photon chunks");
-    std::vector<Span> spans;
-    size_t total = 0;
-    for (size_t c = 0; c < chunks.size(); ++c) {
-        if (keys[c].size() != chunks[c].size())
-            throw std::invalid_argument("PhotonGrid::build: chunk " + std::to_string(c) + " has " +
-                                        std::to_string(chunks[c].size()) + " photons and " +
-                                        std::to_string(keys[c].size()) + " keys");
-        spans.push_back({chunks[c].data(), keys[c].data(), chunks[c].size(), total});
-        total += chunks[c].size();
-    }
-    buildInFrame(spans, frame, partCount, parallelFor);
+    buildInFrame(spansOf(chunks, &keys), frame, partCount, parallelFor);
 }
 
 void PhotonGrid::buildFromSpans(const std::vector<Span>& spans, double queryRadius, size_t partCount,

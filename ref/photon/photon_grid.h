@@ -151,6 +151,10 @@ private:
         size_t count;
         size_t firstIndex;  // index of photons[0] in the concatenation
     };
+    // The chunks as spans of their concatenation, with their keys when given (keys must match the chunks:
+    // std::invalid_argument otherwise).
+    static std::vector<Span> spansOf(const std::vector<std::vector<Photon>>& chunks,
+                                     const std::vector<std::vector<uint32_t>>* keys);
     // The build over the concatenated spans: in the frame of their bounds (a pass over their positions), or
     // in a given one.
     void buildFromSpans(const std::vector<Span>& spans, double queryRadius, size_t partCount,
