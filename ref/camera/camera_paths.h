@@ -71,15 +71,22 @@ inline CameraPathStart startCameraPath(const PinholeModel& camera, int width, ui
 }
 
 // The merge vertex at x_k of a path with throughput W_k: the photons around it are weighted by
-// W_k (rho/pi) times the kernel 1/(pi R^2).
-inline MergeVertex mergeVertexAt(const SurfacePoint& surface, double throughput, double kernel, int vertex) {
-    return {surface.position, surface.frontNormal, throughput * surface.albedo * kInvPi * kernel, vertex};
+// W_k (rho/pi) times the kernel 1/(pi R^2). Written field by field where it is kept: a vertex built on the
+// stack and appended is read back whole, by a load that its narrower stores cannot forward to (a stall,
+// paper_notes.md section 8).
+inline void setMergeVertex(MergeVertex& merge, const SurfacePoint& surface, double throughput, double kernel,
+                           int vertex) {
+    merge.position = surface.position;
+    merge.frontNormal = surface.frontNormal;
+    merge.scale = throughput * surface.albedo * kInvPi * kernel;
+    merge.vertex = vertex;
 }
 
-// Traces the camera path starting at primaryRay up to x_{BDD+1}, appending its merge vertices in vertex
-// order to `merges`. Returns the direct light of x_1..x_BDD by shadow rays (DirectLight::NextEvent; 0 with
+// Traces the camera path starting at ray (its primary ray, which becomes each bounce in turn: taken by
+// reference, as a copy of it from the stack stalls as above) up to x_{BDD+1}, appending its merge vertices in
+// vertex order to `merges`. Returns the direct light of x_1..x_BDD by shadow rays (DirectLight::NextEvent; 0 with
 // photons): a part of every F(l_i, c) alike, W_k (rho/pi) (Phi/(4 pi)) cos / d^2 summed over k.
-inline double traceCameraVertices(const SceneGeometry& geometry, const MergeSettings& settings, Ray ray,
+inline double traceCameraVertices(const SceneGeometry& geometry, const MergeSettings& settings, Ray& ray,
                                   PathRng& rng, CameraTraceCounters& counters,
                                   std::vector<MergeVertex>& merges) {
     const double kernel = 1.0 / (kPi * settings.radius * settings.radius);
@@ -97,7 +104,7 @@ inline double traceCameraVertices(const SceneGeometry& geometry, const MergeSett
             direct += throughput * directRadiance(geometry, surface, counters.shadowRays);
         } else {
             // Merge with the photons in the integration sphere around x_k (later, in mergeAtVertex).
-            merges.push_back(mergeVertexAt(surface, throughput, kernel, vertex));
+            setMergeVertex(merges.emplace_back(), surface, throughput, kernel, vertex);
         }
         if (lastVertex) break;
         // Scatter diffusely: the cosine-weighted Lambert bounce multiplies the throughput by rho.

@@ -33,6 +33,18 @@ void CameraJob::reserve(size_t paths, size_t pixels, int diffuseDepth, bool with
 
 namespace {
 
+// A ray copied field by field into the wavefront's buffers. A push_back of a ray just built on the stack reads
+// it back whole, in one 64-byte load that the narrower stores which built it cannot forward to: a
+// store-to-load forwarding stall, on every ray (with the merge vertices', 8 % of a 1-thread iteration at the
+// speed settings, paper_notes.md section 8).
+static_assert(sizeof(Ray) == 64, "copyFields copies every field of a Ray");
+void copyFields(Ray& copy, const Ray& ray) {
+    copy.origin = ray.origin;
+    copy.direction = ray.direction;
+    copy.tMax = ray.tMax;
+    copy.originTriangle = ray.originTriangle;
+}
+
 // The paths [firstPath, endPath) of the job: traced vertex by vertex, their
 // merges appended to w.merges in path order.
 void traceWavefront(const SceneGeometry& geometry, const MergeSettings& settings, const PinholeModel& camera,
@@ -52,8 +64,8 @@ void traceWavefront(const SceneGeometry& geometry, const MergeSettings& settings
         const int pixel = firstPixel + static_cast<int>(w.pathPixel[path]);
         const CameraPathStart start =
             startCameraPath(camera, width, seed, iteration, pixel, w.pathInPixel[path]);
-        w.rays.push_back(start.ray);
-        w.active.push_back({start.rng, 1.0, path, w.pathPixel[path]});
+        copyFields(w.rays.emplace_back(), start.ray);
+        w.active.emplace_back(start.rng, 1.0, path, w.pathPixel[path]);
     }
     for (int vertex = 1; vertex <= settings.diffuseDepth + 1 && !w.active.empty(); ++vertex) {
         // Find the next vertex x_k of every path.
@@ -68,7 +80,7 @@ void traceWavefront(const SceneGeometry& geometry, const MergeSettings& settings
         w.shadowRays.clear();
         w.pendingShadows.clear();
         for (int k = 0; k < count; ++k) {
-            CameraJob::ActivePath& path = w.active[k];
+            const CameraJob::ActivePath& path = w.active[k];
             ++w.pixelRays[path.pixel];
             if (!w.found[k]) continue;
             const SurfacePoint& surface = w.surfaces[k];
@@ -77,27 +89,28 @@ void traceWavefront(const SceneGeometry& geometry, const MergeSettings& settings
                 Ray shadow;
                 double radiance = 0.0;
                 if (shadowRayToLight(geometry, surface, shadow, radiance)) {
-                    w.shadowRays.push_back(shadow);
-                    w.pendingShadows.push_back({path.path, path.pixel, path.throughput * radiance});
+                    copyFields(w.shadowRays.emplace_back(), shadow);
+                    w.pendingShadows.emplace_back(path.path, path.pixel, path.throughput * radiance);
                 }
             } else if (directByShadowRay) {
                 // Merge with the photons in the integration sphere around x_k (later, in mergeAtVertex). Only
                 // the last vertex merges, and the wavefront keeps its paths in path order: straight into the
                 // output.
-                w.merges.push_back(mergeVertexAt(surface, path.throughput, kernel, vertex));
+                setMergeVertex(w.merges.emplace_back(), surface, path.throughput, kernel, vertex);
                 ++w.mergeCursor[path.path - firstPath + 1];
             } else {
                 // The same at every vertex: put in path order below.
-                w.pendingMerges.push_back(
-                    {path.path, mergeVertexAt(surface, path.throughput, kernel, vertex)});
+                CameraJob::PendingMerge& pending = w.pendingMerges.emplace_back();
+                pending.path = path.path;
+                setMergeVertex(pending.vertex, surface, path.throughput, kernel, vertex);
                 ++w.mergeCursor[path.path - firstPath + 1];
             }
             if (lastVertex) continue;
             // Scatter diffusely: the cosine-weighted Lambert bounce multiplies the throughput by rho.
-            const double u0 = path.rng.uniform(), u1 = path.rng.uniform();
-            path.throughput *= surface.albedo;
-            w.surviving.push_back(path);
-            w.survivingRays.push_back(diffuseBounce(surface, u0, u1));
+            PathRng rng = path.rng;
+            const double u0 = rng.uniform(), u1 = rng.uniform();
+            w.surviving.emplace_back(rng, path.throughput * surface.albedo, path.path, path.pixel);
+            copyFields(w.survivingRays.emplace_back(), diffuseBounce(surface, u0, u1));
         }
         // The shadow rays of x_k: the direct light is added in vertex order, as one path alone would.
         if (!w.shadowRays.empty()) {

@@ -37,6 +37,8 @@ struct alignas(64) CameraJob {
 
     // The wavefront between vertices.
     struct ActivePath {
+        ActivePath(PathRng stream, double weight, uint32_t pathIndex, uint32_t pixelIndex)
+            : rng(stream), throughput(weight), path(pathIndex), pixel(pixelIndex) {}
         PathRng rng;
         double throughput;
         uint32_t path;   // index among the job's paths
@@ -47,6 +49,8 @@ struct alignas(64) CameraJob {
         MergeVertex vertex;
     };
     struct PendingShadow {
+        PendingShadow(uint32_t pathIndex, uint32_t pixelIndex, double radiance)
+            : path(pathIndex), pixel(pixelIndex), value(radiance) {}
         uint32_t path, pixel;
         double value;  // throughput times the unoccluded radiance
     };
