@@ -84,8 +84,8 @@ inline void setMergeVertex(MergeVertex& merge, const SurfacePoint& surface, doub
 
 // Traces the camera path starting at ray (its primary ray, which becomes each bounce in turn: taken by
 // reference, as a copy of it from the stack stalls as above) up to x_{BDD+1}, appending its merge vertices in
-// vertex order to `merges`. Returns the direct light of x_1..x_BDD by shadow rays (DirectLight::NextEvent; 0 with
-// photons): a part of every F(l_i, c) alike, W_k (rho/pi) (Phi/(4 pi)) cos / d^2 summed over k.
+// vertex order to `merges`. Returns the direct light of x_1..x_BDD by shadow rays (DirectLight::NextEvent; 0
+// with photons): a part of every F(l_i, c) alike, W_k (rho/pi) (Phi/(4 pi)) cos / d^2 summed over k.
 inline double traceCameraVertices(const SceneGeometry& geometry, const MergeSettings& settings, Ray& ray,
                                   PathRng& rng, CameraTraceCounters& counters,
                                   std::vector<MergeVertex>& merges) {

@@ -33,8 +33,8 @@ void CameraJob::reserve(size_t paths, size_t pixels, int diffuseDepth, bool with
 
 namespace {
 
-// A ray copied field by field into the wavefront's buffers. A push_back of a ray just built on the stack reads
-// it back whole, in one 64-byte load that the narrower stores which built it cannot forward to: a
+// A ray copied field by field into the wavefront's buffers. A push_back of a ray just built on the stack
+// reads it back whole, in one 64-byte load that the narrower stores which built it cannot forward to: a
 // store-to-load forwarding stall, on every ray (with the merge vertices', 8 % of a 1-thread iteration at the
 // speed settings, paper_notes.md section 8).
 static_assert(sizeof(Ray) == 64, "copyFields copies every field of a Ray");
