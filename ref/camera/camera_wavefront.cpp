@@ -1,8 +1,10 @@
 #include "ref/camera/camera_wavefront.h"
 
 #include <algorithm>
+#include <limits>
 #include <utility>
 
+#include "ref/core/grow_only.h"
 #include "ref/core/sampling.h"
 #include "ref/core/thread_cpu_clock.h"
 #include "ref/light/direct_light.h"
@@ -27,6 +29,9 @@ void CameraJob::reserve(size_t paths, size_t pixels, int diffuseDepth, bool with
     pendingMerges.reserve(state * static_cast<size_t>(diffuseDepth + 1));
     pendingShadows.reserve(state);
     mergeCursor.reserve(state + 1);
+    bouncing.reserve(state);
+    for (auto* lanes : {&key, &dimension}) roomFor(*lanes, state);
+    for (auto* lanes : {&px, &py, &pz, &nx, &ny, &nz, &ox, &oy, &oz, &dx, &dy, &dz}) roomFor(*lanes, state);
     pathPixel.reserve(paths);
     pathInPixel.reserve(paths);
 }
@@ -43,6 +48,22 @@ void copyFields(Ray& copy, const Ray& ray) {
     copy.direction = ray.direction;
     copy.tMax = ray.tMax;
     copy.originTriangle = ray.originTriangle;
+}
+
+// The diffuse bounce of `count` paths, one lane each, from arrays that alias nothing (the loop vectorises):
+// diffuseBounce's rays from the streams' next two numbers.
+void bounceLanes(size_t count, const uint64_t* __restrict key, const uint64_t* __restrict dimension,
+                 const double* __restrict px, const double* __restrict py, const double* __restrict pz,
+                 const double* __restrict nx, const double* __restrict ny, const double* __restrict nz,
+                 double* __restrict ox, double* __restrict oy, double* __restrict oz, double* __restrict dx,
+                 double* __restrict dy, double* __restrict dz) {
+    for (size_t m = 0; m < count; ++m) {
+        Vec3 origin, direction;
+        diffuseBounceLane(key[m], dimension[m], {px[m], py[m], pz[m]}, {nx[m], ny[m], nz[m]}, origin,
+                          direction);
+        ox[m] = origin.x, oy[m] = origin.y, oz[m] = origin.z;
+        dx[m] = direction.x, dy[m] = direction.y, dz[m] = direction.z;
+    }
 }
 
 // The paths [firstPath, endPath) of the job: traced vertex by vertex, their
@@ -75,8 +96,7 @@ void traceWavefront(const SceneGeometry& geometry, const MergeSettings& settings
         w.found.resize(w.rays.size());
         geometry.intersect(w.rays.data(), count, w.surfaces.data(), w.found.data());
         const bool lastVertex = vertex == settings.diffuseDepth + 1;
-        w.surviving.clear();
-        w.survivingRays.clear();
+        w.bouncing.clear();
         w.shadowRays.clear();
         w.pendingShadows.clear();
         for (int k = 0; k < count; ++k) {
@@ -105,12 +125,38 @@ void traceWavefront(const SceneGeometry& geometry, const MergeSettings& settings
                 setMergeVertex(pending.vertex, surface, path.throughput, kernel, vertex);
                 ++w.mergeCursor[path.path - firstPath + 1];
             }
-            if (lastVertex) continue;
-            // Scatter diffusely: the cosine-weighted Lambert bounce multiplies the throughput by rho.
-            PathRng rng = path.rng;
-            const double u0 = rng.uniform(), u1 = rng.uniform();
-            w.surviving.emplace_back(rng, path.throughput * surface.albedo, path.path, path.pixel);
-            copyFields(w.survivingRays.emplace_back(), diffuseBounce(surface, u0, u1));
+            if (!lastVertex) w.bouncing.push_back(static_cast<uint32_t>(k));
+        }
+        // The paths that carry on into the lanes.
+        const size_t bounces = w.bouncing.size();
+        for (auto* lanes : {&w.key, &w.dimension}) roomFor(*lanes, bounces);
+        for (auto* lanes :
+             {&w.px, &w.py, &w.pz, &w.nx, &w.ny, &w.nz, &w.ox, &w.oy, &w.oz, &w.dx, &w.dy, &w.dz})
+            roomFor(*lanes, bounces);
+        for (size_t m = 0; m < bounces; ++m) {
+            const SurfacePoint& surface = w.surfaces[w.bouncing[m]];
+            const PathRng& rng = w.active[w.bouncing[m]].rng;
+            w.key[m] = rng.key();
+            w.dimension[m] = rng.dimension();
+            w.px[m] = surface.position.x, w.py[m] = surface.position.y, w.pz[m] = surface.position.z;
+            w.nx[m] = surface.frontNormal.x, w.ny[m] = surface.frontNormal.y, w.nz[m] = surface.frontNormal.z;
+        }
+        // Scatter diffusely, in lanes: the cosine-weighted Lambert bounce multiplies the throughput by rho.
+        bounceLanes(bounces, w.key.data(), w.dimension.data(), w.px.data(), w.py.data(), w.pz.data(),
+                    w.nx.data(), w.ny.data(), w.nz.data(), w.ox.data(), w.oy.data(), w.oz.data(), w.dx.data(),
+                    w.dy.data(), w.dz.data());
+        w.surviving.clear();
+        w.survivingRays.clear();
+        for (size_t m = 0; m < bounces; ++m) {
+            const CameraJob::ActivePath& path = w.active[w.bouncing[m]];
+            const SurfacePoint& surface = w.surfaces[w.bouncing[m]];
+            w.surviving.emplace_back(PathRng::fromKey(w.key[m], w.dimension[m] + 2),
+                                     path.throughput * surface.albedo, path.path, path.pixel);
+            Ray& ray = w.survivingRays.emplace_back();
+            ray.origin = {w.ox[m], w.oy[m], w.oz[m]};
+            ray.direction = {w.dx[m], w.dy[m], w.dz[m]};
+            ray.tMax = std::numeric_limits<double>::infinity();
+            ray.originTriangle = surface.triangle;
         }
         // The shadow rays of x_k: the direct light is added in vertex order, as one path alone would.
         if (!w.shadowRays.empty()) {

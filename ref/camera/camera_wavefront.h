@@ -14,7 +14,7 @@
 namespace bdpm {
 
 // Paths traced together: enough to fill the packets at every vertex, few enough that the wavefront's state
-// (about 250 bytes a path) stays in the caches whatever N_C a job has.
+// (about 600 bytes a path at BDD = 1, 1.2 MB) stays in the caches whatever N_C a job has.
 constexpr uint32_t kWavefrontPaths = 2048;
 
 // A job's camera paths, their pixels and what they traced (filled by traceCameraJob, or by the one-path
@@ -62,6 +62,11 @@ struct alignas(64) CameraJob {
     std::vector<PendingShadow> pendingShadows;
     std::vector<uint32_t> mergeCursor;
     std::vector<uint32_t> pathPixel, pathInPixel;  // per path of the job: its pixel, its index in the pixel
+    // One vertex's bounces, a structure of arrays for the loop that vectorises: each bouncing path's index in
+    // active, its stream, point and normal in, its next ray out. Sized up, never shrunk (roomFor).
+    std::vector<uint32_t> bouncing;
+    std::vector<uint64_t> key, dimension;
+    std::vector<double> px, py, pz, nx, ny, nz, ox, oy, oz, dx, dy, dz;
 
     // Reserves the outputs of a job of up to `paths` camera paths and `pixels` pixels with diffuse depth
     // BDD, and with withWavefrontState the wavefront's state (the one-path renderer fills only the outputs).

@@ -3,6 +3,7 @@
 #include <limits>
 #include <utility>
 
+#include "ref/core/grow_only.h"
 #include "ref/core/rng.h"
 #include "ref/core/sampling.h"
 #include "ref/geometry/spawn_ray.h"
@@ -36,15 +37,6 @@ struct LightWavefront {
 };
 
 thread_local LightWavefront wavefront;
-
-// Room for n elements in a buffer of the wavefront that is sized up and never shrunk (its count is kept
-// apart): a buffer shrunk and grown again zeroes, or constructs, what it regrows, in every job (light CPU
-// 1.039 at the speed settings without that, paper_notes.md section 8).
-template <class T>
-T* roomFor(std::vector<T>& buffer, size_t n) {
-    if (buffer.size() < n) buffer.resize(n);
-    return buffer.data();
-}
 
 // The first ray of a light path: emitted isotropically from the point light.
 Ray emittedRay(const PointLight& light, PathRng& rng) {
@@ -103,11 +95,9 @@ void bounceLanes(size_t count, const uint64_t* __restrict key, const uint64_t* _
                  double* __restrict dz) {
     for (size_t m = 0; m < count; ++m) {
         const double survive = PathRng::uniformOf(key[m], dimension[m]);
-        const double v0 = PathRng::uniformOf(key[m], dimension[m] + 1);
-        const double v1 = PathRng::uniformOf(key[m], dimension[m] + 2);
-        const Vec3 normal{nx[m], ny[m], nz[m]};
-        const Vec3 direction = cosineHemisphereDirection(normal, v0, cosSinOfTurnSelected(v1));
-        const Vec3 origin = spawn::offsetRayOriginSelected({px[m], py[m], pz[m]}, normal, direction);
+        Vec3 origin, direction;
+        diffuseBounceLane(key[m], dimension[m] + 1, {px[m], py[m], pz[m]}, {nx[m], ny[m], nz[m]}, origin,
+                          direction);
         survives[m] = survive < albedo[m];
         ox[m] = origin.x, oy[m] = origin.y, oz[m] = origin.z;
         dx[m] = direction.x, dy[m] = direction.y, dz[m] = direction.z;

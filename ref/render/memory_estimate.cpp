@@ -223,9 +223,11 @@ MemoryEstimate rendererMemory(const Scene& scene, const RenderSettings& settings
     const double perPath = mergesPerPath(settings) * sizeof(MergeVertex) + sizeof(uint32_t) + sizeof(double) +
                            (wavefront ? 2 * sizeof(uint32_t) : 0);
     using Job = CameraJob;
+    // With the bounce's lanes: a path's index, its stream, and 12 coordinates.
     const double perWavefrontPath = 2 * sizeof(Job::ActivePath) + 3 * sizeof(Ray) + sizeof(SurfacePoint) +
                                     2 * sizeof(uint8_t) + sizeof(Job::PendingShadow) + sizeof(uint32_t) +
-                                    (settings.diffuseDepth + 1) * sizeof(Job::PendingMerge);
+                                    (settings.diffuseDepth + 1) * sizeof(Job::PendingMerge) +
+                                    sizeof(uint32_t) + 2 * sizeof(uint64_t) + 12 * sizeof(double);
     const double wavefrontPaths =
         wavefront ? std::min(pathsPerJob, static_cast<double>(kWavefrontPaths)) : 0.0;
     estimate.add(kCameraBuffers, threads * (pathsPerJob * perPath + wavefrontPaths * perWavefrontPath +

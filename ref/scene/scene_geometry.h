@@ -3,8 +3,10 @@
 
 #include <vector>
 
+#include "ref/core/rng.h"
 #include "ref/core/sampling.h"
 #include "ref/geometry/ray_caster.h"
+#include "ref/geometry/spawn_ray.h"
 #include "ref/scene/scene.h"
 
 namespace bdpm {
@@ -22,6 +24,16 @@ struct SurfacePoint {
 inline Ray diffuseBounce(const SurfacePoint& surface, double u0, double u1) {
     return spawnRay(surface.position, surface.frontNormal,
                     sampleCosineHemisphere(surface.frontNormal, u0, u1), surface.triangle);
+}
+
+// The same bounce's origin and direction at a point with its unit normal, from the numbers of a stream at
+// dimensions dimension and dimension + 1, in the selecting forms of the cos/sin and of the rounding away (the
+// same values): for loops over many paths, one lane each, which then vectorise.
+inline void diffuseBounceLane(uint64_t key, uint64_t dimension, const Vec3& point, const Vec3& normal,
+                              Vec3& origin, Vec3& direction) {
+    const double u0 = PathRng::uniformOf(key, dimension), u1 = PathRng::uniformOf(key, dimension + 1);
+    direction = cosineHemisphereDirection(normal, u0, cosSinOfTurnSelected(u1));
+    origin = spawn::offsetRayOriginSelected(point, normal, direction);
 }
 
 class SceneGeometry {
