@@ -38,10 +38,10 @@ void CameraJob::reserve(size_t paths, size_t pixels, int diffuseDepth, bool with
 
 namespace {
 
-// A ray copied field by field into the wavefront's buffers. A push_back of a ray just built on the stack
-// reads it back whole, in one 64-byte load that the narrower stores which built it cannot forward to: a
-// store-to-load forwarding stall, on every ray (with the merge vertices', 8 % of a 1-thread iteration at the
-// speed settings, paper_notes.md section 8).
+// A ray copied field by field into the wavefront's buffers (the shadow rays; the others are written from
+// their lanes). A push_back of a ray just built on the stack reads it back whole, in one 64-byte load that
+// the narrower stores which built it cannot forward to: a store-to-load forwarding stall, on every ray (with
+// the merge vertices', 8 % of a 1-thread iteration at the speed settings, paper_notes.md section 8).
 static_assert(sizeof(Ray) == 64, "copyFields copies every field of a Ray");
 void copyFields(Ray& copy, const Ray& ray) {
     copy.origin = ray.origin;
@@ -66,6 +66,25 @@ void bounceLanes(size_t count, const uint64_t* __restrict key, const uint64_t* _
     }
 }
 
+// startCameraPath draws this many numbers (the jitter).
+constexpr uint64_t kRandomNumbersPerPrimaryRay = 2;
+
+// The primary rays of `count` paths, one lane each, from arrays that alias nothing (the loop vectorises):
+// each path's stream key from its index (pixel << 32 | path, replaced by the key), and the direction of
+// startCameraPath's ray through its pixel's column x and row y, jittered by the stream's first two numbers.
+// Not inlined: in the caller the loop loses its restrict pointers, and GCC 12 does not vectorise it.
+__attribute__((noinline)) void primaryLanes(size_t count, const PinholeModel& camera, uint64_t prefix,
+                                            const double* __restrict x, const double* __restrict y,
+                                            uint64_t* __restrict key, double* __restrict dx,
+                                            double* __restrict dy, double* __restrict dz) {
+    for (size_t m = 0; m < count; ++m) {
+        key[m] = PathRng::keyOf(prefix, key[m]);
+        const double jitterX = PathRng::uniformOf(key[m], 0), jitterY = PathRng::uniformOf(key[m], 1);
+        const Vec3 direction = camera.directionThrough(x[m] + jitterX, y[m] + jitterY);
+        dx[m] = direction.x, dy[m] = direction.y, dz[m] = direction.z;
+    }
+}
+
 // The paths [firstPath, endPath) of the job: traced vertex by vertex, their
 // merges appended to w.merges in path order.
 void traceWavefront(const SceneGeometry& geometry, const MergeSettings& settings, const PinholeModel& camera,
@@ -74,19 +93,35 @@ void traceWavefront(const SceneGeometry& geometry, const MergeSettings& settings
     const int width = geometry.scene().camera.width;
     const double kernel = 1.0 / (kPi * settings.radius * settings.radius);
     const bool directByShadowRay = settings.directLight == DirectLight::NextEvent;
-    // Every path's primary ray through its jittered pixel position.
     w.active.clear();
     w.rays.clear();
     w.pendingMerges.clear();
     // Each path's merges, counted as they come (mergeCursor[path - firstPath + 1]).
     const uint32_t base = static_cast<uint32_t>(w.merges.size());
     w.mergeCursor.assign(endPath - firstPath + 1, 0);
-    for (uint32_t path = firstPath; path < endPath; ++path) {
+    // Every path's primary ray through its jittered pixel position, in lanes: startCameraPath's stream and
+    // ray.
+    const size_t pathCount = endPath - firstPath;
+    roomFor(w.key, pathCount);
+    for (auto* lanes : {&w.px, &w.py, &w.dx, &w.dy, &w.dz}) roomFor(*lanes, pathCount);
+    for (size_t m = 0; m < pathCount; ++m) {
+        const uint32_t path = firstPath + static_cast<uint32_t>(m);
         const int pixel = firstPixel + static_cast<int>(w.pathPixel[path]);
-        const CameraPathStart start =
-            startCameraPath(camera, width, seed, iteration, pixel, w.pathInPixel[path]);
-        copyFields(w.rays.emplace_back(), start.ray);
-        w.active.emplace_back(start.rng, 1.0, path, w.pathPixel[path]);
+        w.key[m] = (static_cast<uint64_t>(pixel) << 32) | static_cast<uint64_t>(w.pathInPixel[path]);
+        w.px[m] = pixel % width;
+        w.py[m] = pixel / width;
+    }
+    primaryLanes(pathCount, camera, PathRng::streamsPrefix(seed, iteration, RngRole::CameraPath), w.px.data(),
+                 w.py.data(), w.key.data(), w.dx.data(), w.dy.data(), w.dz.data());
+    for (size_t m = 0; m < pathCount; ++m) {
+        const uint32_t path = firstPath + static_cast<uint32_t>(m);
+        Ray& ray = w.rays.emplace_back();
+        ray.origin = camera.eye();
+        ray.direction = {w.dx[m], w.dy[m], w.dz[m]};
+        ray.tMax = std::numeric_limits<double>::infinity();
+        ray.originTriangle = kNoTriangle;
+        w.active.emplace_back(PathRng::fromKey(w.key[m], kRandomNumbersPerPrimaryRay), 1.0, path,
+                              w.pathPixel[path]);
     }
     for (int vertex = 1; vertex <= settings.diffuseDepth + 1 && !w.active.empty(); ++vertex) {
         // Find the next vertex x_k of every path.

@@ -22,13 +22,18 @@ public:
 
     // Ray through the image point (x, y) in pixel units, e.g. (px + u, py + v) for a jittered sample.
     Ray generateRay(double x, double y) const {
-        const double ndcX = 2.0 * x / width_ - 1.0;
-        const double ndcY = 1.0 - 2.0 * y / height_;
         Ray ray;
         ray.origin = eye_;
-        ray.direction = normalize(forward_ + right_ * ndcX + up_ * ndcY);
+        ray.direction = directionThrough(x, y);
         return ray;
     }
+    // Its unit direction; the origin is the eye.
+    Vec3 directionThrough(double x, double y) const {
+        const double ndcX = 2.0 * x / width_ - 1.0;
+        const double ndcY = 1.0 - 2.0 * y / height_;
+        return normalize(forward_ + right_ * ndcX + up_ * ndcY);
+    }
+    const Vec3& eye() const { return eye_; }
 
 private:
     Vec3 eye_, forward_, right_, up_;
