@@ -24,8 +24,8 @@ struct LightWavefront {
     std::vector<Ray> rays, survivingRays;
     std::vector<SurfacePoint> surfaces;
     std::vector<uint8_t> found;
-    std::vector<Photon>
-        photonsByGeneration;             // generation-major: every path's first photon, then the second...
+    // Generation-major, the call's photons first: every path's first photon, then the second...
+    std::vector<Photon> photonsByGeneration;
     std::vector<uint32_t> photonOffset;  // per path of the call: where its photons go, then a cursor
     std::vector<uint32_t> pathOrder;     // photonsByGeneration's indices in path order
     // One generation's hits, structure of arrays, for the bounce loop: each hit's ray index, stream, albedo,
@@ -152,14 +152,14 @@ void reserveLightWavefront(uint32_t pathCount, size_t photonCount) {
     for (auto* rays : {&w.rays, &w.survivingRays}) roomFor(*rays, pathCount);
     roomFor(w.surfaces, pathCount);
     roomFor(w.found, pathCount);
-    w.hitRay.reserve(pathCount);
+    roomFor(w.hitRay, pathCount);
     for (auto* lanes : {&w.key, &w.dimension}) roomFor(*lanes, pathCount);
     for (auto* lanes :
          {&w.albedo, &w.px, &w.py, &w.pz, &w.nx, &w.ny, &w.nz, &w.ox, &w.oy, &w.oz, &w.dx, &w.dy, &w.dz})
         roomFor(*lanes, pathCount);
     roomFor(w.survives, pathCount);
     w.photonOffset.reserve(size_t(pathCount) + 1);
-    w.photonsByGeneration.reserve(photonCount);
+    roomFor(w.photonsByGeneration, photonCount);
     w.pathOrder.reserve(photonCount);
 }
 
@@ -168,7 +168,7 @@ void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, ui
                                 LightTraceCounters& counters) {
     const PointLight& light = geometry.scene().light;
     LightWavefront& w = wavefront;
-    w.photonsByGeneration.clear();
+    size_t photonTotal = 0;  // in w.photonsByGeneration
     w.photonOffset.assign(pathCount + 1, 0);
     // Emit every path isotropically from the point light: emittedRay's numbers and direction, in lanes.
     emitLanes(pathCount, PathRng::streamsPrefix(seed, iteration, RngRole::LightPath), firstPath,
@@ -197,18 +197,25 @@ void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, ui
         counters.rays += static_cast<uint64_t>(count);
         geometry.intersect(w.rays.data(), count, roomFor(w.surfaces, activeCount),
                            roomFor(w.found, activeCount));
-        // Each hit leaves its photon, and its inputs to the bounce go into the structure of arrays.
-        w.hitRay.clear();
-        for (int k = 0; k < count; ++k) {
-            if (!w.found[k]) continue;
-            const SurfacePoint& surface = w.surfaces[k];
-            const ActiveLightPath& path = w.active[k];
-            leavePhoton(light, surface, w.rays[k], path.pathIndex, generation,
-                        w.photonsByGeneration.emplace_back());
-            ++w.photonOffset[path.pathIndex - firstPath + 1];
-            w.hitRay.push_back(static_cast<uint32_t>(k));
+        // Each hit leaves its photon and is listed for the bounce. Through pointers held here: the buffers'
+        // own ends live in thread-local storage, which the loop's stores might change, and were read again at
+        // every hit.
+        const uint8_t* found = w.found.data();
+        const SurfacePoint* surfaces = w.surfaces.data();
+        const ActiveLightPath* active = w.active.data();
+        const Ray* rays = w.rays.data();
+        uint32_t* hitRay = roomFor(w.hitRay, activeCount);
+        Photon* generationPhotons = roomFor(w.photonsByGeneration, photonTotal + activeCount) + photonTotal;
+        uint32_t* photonsOfPath = w.photonOffset.data() + 1;
+        size_t hits = 0;
+        for (size_t k = 0; k < activeCount; ++k) {
+            if (!found[k]) continue;
+            leavePhoton(light, surfaces[k], rays[k], active[k].pathIndex, generation,
+                        generationPhotons[hits]);
+            ++photonsOfPath[active[k].pathIndex - firstPath];
+            hitRay[hits++] = static_cast<uint32_t>(k);
         }
-        const size_t hits = w.hitRay.size();
+        photonTotal += hits;
         counters.photons += hits;
         for (auto* lanes : {&w.key, &w.dimension}) roomFor(*lanes, hits);
         for (auto* lanes :
@@ -252,8 +259,8 @@ void traceLightPathsAsWavefront(const SceneGeometry& geometry, uint64_t seed, ui
     // paths before it (the prefix sum of the counts). The order is built as indices first, so that the
     // photons are copied once, appended without being constructed before.
     for (uint32_t path = 0; path < pathCount; ++path) w.photonOffset[path + 1] += w.photonOffset[path];
-    w.pathOrder.resize(w.photonsByGeneration.size());
-    for (uint32_t k = 0; k < w.photonsByGeneration.size(); ++k)
+    w.pathOrder.resize(photonTotal);
+    for (uint32_t k = 0; k < photonTotal; ++k)
         w.pathOrder[w.photonOffset[w.photonsByGeneration[k].lightPathIndex - firstPath]++] = k;
     for (uint32_t k : w.pathOrder) {
         askForChunkLinesAhead(photons);
