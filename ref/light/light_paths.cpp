@@ -59,8 +59,9 @@ void leavePhoton(const PointLight& light, const SurfacePoint& surface, const Ray
 
 // The random numbers a hit draws: roulette, then the bounce's two.
 constexpr uint64_t kRandomNumbersPerHit = 3;
-// How many photons ahead the stores into a chunk ask for its lines (a line per photon).
-constexpr size_t kPhotonStoresAhead = 16;
+// How many photons ahead the stores into a chunk ask for its lines (a line per photon). On 2 threads 32
+// against 16: light CPU 1.026, wall 1.016; 64 read the same as 32 (paper_notes.md section 8).
+constexpr size_t kPhotonStoresAhead = 32;
 
 // Asks for the line kPhotonStoresAhead photons past the chunk's end, for writing. The chunk's lines were last
 // read by the other core's part of the grid build, and a store to one waits for it to come back (about 130
