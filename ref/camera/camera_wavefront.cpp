@@ -66,8 +66,9 @@ void bounceLanes(size_t count, const uint64_t* __restrict key, const uint64_t* _
     }
 }
 
-// startCameraPath draws this many numbers (the jitter).
+// startCameraPath draws this many numbers (the jitter), and diffuseBounceLane this many.
 constexpr uint64_t kRandomNumbersPerPrimaryRay = 2;
+constexpr uint64_t kRandomNumbersPerBounce = 2;
 
 // The primary rays of `count` paths, one lane each, from arrays that alias nothing (the loop vectorises):
 // each path's stream key from its index (pixel << 32 | path, replaced by the key), and the direction of
@@ -185,7 +186,7 @@ void traceWavefront(const SceneGeometry& geometry, const MergeSettings& settings
         for (size_t m = 0; m < bounces; ++m) {
             const CameraJob::ActivePath& path = w.active[w.bouncing[m]];
             const SurfacePoint& surface = w.surfaces[w.bouncing[m]];
-            w.surviving.emplace_back(PathRng::fromKey(w.key[m], w.dimension[m] + 2),
+            w.surviving.emplace_back(PathRng::fromKey(w.key[m], w.dimension[m] + kRandomNumbersPerBounce),
                                      path.throughput * surface.albedo, path.path, path.pixel);
             Ray& ray = w.survivingRays.emplace_back();
             ray.origin = {w.ox[m], w.oy[m], w.oz[m]};

@@ -62,8 +62,10 @@ struct alignas(64) CameraJob {
     std::vector<PendingShadow> pendingShadows;
     std::vector<uint32_t> mergeCursor;
     std::vector<uint32_t> pathPixel, pathInPixel;  // per path of the job: its pixel, its index in the pixel
-    // One vertex's bounces, a structure of arrays for the loop that vectorises: each bouncing path's index in
-    // active, its stream, point and normal in, its next ray out. Sized up, never shrunk (roomFor).
+    // Lanes, structures of arrays for the loops that vectorise, sized up and never shrunk (roomFor). For the
+    // primary rays: each path's pixel column and row in px and py, its stream index in key (replaced by the
+    // key), its direction out. For one vertex's bounces: each bouncing path's index in active (bouncing), its
+    // stream (key, dimension), point and normal in, its next ray out.
     std::vector<uint32_t> bouncing;
     std::vector<uint64_t> key, dimension;
     std::vector<double> px, py, pz, nx, ny, nz, ox, oy, oz, dx, dy, dz;
