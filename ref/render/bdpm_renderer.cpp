@@ -121,11 +121,7 @@ std::vector<double> PixelAccumulators::meanLuminance() const {
 }
 
 BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& settings, ThreadPool& pool)
-    : geometry_(geometry),
-      settings_(settings),
-      pool_(pool),
-      camera_(geometry.scene().camera),
-      pixelsPerJob_(pixelsPerJob(settings.timePixels)) {
+    : geometry_(geometry), settings_(settings), pool_(pool), camera_(geometry.scene().camera) {
     const int pixelCount = geometry.scene().pixelCount();
     if (static_cast<int>(settings_.cameraRays.size()) != pixelCount)
         throw std::invalid_argument("camera ray map has " + std::to_string(settings_.cameraRays.size()) +
@@ -145,7 +141,8 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
     if (settings_.timePixels) cpuClockCost_ = measureCpuClockCost();
     // The camera buffers' steady size, reserved now so the first iteration does not pay for their growth: a
     // job's paths with up to BDD + 1 merges each.
-    const size_t pathsPerJob = largestJobCameraPaths(settings_.cameraRays, pixelsPerJob_);
+    const int jobPixels = pixelsPerJob(settings_.timePixels);
+    const size_t pathsPerJob = largestJobCameraPaths(settings_.cameraRays, jobPixels);
     // Likewise the photon buffers, so few chunks grow in the first iteration.
     const double photonsPerPath = reservedPhotonsPerLightPath(geometry.scene());
     const size_t lightJobs = (settings_.lightPathCount + kLightPathsPerJob - 1) / kLightPathsPerJob;
@@ -173,7 +170,7 @@ BdpmRenderer::BdpmRenderer(const SceneGeometry& geometry, const RenderSettings& 
     }
     cameraJobs_.resize(pool_.threadCount());
     for (CameraJob& job : cameraJobs_)
-        job.reserve(pathsPerJob, static_cast<size_t>(pixelsPerJob_), settings_.diffuseDepth,
+        job.reserve(pathsPerJob, static_cast<size_t>(jobPixels), settings_.diffuseDepth,
                     settings_.pipeline == RenderPipeline::Wavefront);
 }
 
@@ -291,7 +288,8 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     const bool timePixels = settings_.timePixels;
     const bool asWavefront = settings_.pipeline == RenderPipeline::Wavefront;
     const double inverseLightPaths = 1.0 / static_cast<double>(lightPathCount);
-    const size_t cameraJobs = (pixelCount + pixelsPerJob_ - 1) / pixelsPerJob_;
+    const int jobPixels = pixelsPerJob(timePixels);
+    const size_t cameraJobs = (pixelCount + jobPixels - 1) / jobPixels;
     // The variance batch this iteration's estimates go into (a permutation of its block of 32: once, not
     // per job).
     const size_t batch = static_cast<size_t>(run_schema::varianceBatchOf(iteration));
@@ -300,8 +298,8 @@ IterationRecord BdpmRenderer::renderIteration(int iteration, ContributionObserve
     pool_.runInBlocks(cameraJobs, [&](size_t job, int thread) {
         ThreadTally& tally = tallies[thread];
         CameraJob& paths = cameraJobs_[thread];
-        const int firstPixel = static_cast<int>(job) * pixelsPerJob_;
-        const int endPixel = std::min(pixelCount, firstPixel + pixelsPerJob_);
+        const int firstPixel = static_cast<int>(job) * jobPixels;
+        const int endPixel = std::min(pixelCount, firstPixel + jobPixels);
         tally.camera.time(tally.clock, run, [&] {
             paths.pixelPathCount.clear();
             for (int pixel = firstPixel; pixel < endPixel; ++pixel)

@@ -134,7 +134,6 @@ private:
     ThreadPool& pool_;
     PinholeModel camera_;
     MergeSettings merge_;
-    int pixelsPerJob_;  // pixelsPerJob(settings_.timePixels)
     PhotonGrid grid_;
     PhotonGrid::Frame gridFrame_;
     std::vector<std::vector<Photon>> photonChunks_;
