@@ -138,7 +138,7 @@ TEST_CASE("hard cases: the photon grid's memory does not depend on the radius", 
     // 20000 photons in a box of size 1: radii from 1e-6 to 0.5 change the cell size, not what is stored.
     // The grid holds the photons and a table of buckets sized by the photon count (a hash grid), so what
     // build() allocates is bounded by a constant times the photon count whatever the radius: here at most 4
-    // photon copies' worth (the copy, the bucket table of < 4 entries per photon, the build's 20 bytes of
+    // photon copies' worth (the copy, the bucket table of < 8 entries per photon, the build's 20 bytes of
     // scratch per photon).
     std::vector<Photon> photons(20000);
     PathRng rng(3, 0, RngRole::Test, 0);

@@ -163,10 +163,10 @@ void checkAgainstBruteForce(const std::vector<Photon>& photons, const Vec3& lowe
     grid.build(photons, buildRadius);
     REQUIRE(grid.cellSize() >= 2 * buildRadius);
     REQUIRE(grid.photonCount() == photons.size());
-    // A power of two in [2N, 4N).
+    // A power of two in [4N, 8N).
     REQUIRE((grid.tableSize() & (grid.tableSize() - 1)) == 0);
-    REQUIRE(grid.tableSize() >= 2 * photons.size());
-    REQUIRE(grid.tableSize() < 4 * photons.size());
+    REQUIRE(grid.tableSize() >= 4 * photons.size());
+    REQUIRE(grid.tableSize() < 8 * photons.size());
     for (int query = 0; query < queryCount; ++query) {
         // Half the queries at the build radius, half at a smaller one.
         const double radius = query % 2 == 0 ? buildRadius : buildRadius * random.uniform(0.25, 1.0);
@@ -241,23 +241,56 @@ TEST_CASE(
         REQUIRE(kept(PhotonGrid::distinctBuckets(bucket)) ==
                 kept(PhotonGrid::distinctBucketsReference(bucket)));
     }
-    // Grids of 2 to 6 photons (makeCloud's two corners and up to 4 more) have tables of 4 to 16 buckets, so a
-    // query's 8 cells share buckets: each photon must still be visited once (a bucket kept twice would visit
-    // its photons twice, and the sorted visits would differ from the brute force).
-    for (size_t count = 2; count <= 6; ++count) {
+    // Cells share buckets only in tables of fewer than 8: a grid of one photon has 4 buckets, so every
+    // query's 8 cells share them, and the photon must still be visited once (a bucket kept twice would visit
+    // it twice, and the sorted visits would differ from the brute force). Grids of 2 to 6 photons
+    // (makeCloud's two corners and up to 4 more) have 8 to 32 buckets, whose cells never share one (below).
+    for (size_t count = 1; count <= 6; ++count) {
         for (int trial = 0; trial < 50; ++trial) {
-            const std::vector<Photon> photons =
-                makeCloud(CloudKind::Clusters, count, {0, 0, 0}, 1, 0.2, random);
+            std::vector<Photon> photons =
+                makeCloud(CloudKind::Clusters, std::max<size_t>(count, 2), {0, 0, 0}, 1, 0.2, random);
+            photons.resize(count);
             PhotonGrid grid;
             grid.build(photons, 0.2);
-            REQUIRE(grid.tableSize() <= 16);
+            REQUIRE(grid.tableSize() == (count == 1 ? 4u : PhotonGrid::tableSizeFor(count)));
             for (int query = 0; query < 20; ++query) {
                 const Vec3 centre = makeQueryCentre(photons, {0, 0, 0}, 1, grid.cellSize(), 0.2, random);
                 const Vec3 frontNormal = random.unitVector();
+                REQUIRE(grid.cellsAround(centre).count == (count == 1 ? 4 : 8));
                 REQUIRE(sorted(gridQuery(grid, centre, frontNormal, 0.2)) ==
                         bruteForce(photons, centre, frontNormal, 0.2));
             }
         }
+    }
+}
+
+TEST_CASE("photon grid: the 8 cells of a query's block differ in their keys' low 3 bits", "[grid]") {
+    // Why cellsAround keeps all 8 buckets of a table of 8 or more without looking for shared ones: a bucket
+    // is the cell key's low bits, whose lowest 3 are the cell's parity on each axis, and the block's cells
+    // (corner - 1 and corner on every axis) have the 8 parities. Random blocks far and near the origin.
+    TestRandom random(3);
+    Bounds3 box;
+    box.extend(Vec3(-1e6, -1e6, -1e6));
+    box.extend(Vec3(1e6, 1e6, 1e6));
+    const PhotonGrid::Frame frame = PhotonGrid::frameAround(box, 0.5);
+    for (int trial = 0; trial < 20000; ++trial) {
+        const double scale = trial % 2 == 0 ? 1e6 : 10;
+        const Vec3 corner(random.uniform(-scale, scale), random.uniform(-scale, scale),
+                          random.uniform(-scale, scale));
+        // Points in the block's 8 cells: the nearest cell corner, then half a cell to either side.
+        uint32_t seen = 0;
+        for (int cell = 0; cell < 8; ++cell) {
+            const Vec3 offset((cell >> 2 & 1) - 0.5, (cell >> 1 & 1) - 0.5, (cell & 1) - 0.5);
+            Vec3 point = corner;
+            for (int axis = 0; axis < 3; ++axis) {
+                const double units =
+                    std::floor((corner[axis] - frame.origin[axis]) * frame.inverseCellSize + 0.5);
+                point[axis] = frame.origin[axis] + (units + offset[axis]) * frame.cellSize;
+            }
+            seen |= 1u << (PhotonGrid::cellKey(frame, point) & 7);
+        }
+        INFO("trial " << trial);
+        REQUIRE(seen == 0xFFu);
     }
 }
 
@@ -616,6 +649,32 @@ TEST_CASE("photon grid: photons tested per photon found match the 2x2x2 cell vol
 }  // namespace bdpm
 
 namespace bdpm {
+
+TEST_CASE("photon grid: the bucket counts' running sums equal the scalar reference's", "[grid]") {
+    // The AVX-512 scan (builds with AVX-512 F) against the scalar loop, which other builds run (there the two
+    // are one code, and the example still checks it). Lengths around the register's 16 lanes and long
+    // ones, starts that make the sums wrap past 2^32 as the scalar uint32 sums do, and the table's counts
+    // (mostly 0 and 1) as well as large ones. Integers, so equal exactly.
+    std::vector<uint32_t> example = {3, 0, 1, 4};
+    REQUIRE(PhotonGrid::runningSums(example.data(), example.size(), 10) == 18);
+    REQUIRE(example == std::vector<uint32_t>{13, 13, 14, 18});
+    REQUIRE(PhotonGrid::runningSums(example.data(), 0, 7) == 7);
+    TestRandom random(16);
+    for (size_t count : {1, 15, 16, 17, 31, 32, 33, 47, 100, 1000, 4099}) {
+        for (int trial = 0; trial < 20; ++trial) {
+            const uint32_t start = trial % 4 == 0 ? 0xFFFFFFF0u : static_cast<uint32_t>(random.index(1000));
+            std::vector<uint32_t> counts(count);
+            for (uint32_t& value : counts)
+                value =
+                    static_cast<uint32_t>(trial % 2 == 0 ? random.index(3) : random.index(uint64_t(1) << 31));
+            std::vector<uint32_t> expected = counts;
+            INFO("count " << count << ", trial " << trial);
+            const uint32_t last = PhotonGrid::runningSums(counts.data(), count, start);
+            REQUIRE(last == PhotonGrid::runningSumsReference(expected.data(), count, start));
+            REQUIRE(counts == expected);
+        }
+    }
+}
 
 TEST_CASE("photon grid: the parallel build over chunks equals the serial build bit for bit", "[grid]") {
     // A stable counting sort has one result, so however the chunks are split into parts and whichever

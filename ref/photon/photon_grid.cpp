@@ -9,6 +9,10 @@
 #include <stdexcept>
 #include <string>
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
 namespace bdpm {
 
 namespace {
@@ -27,9 +31,12 @@ std::string formatRadius(double value) {
 }  // namespace
 
 uint64_t PhotonGrid::tableSizeFor(size_t photonCount) {
-    // Smallest power of two >= 2 * photonCount (at least 1), so that buckets hold ~0.5 photon on average.
+    // Smallest power of two >= 4 * photonCount (at least 1): buckets hold 0.125-0.25 photon on average, so a
+    // query's buckets add fewer photons of other cells to those it tests. Against 2x, merge CPU 1.07 at the
+    // speed settings and 1.29 at N_L = 10^4 with R = 0.0015; 8x costs the build more than it saves on the
+    // larger grid (paper_notes.md section 8, stop 31).
     uint64_t size = 1;
-    while (size < 2 * static_cast<uint64_t>(photonCount)) size <<= 1;
+    while (size < 4 * static_cast<uint64_t>(photonCount)) size <<= 1;
     return size;
 }
 
@@ -111,6 +118,40 @@ bool PhotonGrid::cellKeys(const Frame& frame, const std::vector<Photon>& photons
     return admitted;
 }
 
+uint32_t PhotonGrid::runningSumsReference(uint32_t* counts, size_t count, uint32_t start) {
+    for (size_t k = 0; k < count; ++k) {
+        start += counts[k];
+        counts[k] = start;
+    }
+    return start;
+}
+
+uint32_t PhotonGrid::runningSums(uint32_t* counts, size_t count, uint32_t start) {
+    size_t k = 0;
+#if defined(__AVX512F__)
+    // 16 counts at a time: their prefix within the register by four shifted adds (by 1, 2, 4 and 8 lanes,
+    // zeros shifted in), then the sum so far in every lane. The scalar loop is one dependent add per bucket,
+    // and the table has four to eight buckets per photon. Integer sums, so the same values in any order.
+    // (The zero-masking forms with every lane kept: GCC 12's unmasked ones warn of an uninitialized
+    // pass-through.)
+    constexpr __mmask16 kAllLanes = 0xFFFF;
+    const __m512i zero = _mm512_setzero_si512(), lastLane = _mm512_set1_epi32(15);
+    __m512i carry = _mm512_set1_epi32(static_cast<int>(start));
+    for (; k + 16 <= count; k += 16) {
+        __m512i sums = _mm512_loadu_si512(counts + k);
+        sums = _mm512_add_epi32(sums, _mm512_maskz_alignr_epi32(kAllLanes, sums, zero, 15));
+        sums = _mm512_add_epi32(sums, _mm512_maskz_alignr_epi32(kAllLanes, sums, zero, 14));
+        sums = _mm512_add_epi32(sums, _mm512_maskz_alignr_epi32(kAllLanes, sums, zero, 12));
+        sums = _mm512_add_epi32(sums, _mm512_maskz_alignr_epi32(kAllLanes, sums, zero, 8));
+        sums = _mm512_add_epi32(sums, carry);
+        _mm512_storeu_si512(counts + k, sums);
+        carry = _mm512_maskz_permutexvar_epi32(kAllLanes, lastLane, sums);
+    }
+    start = static_cast<uint32_t>(_mm512_cvtsi512_si32(carry));
+#endif
+    return runningSumsReference(counts + k, count - k, start);
+}
+
 void PhotonGrid::reserve(size_t photonCount, size_t partCount) {
     tested_.resize(photonCount);
     rest_.resize(photonCount);
@@ -174,7 +215,7 @@ void PhotonGrid::buildInFrame(const std::vector<Span>& spans, const Frame& frame
                               const ParallelFor& parallelFor) {
     size_t photonCount = 0;
     for (const Span& span : spans) photonCount += span.count;
-    // Bucket offsets are uint32 and the table holds 2x the photons.
+    // Bucket offsets and buckets are uint32, and the table holds up to 8x the photons (at most 2^32 buckets).
     if (photonCount > (size_t{1} << 30))
         throw std::invalid_argument("PhotonGrid::build: too many photons: " + std::to_string(photonCount));
     const size_t parts = std::max<size_t>(1, std::min(partCount, spans.size()));
@@ -290,11 +331,8 @@ void PhotonGrid::buildInFrame(const std::vector<Span>& spans, const Frame& frame
                 for (size_t k = row[range]; k < row[range + 1]; ++k) ++counts[sortEntries_[k].bucket];
             }
         }
-        uint32_t end = static_cast<uint32_t>(rangeStart[range]);
-        for (uint64_t bucket = firstBucket(range); bucket < firstBucket(range + 1); ++bucket) {
-            end += counts[bucket];
-            counts[bucket] = end;
-        }
+        runningSums(counts + firstBucket(range), firstBucket(range + 1) - firstBucket(range),
+                    static_cast<uint32_t>(rangeStart[range]));
         if (inputOrder) {
             for (size_t s = spans.size(); s-- > 0;)
                 for (size_t k = spans[s].count; k-- > 0;) {

@@ -62,7 +62,7 @@ public:
     // queryRadius is not finite and positive.
     static Frame frameAround(const Bounds3& box, double queryRadius);
     // A photon's cell key in a frame: its cell's hash before the table's mask, the low 32 bits (all that a
-    // table of up to 2^31 buckets keeps).
+    // table of up to 2^32 buckets keeps).
     static uint32_t cellKey(const Frame& frame, const Vec3& position);
     // The keys of photons into keys (resized); returns whether the frame admits every photon.
     static bool cellKeys(const Frame& frame, const std::vector<Photon>& photons, std::vector<uint32_t>& keys);
@@ -94,9 +94,10 @@ public:
     };
     Cells cellsAround(const Vec3& centre) const;
     // The distinct values of bucket[0..8), in order of first appearance: what cellsAround keeps of its 8
-    // cells' buckets (two cells share a bucket only by a collision of their hashes, and a shared bucket is
-    // visited once). distinctBuckets runs cellsAround's code (AVX-512 conflict detection where the build has
-    // it); distinctBucketsReference is the scalar loop it replaces, which other builds run.
+    // cells' buckets in a table of fewer than 8 buckets, where cells share them (a shared bucket is visited
+    // once; larger tables never put two cells of a block in one bucket). distinctBuckets runs cellsAround's
+    // code (AVX-512 conflict detection where the build has it); distinctBucketsReference is the scalar loop
+    // it replaces, which other builds run.
     static Cells distinctBuckets(const uint64_t (&bucket)[8]);
     static Cells distinctBucketsReference(const uint64_t (&bucket)[8]);
     template <class Visitor>
@@ -136,9 +137,15 @@ public:
     size_t footprintBytes() const {
         return photonCount() * kBytesPerPhoton + cellStart_.size() * sizeof(uint32_t);
     }
+    // counts[0..count) into running sums from start (counts[k] becomes start + counts[0] + ... + counts[k],
+    // modulo 2^32); returns the last sum (start when count is 0). What the build turns its bucket counts into
+    // bucket ends with: runningSums in AVX-512 lanes where the build has them, runningSumsReference the
+    // scalar loop, which other builds run.
+    static uint32_t runningSums(uint32_t* counts, size_t count, uint32_t start);
+    static uint32_t runningSumsReference(uint32_t* counts, size_t count, uint32_t start);
     // A stored photon's bytes: its tested part and the rest.
     static constexpr size_t kBytesPerPhoton = 64;
-    // The bucket table's size for photonCount photons: the smallest power of two >= 2 * photonCount, 4 bytes
+    // The bucket table's size for photonCount photons: the smallest power of two >= 4 * photonCount, 4 bytes
     // an entry (the bucket starts; the build counts in it too).
     static uint64_t tableSizeFor(size_t photonCount);
     // The build's scratch per photon: its bucket and its sort entry (the bucket only, with one part).
@@ -300,7 +307,17 @@ inline PhotonGrid::Cells PhotonGrid::cellsAround(const Vec3& centre) const {
                                subCellBit[0][1] | subCellBit[1][1] | subCellBit[2][1]};
     CellLanes key = termX + termY + termZ;
     mix(key);
-    return distinctBucketsOf(((key << 3) | subCell) & tableMask_);
+    const CellLanes buckets = ((key << 3) | subCell) & tableMask_;
+    // A table of 8 buckets or more keeps the sub-cell bits, which differ between any two cells of the block
+    // (corner - 1 and corner differ in parity on every axis): then no two share a bucket. Only tables of 1
+    // to 4 buckets (grids of at most one photon) have shared ones to drop.
+    if (tableMask_ >= 7) {
+        Cells cells;
+        std::memcpy(cells.buckets, &buckets, sizeof cells.buckets);
+        cells.count = 8;
+        return cells;
+    }
+    return distinctBucketsOf(buckets);
 }
 
 inline PhotonGrid::Cells PhotonGrid::distinctBucketsReference(const uint64_t (&bucket)[8]) {
