@@ -275,17 +275,17 @@ TEST_CASE("photon grid: the 8 cells of a query's block differ in their keys' low
     const PhotonGrid::Frame frame = PhotonGrid::frameAround(box, 0.5);
     for (int trial = 0; trial < 20000; ++trial) {
         const double scale = trial % 2 == 0 ? 1e6 : 10;
-        const Vec3 corner(random.uniform(-scale, scale), random.uniform(-scale, scale),
+        const Vec3 centre(random.uniform(-scale, scale), random.uniform(-scale, scale),
                           random.uniform(-scale, scale));
-        // Points in the block's 8 cells: the nearest cell corner, then half a cell to either side.
+        // A point in each of the block's 8 cells: half a cell to either side of the nearest cell corner.
         uint32_t seen = 0;
         for (int cell = 0; cell < 8; ++cell) {
             const Vec3 offset((cell >> 2 & 1) - 0.5, (cell >> 1 & 1) - 0.5, (cell & 1) - 0.5);
-            Vec3 point = corner;
+            Vec3 point;
             for (int axis = 0; axis < 3; ++axis) {
-                const double units =
-                    std::floor((corner[axis] - frame.origin[axis]) * frame.inverseCellSize + 0.5);
-                point[axis] = frame.origin[axis] + (units + offset[axis]) * frame.cellSize;
+                const double corner =
+                    std::floor((centre[axis] - frame.origin[axis]) * frame.inverseCellSize + 0.5);
+                point[axis] = frame.origin[axis] + (corner + offset[axis]) * frame.cellSize;
             }
             seen |= 1u << (PhotonGrid::cellKey(frame, point) & 7);
         }

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "ref/core/thread_cpu_clock.h"
+#include "ref/render/phase_timer.h"
 
 namespace bdpm {
 namespace {
@@ -29,37 +30,6 @@ double measureCpuClockCost() {
 }
 
 constexpr uint32_t kLightPathsPerJob = BdpmRenderer::kLightPathsPerJob;
-
-// A thread's latest clock readings within one run of the pool. A thread runs a run's jobs back to back, so
-// the end of one timed stretch is the start of its next: one reading of the thread CPU clock per stretch
-// instead of two (280 an iteration at the speed settings instead of 550). A reading is a system call, about
-// 1.3 us on the 2-core VM of paper_notes.md section 8, where the wall clock is read in user space.
-struct ThreadClock {
-    uint64_t run = 0;  // the pool run the readings were taken in; 0: none yet
-    Clock::time_point wall;
-    double cpu = 0;
-};
-
-// Wall and thread CPU time of one phase on one thread.
-struct PhaseTimer {
-    double wall = 0, cpu = 0;
-    template <class Work>
-    void time(ThreadClock& clock, uint64_t run, Work&& work) {
-        // The first stretch of a run on this thread reads the clocks: before it the thread may have waited.
-        if (clock.run != run) {
-            clock.run = run;
-            clock.wall = Clock::now();
-            clock.cpu = threadCpuSeconds();
-        }
-        const Clock::time_point wallStart = clock.wall;
-        const double cpuStart = clock.cpu;
-        work();
-        clock.cpu = threadCpuSeconds();
-        clock.wall = Clock::now();
-        cpu += clock.cpu - cpuStart;
-        wall += secondsBetween(wallStart, clock.wall);
-    }
-};
 
 // One cache line per thread at least: the threads write their own tallies in the hot loops, and two tallies
 // on one line made an identical render up to 35 % slower, depending on where the allocation fell.
