@@ -23,8 +23,9 @@ inline constexpr TimerClocks kSystemClocks{steadyWallSeconds, threadCpuSeconds};
 
 // A thread's latest clock readings within one run of the pool. A thread runs a run's jobs back to back, so
 // the end of one timed stretch is the start of its next: one reading of the thread CPU clock per stretch
-// instead of two (280 an iteration at the speed settings instead of 550). A reading is a system call, about
-// 1.3 us on the 2-core VM of paper_notes.md section 8, where the wall clock is read in user space.
+// instead of two (with jobs of 512 pixels, 280 an iteration at the speed settings instead of 550; 150 with
+// today's 1024, `strace -c`). A reading is a system call, about 1.3 us on the 2-core VM of paper_notes.md
+// section 8, where the wall clock is read in user space.
 struct ThreadClock {
     TimerClocks clocks = kSystemClocks;
     uint64_t run = 0;  // the pool run the readings were taken in; 0: none yet, or the last one stalled
