@@ -57,17 +57,31 @@ struct MergeVertex {
 
 // The start of camera path `path` of pixel `pixel` (row-major in an image `width` wide): its random stream,
 // keyed by (seed, iteration, CameraPath, pixel << 32 | path), and its primary ray through the pixel at the
-// jitter of the stream's first two numbers. Both pipelines start their paths here.
+// jitter of the stream's first two numbers. The one-path renderer starts its paths with startCameraPath, the
+// wavefront with the same two pieces in lanes (cameraPathIndex, primaryRayDirection).
 struct CameraPathStart {
     PathRng rng;
     Ray ray;
 };
+// The stream index of camera path `path` of pixel `pixel`.
+inline uint64_t cameraPathIndex(int pixel, uint32_t path) {
+    return (static_cast<uint64_t>(pixel) << 32) | static_cast<uint64_t>(path);
+}
+// The numbers a primary ray draws from its stream (the jitter).
+constexpr uint64_t kRandomNumbersPerPrimaryRay = 2;
+// The direction of the primary ray of the path with stream key `key` through the pixel at column x, row y.
+inline Vec3 primaryRayDirection(const PinholeModel& camera, uint64_t key, double x, double y) {
+    const double jitterX = PathRng::uniformOf(key, 0), jitterY = PathRng::uniformOf(key, 1);
+    return camera.directionThrough(x + jitterX, y + jitterY);
+}
 inline CameraPathStart startCameraPath(const PinholeModel& camera, int width, uint64_t seed,
                                        uint64_t iteration, int pixel, uint32_t path) {
-    PathRng rng(seed, iteration, RngRole::CameraPath,
-                (static_cast<uint64_t>(pixel) << 32) | static_cast<uint64_t>(path));
-    const double jitterX = rng.uniform(), jitterY = rng.uniform();
-    return {rng, camera.generateRay((pixel % width) + jitterX, (pixel / width) + jitterY)};
+    const uint64_t key = PathRng::keyOf(PathRng::streamsPrefix(seed, iteration, RngRole::CameraPath),
+                                        cameraPathIndex(pixel, path));
+    Ray ray;
+    ray.origin = camera.eye();
+    ray.direction = primaryRayDirection(camera, key, pixel % width, pixel / width);
+    return {PathRng::fromKey(key, kRandomNumbersPerPrimaryRay), ray};
 }
 
 // The merge vertex at x_k of a path with throughput W_k: the photons around it are weighted by

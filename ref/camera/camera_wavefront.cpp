@@ -66,13 +66,12 @@ void bounceLanes(size_t count, const uint64_t* __restrict key, const uint64_t* _
     }
 }
 
-// startCameraPath draws this many numbers (the jitter), and diffuseBounceLane this many.
-constexpr uint64_t kRandomNumbersPerPrimaryRay = 2;
+// diffuseBounceLane draws this many numbers.
 constexpr uint64_t kRandomNumbersPerBounce = 2;
 
 // The primary rays of `count` paths, one lane each, from arrays that alias nothing (the loop vectorises):
-// each path's stream key from its index (pixel << 32 | path, replaced by the key), and the direction of
-// startCameraPath's ray through its pixel's column x and row y, jittered by the stream's first two numbers.
+// each path's stream key from its index (cameraPathIndex, replaced by the key), and primaryRayDirection
+// through its pixel's column x and row y: startCameraPath's stream and ray.
 // Not inlined: in the caller the loop loses its restrict pointers, and GCC 12 does not vectorise it.
 __attribute__((noinline)) void primaryLanes(size_t count, const PinholeModel& camera, uint64_t prefix,
                                             const double* __restrict x, const double* __restrict y,
@@ -80,8 +79,7 @@ __attribute__((noinline)) void primaryLanes(size_t count, const PinholeModel& ca
                                             double* __restrict dy, double* __restrict dz) {
     for (size_t m = 0; m < count; ++m) {
         key[m] = PathRng::keyOf(prefix, key[m]);
-        const double jitterX = PathRng::uniformOf(key[m], 0), jitterY = PathRng::uniformOf(key[m], 1);
-        const Vec3 direction = camera.directionThrough(x[m] + jitterX, y[m] + jitterY);
+        const Vec3 direction = primaryRayDirection(camera, key[m], x[m], y[m]);
         dx[m] = direction.x, dy[m] = direction.y, dz[m] = direction.z;
     }
 }
@@ -108,7 +106,7 @@ void traceWavefront(const SceneGeometry& geometry, const MergeSettings& settings
     for (size_t m = 0; m < pathCount; ++m) {
         const uint32_t path = firstPath + static_cast<uint32_t>(m);
         const int pixel = firstPixel + static_cast<int>(w.pathPixel[path]);
-        w.key[m] = (static_cast<uint64_t>(pixel) << 32) | static_cast<uint64_t>(w.pathInPixel[path]);
+        w.key[m] = cameraPathIndex(pixel, w.pathInPixel[path]);
         w.px[m] = pixel % width;
         w.py[m] = pixel / width;
     }
